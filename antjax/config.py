@@ -1,0 +1,253 @@
+"""Configuration: frozen dataclasses loaded from TOML and validated.
+
+Every number of SPEC.md is a default here, never a constant in code. Each section is a frozen
+dataclass; a field's allowed values live in its metadata (``lo``/``hi`` bounds or ``choices``),
+so one generic validator gives every bad value the same kind of message::
+
+    ValueError: world.partitions = 9 is not allowed: must be one of (1, 4, 16)
+
+Cross-field rules (a dumping area that must fit the grid, robots that must all be placeable) are
+checked by each section's ``check`` method after the per-field checks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+def _spec(default: Any, *, lo: float | None = None, hi: float | None = None,
+          choices: tuple | None = None, doc: str = "") -> Any:
+    """A dataclass field with validation metadata (inclusive bounds or a set of choices)."""
+    meta = {"lo": lo, "hi": hi, "choices": choices, "doc": doc}
+    if isinstance(default, list):
+        return field(default_factory=lambda: list(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _fail(section: str, name: str, value: Any, allowed: str) -> ValueError:
+    return ValueError(f"{section}.{name} = {value!r} is not allowed: {allowed}")
+
+
+def _coerce(section: str, name: str, value: Any, annotation: Any) -> Any:
+    """Check ``value`` against the field's type; ints are accepted where floats are expected,
+    lists where tuples are expected. Returns the value in its canonical Python type."""
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(annotation)
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        return _coerce(section, name, value, inner[0])
+    if origin is tuple:
+        args = typing.get_args(annotation)
+        if not isinstance(value, list | tuple) or len(value) != len(args):
+            raise _fail(section, name, value, f"must be a list of {len(args)} values")
+        return tuple(_coerce(section, name, v, a) for v, a in zip(value, args, strict=True))
+    if annotation is bool:
+        if not isinstance(value, bool):
+            raise _fail(section, name, value, "must be true or false")
+        return value
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _fail(section, name, value, "must be an integer")
+        return value
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise _fail(section, name, value, "must be a number")
+        return float(value)
+    if annotation is str:
+        if not isinstance(value, str):
+            raise _fail(section, name, value, "must be a string")
+        return value
+    raise TypeError(f"unsupported config annotation {annotation!r} for {section}.{name}")
+
+
+def _check_fields(section: str, obj: Any) -> None:
+    """Per-field type, range and choice checks from the dataclass metadata."""
+    hints = typing.get_type_hints(type(obj))
+    for f in dataclasses.fields(obj):
+        value = _coerce(section, f.name, getattr(obj, f.name), hints[f.name])
+        object.__setattr__(obj, f.name, value)
+        meta = f.metadata
+        if value is None:
+            continue
+        items = value if isinstance(value, tuple) else (value,)
+        for v in items:
+            if meta.get("choices") is not None and v not in meta["choices"]:
+                raise _fail(section, f.name, value, f"must be one of {meta['choices']}")
+            lo, hi = meta.get("lo"), meta.get("hi")
+            if lo is not None and v < lo or hi is not None and v > hi:
+                rng = f"[{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
+                raise _fail(section, f.name, value, f"must be in {rng}")
+
+
+BASIS, PRIMITIVES = "basis", "primitives"
+N_BEHAVIOURS = {BASIS: 12, PRIMITIVES: 20}
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """The open-pit mining world of SPEC §1 (grid cells, robots, episode length)."""
+
+    width: int = _spec(20, lo=8, hi=512, doc="grid columns (cells)")
+    height: int = _spec(20, lo=8, hi=512, doc="grid rows (cells)")
+    dump_size: int = _spec(6, lo=4, hi=512, doc="side of the square dumping area, even")
+    dump_origin: tuple[int, int] = _spec((7, 7), lo=0, doc="(x, y) of its north-west cell")
+    partitions: int = _spec(1, choices=(1, 4, 16), doc="template regions")
+    beacon: tuple[int, int] | None = _spec(
+        None, lo=0, doc="grid vertex (x, y) of the light; default the dumping area's centre")
+    beacon_on: bool = _spec(True)
+    fov: float = _spec(120.0, lo=0.0, hi=360.0, doc="light sensor field of view, degrees")
+    center_halfwidth: float = _spec(15.0, lo=0.0, hi=180.0,
+                                    doc="|bearing| (degrees) read as LP = Center")
+    sonar_range: int = _spec(2, lo=1, hi=64, doc="cells ahead of the front row")
+    n_resources: int = _spec(30, lo=0, doc="units placed at reset, one per cell")
+    n_robots: int = _spec(4, lo=1, hi=256)
+    capacity: int = _spec(1, lo=1, hi=1000, doc="units a scoop holds")
+    timesteps: int = _spec(300, lo=1, hi=1_000_000)
+    behaviours: str = _spec(BASIS, choices=(BASIS, PRIMITIVES))
+
+    def __post_init__(self) -> None:
+        _check_fields("world", self)
+        self.check()
+
+    @property
+    def n_behaviours(self) -> int:
+        """K: 12 basis behaviours or 20 behaviour primitives."""
+        return N_BEHAVIOURS[self.behaviours]
+
+    @property
+    def beacon_vertex(self) -> tuple[int, int]:
+        """The beacon's grid vertex; the dumping area's centre unless given."""
+        if self.beacon is not None:
+            return self.beacon
+        ox, oy = self.dump_origin
+        return ox + self.dump_size // 2, oy + self.dump_size // 2
+
+    def placeable_robot_cells(self) -> int:
+        """Number of north-west cells where a lone robot may be placed at reset (SPEC §6.1)."""
+        w, h, s = self.width, self.height, self.dump_size
+        ox, oy = self.dump_origin
+        count = 0
+        for y in range(1, h - 2):
+            for x in range(1, w - 2):
+                overlaps_dump = x + 1 >= ox and x < ox + s and y + 1 >= oy and y < oy + s
+                count += not overlaps_dump
+        return count
+
+    def check(self) -> None:
+        """Cross-field rules: dumping area inside the perimeter, robots and resources fit."""
+        w, h, s = self.width, self.height, self.dump_size
+        ox, oy = self.dump_origin
+        if s % 2:
+            raise _fail("world", "dump_size", s, "must be even (the beacon sits on its centre)")
+        if ox < 1 or ox + s > w - 1:
+            raise _fail("world", "dump_origin", self.dump_origin,
+                        f"x must be in [1, {w - 1 - s}] so the {s}-cell dumping area lies inside "
+                        f"the perimeter of a {w}-wide grid")
+        if oy < 1 or oy + s > h - 1:
+            raise _fail("world", "dump_origin", self.dump_origin,
+                        f"y must be in [1, {h - 1 - s}] so the {s}-cell dumping area lies inside "
+                        f"the perimeter of a {h}-high grid")
+        if self.beacon is not None and (self.beacon[0] > w or self.beacon[1] > h):
+            raise _fail("world", "beacon", self.beacon, f"must be a vertex in [0, {w}] x [0, {h}]")
+        # Each placed robot rules out at most 9 north-west cells for the next one, so sequential
+        # uniform placement always succeeds when there are at least 9 (n - 1) + 1 of them.
+        need = 9 * (self.n_robots - 1) + 1
+        have = self.placeable_robot_cells()
+        if have < need:
+            n_max = (have - 1) // 9 + 1 if have else 0
+            raise _fail("world", "n_robots", self.n_robots,
+                        f"at most {n_max} robots can always be placed on this layout "
+                        f"({have} free robot positions, {need} needed)")
+        free = (w - 2) * (h - 2) - s * s - 4 * self.n_robots
+        if self.n_resources > free:
+            raise _fail("world", "n_resources", self.n_resources,
+                        f"must be in [0, {free}]: the free cells outside the dumping area, "
+                        "the perimeter and the robots")
+
+
+@dataclass(frozen=True)
+class TissueConfig:
+    """The Artificial Neural Tissue of SPEC §2: lattice, capacities, variation rates."""
+
+    lattice: tuple[int, int, int] = _spec((8, 8, 3), lo=1, hi=64, doc="X, Y, Z sites")
+    max_decision: int = _spec(16, lo=1, doc="decision-neuron cap")
+    max_radius: int = _spec(3, lo=0, hi=64, doc="largest half-width of a decision field")
+    init_size: tuple[int, int] = _spec((10, 110), lo=1, doc="pre-growth target size range")
+    p_decision: float = _spec(0.2, lo=0.0, hi=1.0, doc="P(child of a division is decision)")
+    p_mutation: float = _spec(0.025, lo=0.0, hi=1.0, doc="per-gene point-mutation rate")
+    mutation_sigma: float = _spec(0.2, lo=0.0, hi=10.0, doc="Gaussian noise on float genes")
+    p_grow: float = _spec(0.05, lo=0.0, hi=1.0, doc="P(cell division) per offspring")
+    p_shrink: float = _spec(0.05, lo=0.0, hi=1.0, doc="P(deletion) per offspring")
+    tie_tolerance: float = _spec(1e-6, lo=0.0, hi=1.0, doc="relative tolerance of c == c_max")
+
+    def __post_init__(self) -> None:
+        _check_fields("tissue", self)
+        self.check()
+
+    @property
+    def n_sites(self) -> int:
+        x, y, z = self.lattice
+        return x * y * z
+
+    def check(self) -> None:
+        x, y, _ = self.lattice
+        lo, hi = self.init_size
+        if lo > hi:
+            raise _fail("tissue", "init_size", self.init_size, "must be [min, max] with min <= max")
+        if hi > self.n_sites:
+            raise _fail("tissue", "init_size", self.init_size,
+                        f"max must be <= {self.n_sites}, the sites of the {self.lattice} lattice")
+        if x < 3 or y < 6:
+            raise _fail("tissue", "lattice", self.lattice,
+                        "X >= 3 and Y >= 6 are needed for the 3 x 6 seed culture")
+        if x * y < N_INPUTS:
+            raise _fail("tissue", "lattice", self.lattice,
+                        f"X * Y must be >= {N_INPUTS} so the sensor layer holds every input bit")
+        if self.max_decision > self.n_sites:
+            raise _fail("tissue", "max_decision", self.max_decision,
+                        f"must be in [1, {self.n_sites}]")
+
+
+N_INPUTS = 41  # SPEC §1.4: the controller input vector, bias included
+
+SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig}
+
+
+def register_section(name: str, cls: type) -> type:
+    """Make ``cls`` loadable as the TOML table ``[name]`` (used by the tissue and GA modules)."""
+    SECTIONS[name] = cls
+    return cls
+
+
+def build_section(name: str, values: dict[str, Any]) -> Any:
+    """Build a section dataclass from a TOML table, rejecting unknown keys by name."""
+    if name not in SECTIONS:
+        raise ValueError(f"unknown config section [{name}]: allowed are {sorted(SECTIONS)}")
+    cls = SECTIONS[name]
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ValueError(f"unknown key {name}.{unknown[0]}: allowed keys are {sorted(known)}")
+    return cls(**values)
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file into a dict, with the file named in any syntax error."""
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{path}: invalid TOML: {err}") from None
+
+
+def load_world(path: str | Path) -> WorldConfig:
+    """The ``[world]`` section of a TOML config file."""
+    return build_section("world", load_toml(path).get("world", {}))

@@ -1,0 +1,118 @@
+"""World parameters and state as JAX pytrees (SPEC §1, §6).
+
+``WorldParams`` splits what sets array shapes (static: grid size, robot count, capacity, K,
+number of resources, episode length) from what may be traced or vmapped (the floor layout, the
+beacon). ``WorldState`` is everything that changes during an episode, plus the running metric
+counters of SPEC §1.7 / §6.6.
+
+Conventions: grids are indexed ``[y, x]``; a robot's pose is the north-west cell ``(x, y)`` of
+its 2 × 2 block and a heading in {0: N, 1: E, 2: S, 3: W}.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from antjax.config import WorldConfig
+from antjax.world import layout
+
+NO_DROPPER = -1
+
+
+def _static(**kw):
+    return field(metadata=dict(static=True), **kw)
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class WorldParams:
+    """Constants of a world. Static fields fix shapes; array fields may be traced."""
+
+    width: int = _static()
+    height: int = _static()
+    n_robots: int = _static()
+    n_resources: int = _static()
+    capacity: int = _static()
+    n_behaviours: int = _static()
+    sonar_range: int = _static()
+    timesteps: int = _static()
+    colour: jax.Array = None  # int8[H, W] floor colour codes (layout.FLOOR..ORANGE)
+    in_dump: jax.Array = None  # bool[H, W] dumping-area cells, rings included
+    beacon: jax.Array = None  # int32[2] grid vertex (x, y)
+    beacon_on: jax.Array = None  # bool[]
+    fov_half: jax.Array = None  # float32[] half field of view, degrees
+    center_half: jax.Array = None  # float32[] |bearing| read as Center, degrees
+
+    @classmethod
+    def from_config(cls, cfg: WorldConfig) -> WorldParams:
+        colour = layout.paint_colours(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size,
+                                      cfg.partitions)
+        in_dump = layout.dump_mask(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size)
+        return cls(
+            width=cfg.width, height=cfg.height, n_robots=cfg.n_robots,
+            n_resources=cfg.n_resources, capacity=cfg.capacity,
+            n_behaviours=cfg.n_behaviours, sonar_range=cfg.sonar_range,
+            timesteps=cfg.timesteps,
+            colour=jnp.asarray(colour, jnp.int8), in_dump=jnp.asarray(in_dump),
+            beacon=jnp.asarray(cfg.beacon_vertex, jnp.int32),
+            beacon_on=jnp.asarray(cfg.beacon_on),
+            fov_half=jnp.asarray(cfg.fov / 2, jnp.float32),
+            center_half=jnp.asarray(cfg.center_halfwidth, jnp.float32),
+        )
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class WorldState:
+    """One world at one instant. N robots, H × W grid; all counters are episode totals."""
+
+    resources: jax.Array  # int32[H, W] units on the floor per cell
+    last_dropper: jax.Array  # int32[H, W] robot that last dropped on the cell, or -1
+    pos: jax.Array  # int32[N, 2] north-west cell (x, y) of each robot's block
+    heading: jax.Array  # int32[N] 0 N, 1 E, 2 S, 3 W
+    carried: jax.Array  # int32[N] units in the scoop
+    memory: jax.Array  # bool[N, 4] memory bits M1..M4
+    t: jax.Array  # int32[] timesteps taken
+    total_units: jax.Array  # int32[] units in the world (fitness denominator)
+    handoffs: jax.Array  # int32[] units picked outside the dump from another robot's drop
+    delivered: jax.Array  # int32[] units dropped onto dumping-area cells (gross)
+    removed: jax.Array  # int32[] units picked up from dumping-area cells (antagonism)
+    attempted: jax.Array  # int32[] translation attempts
+    blocked: jax.Array  # int32[] blocked translation attempts
+
+    @property
+    def n_robots(self) -> int:
+        return self.pos.shape[-2]
+
+
+def state_from_arrays(resources, pos, heading, carried=None, memory=None,
+                      last_dropper=None) -> WorldState:
+    """Build a state from explicit arrays (for hand-worked cases and reference checks).
+
+    ``resources`` int[H, W], ``pos`` int[N, 2] as (x, y), ``heading`` int[N]; ``carried`` int[N]
+    and ``memory`` bool[N, 4] default to zeros, ``last_dropper`` to -1 everywhere. Counters
+    start at 0 and the fitness denominator is floor plus carried units.
+    """
+    resources = jnp.asarray(resources, jnp.int32)
+    pos = jnp.asarray(pos, jnp.int32).reshape(-1, 2)
+    n = pos.shape[0]
+    carried = jnp.zeros(n, jnp.int32) if carried is None else jnp.asarray(carried, jnp.int32)
+    memory = jnp.zeros((n, 4), bool) if memory is None else jnp.asarray(memory, bool)
+    if last_dropper is None:
+        last_dropper = jnp.full(resources.shape, NO_DROPPER, jnp.int32)
+    zero = jnp.zeros((), jnp.int32)
+    return WorldState(
+        resources=resources, last_dropper=jnp.asarray(last_dropper, jnp.int32), pos=pos,
+        heading=jnp.asarray(heading, jnp.int32).reshape(n), carried=carried, memory=memory,
+        t=zero, total_units=resources.sum() + carried.sum(), handoffs=zero, delivered=zero,
+        removed=zero, attempted=zero, blocked=zero,
+    )
+
+
+def to_numpy(tree):
+    """A pytree of JAX arrays as NumPy arrays (for the reference and for rendering)."""
+    return jax.tree_util.tree_map(np.asarray, tree)
