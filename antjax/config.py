@@ -108,7 +108,7 @@ class WorldConfig:
                                     doc="|bearing| (degrees) read as LP = Center")
     sonar_range: int = _spec(2, lo=1, hi=64, doc="cells ahead of the front row")
     n_resources: int = _spec(30, lo=0, doc="units placed at reset, one per cell")
-    n_robots: int = _spec(4, lo=1, hi=256)
+    n_robots: int = _spec(4, lo=1, hi=255)
     capacity: int = _spec(1, lo=1, hi=1000, doc="units a scoop holds")
     timesteps: int = _spec(300, lo=1, hi=1_000_000)
     behaviours: str = _spec(BASIS, choices=(BASIS, PRIMITIVES))

@@ -11,7 +11,7 @@ its 2 × 2 block and a heading in {0: N, 1: E, 2: S, 3: W}.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import jax
 import jax.numpy as jnp
@@ -21,6 +21,24 @@ from antjax.config import WorldConfig
 from antjax.world import layout
 
 NO_DROPPER = -1
+DROPPER_BITS = 8  # a cell packs (units << 8) | (last dropper + 1): one gather per cell access
+MAX_ROBOTS = (1 << DROPPER_BITS) - 1
+
+
+def pack_cells(resources, last_dropper):
+    """int32[H, W] cells from unit counts and last droppers (−1 = none)."""
+    resources = jnp.asarray(resources, jnp.int32)
+    return (resources << DROPPER_BITS) | (jnp.asarray(last_dropper, jnp.int32) + 1)
+
+
+def cell_units(cells):
+    """Unit counts of packed cells."""
+    return cells >> DROPPER_BITS
+
+
+def cell_dropper(cells):
+    """Last dropper (−1 = none) of packed cells."""
+    return (cells & MAX_ROBOTS) - 1
 
 
 def _static(**kw):
@@ -41,23 +59,35 @@ class WorldParams:
     sonar_range: int = _static()
     timesteps: int = _static()
     colour: jax.Array = None  # int8[H, W] floor colour codes (layout.FLOOR..ORANGE)
-    in_dump: jax.Array = None  # bool[H, W] dumping-area cells, rings included
+    dump_box: jax.Array = None  # int32[4] dumping area x0, y0, x1, y1 (end exclusive)
     beacon: jax.Array = None  # int32[2] grid vertex (x, y)
     beacon_on: jax.Array = None  # bool[]
     fov_half: jax.Array = None  # float32[] half field of view, degrees
     center_half: jax.Array = None  # float32[] |bearing| read as Center, degrees
 
+    def in_dump_xy(self, x, y):
+        """bool: cell (x, y) lies in the dumping area (rings included); broadcasts."""
+        x0, y0, x1, y1 = (self.dump_box[k] for k in range(4))
+        return (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
+
+    @property
+    def in_dump(self):
+        """bool[H, W] dumping-area mask."""
+        ys, xs = jnp.mgrid[0:self.height, 0:self.width]
+        return self.in_dump_xy(xs, ys)
+
     @classmethod
     def from_config(cls, cfg: WorldConfig) -> WorldParams:
         colour = layout.paint_colours(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size,
                                       cfg.partitions)
-        in_dump = layout.dump_mask(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size)
+        (ox, oy), size = cfg.dump_origin, cfg.dump_size
         return cls(
             width=cfg.width, height=cfg.height, n_robots=cfg.n_robots,
             n_resources=cfg.n_resources, capacity=cfg.capacity,
             n_behaviours=cfg.n_behaviours, sonar_range=cfg.sonar_range,
             timesteps=cfg.timesteps,
-            colour=jnp.asarray(colour, jnp.int8), in_dump=jnp.asarray(in_dump),
+            colour=jnp.asarray(colour, jnp.int8),
+            dump_box=jnp.asarray([ox, oy, ox + size, oy + size], jnp.int32),
             beacon=jnp.asarray(cfg.beacon_vertex, jnp.int32),
             beacon_on=jnp.asarray(cfg.beacon_on),
             fov_half=jnp.asarray(cfg.fov / 2, jnp.float32),
@@ -70,8 +100,7 @@ class WorldParams:
 class WorldState:
     """One world at one instant. N robots, H × W grid; all counters are episode totals."""
 
-    resources: jax.Array  # int32[H, W] units on the floor per cell
-    last_dropper: jax.Array  # int32[H, W] robot that last dropped on the cell, or -1
+    cells: jax.Array  # int32[H, W] packed units and last dropper (see pack_cells)
     pos: jax.Array  # int32[N, 2] north-west cell (x, y) of each robot's block
     heading: jax.Array  # int32[N] 0 N, 1 E, 2 S, 3 W
     carried: jax.Array  # int32[N] units in the scoop
@@ -87,6 +116,16 @@ class WorldState:
     @property
     def n_robots(self) -> int:
         return self.pos.shape[-2]
+
+    @property
+    def resources(self):
+        """int32[..., H, W] units on the floor per cell."""
+        return cell_units(self.cells)
+
+    @property
+    def last_dropper(self):
+        """int32[..., H, W] robot that last dropped units on the cell, or −1."""
+        return cell_dropper(self.cells)
 
 
 def state_from_arrays(resources, pos, heading, carried=None, memory=None,
@@ -106,11 +145,18 @@ def state_from_arrays(resources, pos, heading, carried=None, memory=None,
         last_dropper = jnp.full(resources.shape, NO_DROPPER, jnp.int32)
     zero = jnp.zeros((), jnp.int32)
     return WorldState(
-        resources=resources, last_dropper=jnp.asarray(last_dropper, jnp.int32), pos=pos,
+        cells=pack_cells(resources, last_dropper), pos=pos,
         heading=jnp.asarray(heading, jnp.int32).reshape(n), carried=carried, memory=memory,
         t=zero, total_units=resources.sum() + carried.sum(), handoffs=zero, delivered=zero,
         removed=zero, attempted=zero, blocked=zero,
     )
+
+
+def state_dict(state: WorldState) -> dict:
+    """A state as a dict of NumPy arrays with unpacked ``resources`` and ``last_dropper``."""
+    out = {f.name: np.asarray(getattr(state, f.name)) for f in fields(state) if f.name != "cells"}
+    return out | {"resources": np.asarray(state.resources),
+                  "last_dropper": np.asarray(state.last_dropper)}
 
 
 def to_numpy(tree):

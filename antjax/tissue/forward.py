@@ -1,0 +1,104 @@
+"""One ANT control step (SPEC §2.4, §6.7) over a developed ``Phenotype``.
+
+``act(phenotype, inputs[..., 41])`` evaluates any number of robots that share one phenotype; it
+is the fast path: call it with all robots × scenarios of an individual at once and ``vmap`` it
+over individuals only. Internally the robot axis N is the *last* axis of every intermediate
+(``[D, N]``, ``[S, N]``, ``[Y, X, N]``), so the per-site work is long contiguous vector loops
+and the decision/field/vote stages are matmuls. ``control_step`` is the one-robot form; it
+vmaps over robots, scenarios and individuals too (slower than one ``act`` call over them all).
+
+Step (per robot): decision ``d = f(Σ u·s / max(1, Σ s))`` (bias bit included); concentration
+``c = field @ d``; ``c_max`` over alive motor sites; active motor sites are those with
+``c_max > 0`` and ``c_max − c ≤ tol·c_max``; motor layers z = 1..Z read the zero-padded 3 × 3
+window below (sensor image for z = 1), ``m = f(Σ w·x / max(1, Σ x))`` and inhibited → 0; vote
+``v_k = Σ_active-tagged-k (1 + 2(S+1)(2m − 1)) = n_act + 2(S+1)(2 n_on − n_act)``, exact in
+float32, and behaviour k fires iff ``v_k > 0`` ⟺ ``n_act > 0`` and ``2 n_on ≥ n_act``.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from antjax.config import N_INPUTS
+from antjax.tissue.develop import Phenotype, apply_activation
+
+# Largest S for which the one-matmul vote above is exact in float32 (|v| < 2**24).
+_MAX_S_ONE_MATMUL = 2800
+
+
+def _trace(ph: Phenotype, inputs: jax.Array) -> dict[str, jax.Array]:
+    """All intermediates for robots ``inputs`` bool/uint8[N, 41], robot axis last.
+
+    Returns d bool[D, N], c float32[S, N], active bool[S, N], state bool[S, N],
+    bits bool[K, N].
+    """
+    nx, ny, nz = ph.lattice
+    n_sites = nx * ny * nz
+    n = inputs.shape[0]
+    s = inputs.astype(jnp.float32).T  # [41, N]
+    net = (ph.dec_u @ s) / jnp.maximum(1.0, jnp.sum(s, axis=0, keepdims=True))  # [D, N]
+    d = apply_activation(net, ph.dec_act[..., None], ph.dec_inv[:, None]) & ph.dec_valid[:, None]
+    c = ph.field @ d.astype(jnp.float32)  # [S, N], zero off alive motor sites
+    c_max = jnp.max(c, axis=0, keepdims=True)
+    active = (c > 0.0) & ((c_max - c) <= ph.tie_tolerance * c_max)
+
+    act_z = active.reshape(nz, ny, nx, n)
+    mot_act = ph.mot_act.reshape(3, nz, ny, nx, 1)
+    mot_inv = ph.mot_inv.reshape(nz, ny, nx, 1)
+    prev = jnp.pad(s, ((0, nx * ny - N_INPUTS), (0, 0))).reshape(ny, nx, n)
+    states = []
+    for z in range(nz):
+        pad = jnp.pad(prev, ((1, 1), (1, 1), (0, 0)))
+        rows = pad[:, :-2] + pad[:, 1:-1] + pad[:, 2:]
+        count = rows[:-2] + rows[1:-1] + rows[2:]  # [Y, X, N] exact small integers
+        num = ph.w[z, 0, :, :, None] * pad[:ny, :nx]
+        for j in range(1, 9):
+            dy, dx = divmod(j, 3)
+            num = num + ph.w[z, j, :, :, None] * pad[dy:dy + ny, dx:dx + nx]
+        x = num / jnp.maximum(1.0, count)
+        m = apply_activation(x, mot_act[:, z], mot_inv[z]) & act_z[z]
+        states.append(m)
+        prev = m.astype(jnp.float32)
+    state = jnp.stack(states).reshape(n_sites, n)
+
+    act_f = active.astype(jnp.float32)
+    if n_sites <= _MAX_S_ONE_MATMUL:
+        scale = 2.0 * (n_sites + 1)
+        e = act_f * (1.0 + scale * (2.0 * state.astype(jnp.float32) - 1.0))
+        bits = (ph.vote @ e) > 0.0
+    else:
+        n_act = ph.vote @ act_f
+        n_on = ph.vote @ state.astype(jnp.float32)
+        bits = (n_act > 0.0) & (2.0 * n_on >= n_act)
+    return {"d": d, "c": c, "active": active, "state": state, "bits": bits}
+
+
+def _flat(inputs: jax.Array) -> tuple[jax.Array, tuple[int, ...]]:
+    lead = inputs.shape[:-1]
+    return inputs.reshape(-1, inputs.shape[-1]), lead
+
+
+def act_with_active(ph: Phenotype, inputs: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(bits bool[..., K], active bool[..., S]) for robots inputs bool/uint8[..., 41]."""
+    flat, lead = _flat(inputs)
+    t = _trace(ph, flat)
+    return t["bits"].T.reshape(*lead, -1), t["active"].T.reshape(*lead, -1)
+
+
+def act(ph: Phenotype, inputs: jax.Array) -> jax.Array:
+    """bits bool[..., K]: triggered behaviours of robots inputs bool/uint8[..., 41]."""
+    flat, lead = _flat(inputs)
+    return _trace(ph, flat)["bits"].T.reshape(*lead, -1)
+
+
+def control_step(ph: Phenotype, inputs: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """One robot: (bits bool[K], active bool[S]) for inputs bool/uint8[41]."""
+    bits, active = act_with_active(ph, inputs[None])
+    return bits[0], active[0]
+
+
+def trace(ph: Phenotype, inputs: jax.Array) -> dict[str, jax.Array]:
+    """One robot's intermediates (for plots and tests): d bool[D], c float32[S],
+    active bool[S], state bool[S], bits bool[K]."""
+    return {k: v[..., 0] for k, v in _trace(ph, inputs[None]).items()}

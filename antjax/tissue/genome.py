@@ -1,0 +1,177 @@
+"""The ANT genome (SPEC §2.1–2.2, §2.5, §6.4) as a fixed-capacity masked pytree.
+
+Layout (shared with the NumPy reference ``antjax/reference/tissue.py``; keep it exact):
+``S = X·Y·Z`` sites, site index ``s = z·X·Y + y·X + x`` with ``z = 0..Z−1`` meaning tissue
+layers ``1..Z`` (the sensor layer 0 is not stored). Sensor bit ``i`` sits at layer-0 position
+``(x = i mod X, y = i div X)``. Every site always holds a complete, in-range set of genes; a
+neuron's unused genes (``u`` of a motor neuron, ``w`` of a decision neuron, genes of empty sites)
+are carried but ignored.
+
+Random genes (``random_genes``): weights ``w``, ``u`` and thresholds ``theta`` uniform in
+[−1, 1], ``conc`` uniform in [0.01, 1], ``radius`` uniform in 0..max_radius, ``fn`` uniform over
+the 4 functions, ``tag`` uniform over the K + 1 values −1..K−1 (a fresh neuron is hidden with
+probability 1/(K+1), an output neuron for each behaviour with probability 1/(K+1) each).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from antjax.config import N_INPUTS, TissueConfig
+
+MOTOR, DECISION = 0, 1
+DOWN, UP, DITCH, MOUND = 0, 1, 2, 3
+N_FN = 4
+HIDDEN = -1
+CONC_MIN, CONC_MAX = 0.01, 1.0
+
+# Per-site gene fields (leading axis S) in a fixed order; ``order`` is the one global gene.
+SITE_FIELDS = ("alive", "kind", "fn", "theta", "w", "u", "conc", "radius", "tag")
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class Genome:
+    """One tissue. Shapes are for one genome; a population adds leading axes.
+
+    alive bool[S] · kind int32[S] (MOTOR 0 / DECISION 1) · fn int32[S] (DOWN 0, UP 1, DITCH 2,
+    MOUND 3) · theta float32[S, 2] (θ1, θ2) · w float32[S, 9] (motor window, j = 3(dy+1)+(dx+1))
+    · u float32[S, 41] (decision weights over the input bits) · conc float32[S] · radius int32[S]
+    · tag int32[S] (−1 hidden, k output for behaviour k) · order int32[K] (a permutation).
+    """
+
+    alive: jax.Array
+    kind: jax.Array
+    fn: jax.Array
+    theta: jax.Array
+    w: jax.Array
+    u: jax.Array
+    conc: jax.Array
+    radius: jax.Array
+    tag: jax.Array
+    order: jax.Array
+
+    @property
+    def n_behaviours(self) -> int:
+        return self.order.shape[-1]
+
+    def replace(self, **changes) -> Genome:
+        return Genome(**{**self.to_dict(), **changes})
+
+    def to_dict(self) -> dict[str, jax.Array]:
+        """Field name -> array (the format of the NumPy reference)."""
+        return {name: getattr(self, name) for name in (*SITE_FIELDS, "order")}
+
+
+def site_coords(cfg: TissueConfig) -> np.ndarray:
+    """int32[S, 3]: (x, y, z) of every site, z = 0 for tissue layer 1."""
+    nx, ny, nz = cfg.lattice
+    s = np.arange(nx * ny * nz)
+    return np.stack([s % nx, (s // nx) % ny, s // (nx * ny)], axis=1).astype(np.int32)
+
+
+def seed_mask(cfg: TissueConfig) -> np.ndarray:
+    """bool[S]: the 3 × 6 seed culture of SPEC §2.5 in tissue layer 1."""
+    nx, ny, _ = cfg.lattice
+    x0, y0 = (nx - 3) // 2, (ny - 6) // 2
+    xyz = site_coords(cfg)
+    x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+    return (z == 0) & (x >= x0) & (x < x0 + 3) & (y >= y0) & (y < y0 + 6)
+
+
+def random_genes(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
+                 n: int) -> dict[str, jax.Array]:
+    """Fresh random genes for ``n`` sites (every field but ``alive``; kind = MOTOR)."""
+    ks = jax.random.split(key, 7)
+    u11 = lambda k, shape: jax.random.uniform(k, shape, jnp.float32, -1.0, 1.0)  # noqa: E731
+    return {
+        "kind": jnp.full((n,), MOTOR, jnp.int32),
+        "fn": jax.random.randint(ks[0], (n,), 0, N_FN, jnp.int32),
+        "theta": u11(ks[1], (n, 2)),
+        "w": u11(ks[2], (n, 9)),
+        "u": u11(ks[3], (n, N_INPUTS)),
+        "conc": jax.random.uniform(ks[4], (n,), jnp.float32, CONC_MIN, CONC_MAX),
+        "radius": jax.random.randint(ks[5], (n,), 0, cfg.max_radius + 1, jnp.int32),
+        "tag": jax.random.randint(ks[6], (n,), HIDDEN, n_behaviours, jnp.int32),
+    }
+
+
+def seed_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
+                random_order: bool = False) -> Genome:
+    """The seed culture: 18 motor output neurons, tags round-robin over K in site order.
+
+    ``order`` is ``arange(K)`` unless ``random_order`` (then a uniform random permutation).
+    """
+    k_genes, k_order = jax.random.split(key)
+    genes = random_genes(k_genes, cfg, n_behaviours, cfg.n_sites)
+    seed = seed_mask(cfg)
+    rank = np.cumsum(seed) - 1
+    tag = jnp.where(seed, jnp.asarray(rank % n_behaviours, jnp.int32), genes["tag"])
+    order = jnp.arange(n_behaviours, dtype=jnp.int32)
+    if random_order:
+        order = jax.random.permutation(k_order, order)
+    return Genome(alive=jnp.asarray(seed), order=order, **{**genes, "tag": tag})
+
+
+def init_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
+                random_order: bool = False) -> Genome:
+    """Seed culture + pre-growth (SPEC §2.5): a genome with a uniform target size in
+    ``cfg.init_size``, grown by repeated cell division (or shrunk by deletion below 18).
+
+    Growth runs in a ``lax.while_loop`` bounded by ``8·S`` steps; a division with no empty
+    neighbour is a no-op and is retried, so the target is reached unless the tissue is jammed.
+    jit/vmap-compatible (a vmapped call loops until the slowest genome is done).
+    """
+    from antjax.tissue import variation  # local import: variation depends on this module
+
+    k_seed, k_target, k_loop = jax.random.split(key, 3)
+    genome = seed_genome(k_seed, cfg, n_behaviours, random_order)
+    lo, hi = cfg.init_size
+    target = jax.random.randint(k_target, (), lo, hi + 1, jnp.int32)
+    max_steps = 8 * cfg.n_sites
+
+    def cond(carry):
+        g, step, _ = carry
+        n = n_neurons(g)
+        return (n != target) & (step < max_steps)
+
+    def body(carry):
+        g, step, k = carry
+        k, k_div, k_del = jax.random.split(k, 3)
+        grown = variation.divide(k_div, g, cfg)
+        shrunk = variation.delete(k_del, g)
+        g = select(n_neurons(g) < target, grown, shrunk)
+        return g, step + 1, k
+
+    genome, _, _ = jax.lax.while_loop(cond, body, (genome, jnp.int32(0), k_loop))
+    return genome
+
+
+def select(pred: jax.Array, a: Genome, b: Genome) -> Genome:
+    """``a`` where ``pred`` (a scalar bool) else ``b``, field by field."""
+    return jax.tree_util.tree_map(lambda x, y: jnp.where(pred, x, y), a, b)
+
+
+def n_neurons(genome: Genome) -> jax.Array:
+    """int32[...]: alive sites."""
+    return jnp.sum(genome.alive, axis=-1, dtype=jnp.int32)
+
+
+def n_decision(genome: Genome) -> jax.Array:
+    """int32[...]: alive decision neurons."""
+    return jnp.sum(genome.alive & (genome.kind == DECISION), axis=-1, dtype=jnp.int32)
+
+
+def n_motor(genome: Genome) -> jax.Array:
+    """int32[...]: alive motor neurons (hidden and output)."""
+    return jnp.sum(genome.alive & (genome.kind == MOTOR), axis=-1, dtype=jnp.int32)
+
+
+def n_output(genome: Genome) -> jax.Array:
+    """int32[...]: alive motor neurons with an output tag."""
+    return jnp.sum(genome.alive & (genome.kind == MOTOR) & (genome.tag >= 0), axis=-1,
+                   dtype=jnp.int32)

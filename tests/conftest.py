@@ -1,0 +1,31 @@
+"""Shared fixtures.
+
+``world_impl`` runs the hand-worked world tests (tests/test_reference_world.py) against every
+implementation registered in :data:`WORLD_IMPLS`. An implementation is an object with
+
+* ``observe(world, state) -> uint8[N, 41]``
+* ``sensors(world, state) -> list[dict]`` (keys V, C, S, LP, LD, M as in the reference)
+* ``step(world, state, bits, robot_order, behaviour_order) -> state``
+
+taking the reference's world dicts (``antjax.reference.world.world_from_config``) and state
+dicts (``make_state``) and returning state dicts with the same keys. To check another
+implementation, register a zero-argument factory for such an object (e.g. an adapter that
+converts the dicts to and from the JAX simulator's pytrees) under a new name below.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import pytest
+
+WORLD_IMPLS = {
+    "reference": lambda: importlib.import_module("antjax.reference.world"),
+    "jax": lambda: importlib.import_module("jax_world").JaxWorld,
+}
+
+
+@pytest.fixture(params=sorted(WORLD_IMPLS))
+def world_impl(request):
+    """One implementation of the world (observe, sensors, step), per registered name."""
+    return WORLD_IMPLS[request.param]()

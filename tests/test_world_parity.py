@@ -1,0 +1,107 @@
+"""The JAX simulator against the NumPy reference, cell by cell, at every step.
+
+216 random episodes: 1, 4 and 16 robots; capacity 1 and 3; basis behaviours (static execution
+order) and behaviour primitives (a random evolved order per episode); partitions 1, 4, 16;
+beacon on and off. Initial states come from the JAX ``reset``; behaviour bits and robot orders
+are drawn here and fed to both implementations. Invariants (units conserved, robots inside the
+grid and never overlapping) are checked on every state too.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from antjax.config import WorldConfig
+from antjax.reference import world as ref
+from antjax.world.sensors import observe
+from antjax.world.sim import reset
+from antjax.world.state import WorldParams, state_dict
+from antjax.world.step import step
+
+STEPS = 40
+LAYOUTS = list(itertools.product((1, 4, 16), (True, False)))  # partitions x beacon_on
+SEEDS = 3
+# Per-behaviour trigger probabilities: busy enough for pickups, dumps and hand-offs.
+P_TRIGGER = np.array([0.35, 0.7, 0.3, 0.3] + [0.3] * 8 + [0.3] * 8)
+
+
+def _episode_inputs(rng, n_robots, k, primitives):
+    bits = rng.random((STEPS, n_robots, k)) < P_TRIGGER[:k]
+    orders = np.stack([rng.permutation(n_robots) for _ in range(STEPS)]).astype(np.int32)
+    behaviour_order = rng.permutation(k).astype(np.int32) if primitives else None
+    return bits, orders, behaviour_order
+
+
+def _jax_episode(params, key, bits, orders, behaviour_order):
+    """Initial state, then the states and observations of every step (leading axis T + 1)."""
+    s0 = reset(params, key)
+
+    def body(s, x):
+        s = step(params, s, x[0], x[1], behaviour_order)
+        return s, s
+
+    _, states = jax.lax.scan(body, s0, (bits, orders))
+    traj = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), s0, states)
+    return traj, jax.vmap(lambda s: observe(params, s))(traj)
+
+
+def _check_invariants(traj: dict, cfg: WorldConfig):
+    total = traj["resources"].sum(axis=(1, 2)) + traj["carried"].sum(axis=1)
+    assert (total == cfg.n_resources).all(), "units are not conserved"
+    x, y = traj["pos"][..., 0], traj["pos"][..., 1]
+    assert ((x >= 0) & (x <= cfg.width - 2) & (y >= 0) & (y <= cfg.height - 2)).all()
+    d = np.abs(traj["pos"][:, :, None, :] - traj["pos"][:, None, :, :]).max(-1)
+    n = traj["pos"].shape[1]
+    assert (d[:, ~np.eye(n, dtype=bool)] >= 2).all(), "robots overlap"
+    assert (traj["carried"] <= cfg.capacity).all() and (traj["resources"] >= 0).all()
+
+
+@pytest.mark.parametrize("behaviours", ["basis", "primitives"])
+@pytest.mark.parametrize("capacity", [1, 3])
+@pytest.mark.parametrize("n_robots", [1, 4, 16])
+def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
+    rng = np.random.default_rng([n_robots, capacity, len(behaviours)])
+    base = WorldConfig(n_robots=n_robots, capacity=capacity, behaviours=behaviours,
+                       n_resources=60)
+    k, primitives = base.n_behaviours, behaviours == "primitives"
+    episodes = [(WorldConfig(**{**base.__dict__, "partitions": p, "beacon_on": b}), seed)
+                for (p, b), seed in itertools.product(LAYOUTS, range(SEEDS))]
+    inputs = [_episode_inputs(rng, n_robots, k, primitives) for _ in episodes]
+    stacked = [WorldParams.from_config(c) for c, _ in episodes]
+    params = jax.tree_util.tree_map(lambda *a: jnp.stack(a), *stacked)
+    keys = jax.random.split(jax.random.key(n_robots * 10 + capacity), len(episodes))
+    bits = jnp.asarray(np.stack([i[0] for i in inputs]))
+    orders = jnp.asarray(np.stack([i[1] for i in inputs]))
+    run = jax.jit(jax.vmap(_jax_episode, in_axes=(0, 0, 0, 0, 0 if primitives else None)))
+    border = jnp.asarray(np.stack([i[2] for i in inputs])) if primitives else None
+    traj, obs = run(params, keys, bits, orders, border)
+    traj, obs = state_dict(traj), np.asarray(obs)
+
+    handoffs = delivered = 0
+    for e, (cfg, _) in enumerate(episodes):
+        world = ref.world_from_config(cfg)
+        jax_traj = {name: v[e] for name, v in traj.items()}
+        _check_invariants(jax_traj, cfg)
+        at = lambda t: {name: v[t] for name, v in jax_traj.items()}  # noqa: B023, E731
+        state = ref.make_state(**{f: at(0)[f] for f in
+                                  ("resources", "pos", "heading", "carried", "memory")})
+        order = inputs[e][2] if primitives else np.arange(k)
+        for t in range(STEPS):
+            np.testing.assert_array_equal(obs[e, t], ref.observe(world, state),
+                                          err_msg=f"observation, episode {e}, step {t}")
+            state = ref.step(world, state, inputs[e][0][t], inputs[e][1][t], order)
+            expected = at(t + 1)
+            for name, value in state.items():
+                np.testing.assert_array_equal(
+                    expected[name], value, err_msg=f"{name}, episode {e}, after step {t}")
+        handoffs += state["handoffs"]
+        delivered += state["delivered"]
+    # The episodes must exercise the interesting paths, not only wander about.
+    assert delivered > 0
+    if n_robots > 1:
+        assert handoffs > 0
