@@ -87,6 +87,7 @@ def _check_fields(section: str, obj: Any) -> None:
                 raise _fail(section, f.name, value, f"must be in {rng}")
 
 
+N_INPUTS = 41  # SPEC §1.4: the controller input vector, bias included
 BASIS, PRIMITIVES = "basis", "primitives"
 N_BEHAVIOURS = {BASIS: 12, PRIMITIVES: 20}
 
@@ -199,24 +200,22 @@ class TissueConfig:
 
     def check(self) -> None:
         x, y, _ = self.lattice
-        lo, hi = self.init_size
-        if lo > hi:
-            raise _fail("tissue", "init_size", self.init_size, "must be [min, max] with min <= max")
-        if hi > self.n_sites:
-            raise _fail("tissue", "init_size", self.init_size,
-                        f"max must be <= {self.n_sites}, the sites of the {self.lattice} lattice")
         if x < 3 or y < 6:
             raise _fail("tissue", "lattice", self.lattice,
                         "X >= 3 and Y >= 6 are needed for the 3 x 6 seed culture")
         if x * y < N_INPUTS:
             raise _fail("tissue", "lattice", self.lattice,
                         f"X * Y must be >= {N_INPUTS} so the sensor layer holds every input bit")
+        lo, hi = self.init_size
+        if lo > hi:
+            raise _fail("tissue", "init_size", self.init_size, "must be [min, max] with min <= max")
+        if hi > self.n_sites:
+            raise _fail("tissue", "init_size", self.init_size,
+                        f"max must be <= {self.n_sites}, the sites of the {self.lattice} lattice")
         if self.max_decision > self.n_sites:
             raise _fail("tissue", "max_decision", self.max_decision,
                         f"must be in [1, {self.n_sites}]")
 
-
-N_INPUTS = 41  # SPEC §1.4: the controller input vector, bias included
 
 SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig}
 
@@ -251,3 +250,32 @@ def load_toml(path: str | Path) -> dict[str, Any]:
 def load_world(path: str | Path) -> WorldConfig:
     """The ``[world]`` section of a TOML config file."""
     return build_section("world", load_toml(path).get("world", {}))
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """``section.key=value`` (value in TOML syntax, bare words read as strings)."""
+    name, sep, raw = text.partition("=")
+    section, dot, key = name.strip().partition(".")
+    if not sep or not dot or not key:
+        raise ValueError(f"--set {text!r}: expected section.key=value, e.g. world.n_robots=8")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return section, key, value
+
+
+def load_sections(path: str | Path | None, overrides: list[str] = ()) -> dict[str, Any]:
+    """Every known section of a TOML file (defaults where absent), with ``--set`` overrides."""
+    raw = load_toml(path) if path is not None else {}
+    tables = {name: dict(raw.get(name, {})) for name in SECTIONS}
+    unknown = sorted(k for k, v in raw.items() if isinstance(v, dict) and k not in SECTIONS)
+    if unknown:
+        raise ValueError(f"unknown config section [{unknown[0]}]: allowed are {sorted(SECTIONS)}")
+    for text in overrides:
+        section, key, value = parse_override(text)
+        if section not in tables:
+            raise ValueError(f"--set {text!r}: unknown section {section!r}, "
+                             f"allowed are {sorted(SECTIONS)}")
+        tables[section][key] = value
+    return {name: build_section(name, values) for name, values in tables.items()}

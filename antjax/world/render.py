@@ -29,7 +29,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon, Rectangle
 from PIL import Image
 
-from antjax.world import layout
+from antjax.world import layout, metrics
 from antjax.world.state import to_numpy
 
 # Floor colours indexed by the layout codes FLOOR, BLUE, RED, ORANGE.
@@ -59,11 +59,8 @@ def robot_colours(n: int) -> list[str | tuple]:
 
 
 def fitness(params, state) -> float:
-    """Units on the floor inside the dumping area / total units (SPEC §1.7); 0 with no units."""
-    in_dump = np.asarray(params.in_dump, bool)
-    resources = np.asarray(state.resources)
-    total = int(np.asarray(state.total_units))
-    return float(resources[in_dump].sum()) / total if total > 0 else 0.0
+    """Episode fitness of ``state`` (SPEC §1.7) as a Python float; 0 with no units."""
+    return float(metrics.fitness(params, state))
 
 
 def default_title(params, state) -> str:

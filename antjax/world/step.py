@@ -180,20 +180,25 @@ def step(params: WorldParams, state: WorldState, bits, key_or_order,
     n, k = state.n_robots, params.n_behaviours
     bits = jnp.asarray(bits, bool).reshape(n, k)
     order = robot_order_from(key_or_order, n)
-    if behaviour_order is None:
+    static_order = behaviour_order is None
+    if static_order:
         behaviour_order = jnp.arange(k, dtype=jnp.int32)
         motion = [b for b in range(k) if not behaviours.IS_MEMORY[b]]
     else:
         behaviour_order = jnp.asarray(behaviour_order, jnp.int32)
-        motion = list(_motion_order(behaviour_order))
+        motion = _motion_order(behaviour_order)
 
     def act(j, a):
         i = order[j]
         sel = jnp.arange(n) == i
         bits_i = _pick(sel, bits)
-        for b in motion:
-            a = _run_behaviour(params, b, bits_i[b], i, sel, a)
-        return a
+        if static_order:  # unrolled, each behaviour's code specialised
+            for b in motion:
+                a = _run_behaviour(params, b, bits_i[b], i, sel, a)
+            return a
+        return jax.lax.fori_loop(  # one generic body keeps compile time small
+            0, motion.shape[0],
+            lambda p, a: _run_behaviour(params, motion[p], bits_i[motion[p]], i, sel, a), a)
 
     a = _Acting(cells=state.cells.reshape(-1), pos=state.pos, heading=state.heading,
                 carried=state.carried,

@@ -1,0 +1,92 @@
+"""Benchmark the world simulator: robot-steps per second with random behaviour bits.
+
+JAX (jit + vmap over worlds) for 1, 100 and 10,000 worlds, against the NumPy reference; compile
+time reported separately; several repeats, best and median. Results as JSON on stdout and, with
+``--out``, in a file.
+
+    python scripts/benchmark_world.py --out results/benchmark_world.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import time
+
+import jax
+import numpy as np
+
+from antjax.config import WorldConfig
+from antjax.reference import world as ref
+from antjax.world.sim import random_policy, rollout
+from antjax.world.state import WorldParams
+
+
+def bench_jax(cfg: WorldConfig, n_worlds: int, repeats: int) -> dict:
+    params = WorldParams.from_config(cfg)
+    policy = random_policy(cfg.n_behaviours)
+    run = jax.jit(jax.vmap(lambda k: rollout(params, policy, k)[1]["fitness"]))
+    keys = jax.random.split(jax.random.key(0), n_worlds)
+    t0 = time.perf_counter()
+    compiled = run.lower(keys).compile()
+    compile_s = time.perf_counter() - t0
+    compiled(keys).block_until_ready()  # warm-up
+    times = []
+    for r in range(repeats):
+        k = jax.random.split(jax.random.key(r + 1), n_worlds)
+        t0 = time.perf_counter()
+        compiled(k).block_until_ready()
+        times.append(time.perf_counter() - t0)
+    robot_steps = n_worlds * cfg.n_robots * cfg.timesteps
+    return {"n_worlds": n_worlds, "compile_s": compile_s, "run_s_best": min(times),
+            "run_s_median": statistics.median(times),
+            "robot_steps_per_s": robot_steps / min(times)}
+
+
+def bench_reference(cfg: WorldConfig, episodes: int) -> dict:
+    world = ref.world_from_config(cfg)
+    rng = np.random.default_rng(0)
+    k = cfg.n_behaviours
+
+    def policy(obs, rng):
+        return rng.random((obs.shape[0], k)) < 0.5
+
+    t0 = time.perf_counter()
+    for _ in range(episodes):
+        state = ref.reset(world, cfg.n_robots, cfg.n_resources, rng)
+        ref.rollout(world, state, policy, rng, cfg.timesteps)
+    elapsed = time.perf_counter() - t0
+    return {"episodes": episodes, "run_s": elapsed,
+            "robot_steps_per_s": episodes * cfg.n_robots * cfg.timesteps / elapsed}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--worlds", type=int, nargs="+", default=[1, 100, 10_000])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--reference-episodes", type=int, default=5)
+    ap.add_argument("--behaviours", default="basis", choices=["basis", "primitives"])
+    ap.add_argument("--out", help="also write the JSON here")
+    args = ap.parse_args()
+    cfg = WorldConfig(n_robots=4, timesteps=300, behaviours=args.behaviours)
+    results = {
+        "benchmark": "world", "config": {"n_robots": 4, "timesteps": 300,
+                                         "behaviours": args.behaviours},
+        "machine": {"platform": platform.platform(), "processor": platform.processor(),
+                    "devices": [str(d) for d in jax.devices()], "jax": jax.__version__},
+        "jax": [bench_jax(cfg, n, args.repeats) for n in args.worlds],
+        "reference": bench_reference(cfg, args.reference_episodes),
+    }
+    best = max(r["robot_steps_per_s"] for r in results["jax"])
+    results["speedup_vs_reference"] = best / results["reference"]["robot_steps_per_s"]
+    text = json.dumps(results, indent=2)
+    print(text)
+    if args.out:
+        with open(args.out, "w") as fh:
+            fh.write(text + "\n")
+
+
+if __name__ == "__main__":
+    main()

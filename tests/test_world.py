@@ -1,0 +1,156 @@
+"""JAX world: reset rules, rollout invariants, metrics, jit/no-jit equality, compile once."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from antjax.config import WorldConfig
+from antjax.reference import world as ref
+from antjax.world import layout
+from antjax.world.metrics import episode_metrics
+from antjax.world.sim import random_policy, reset, rollout
+from antjax.world.state import WorldParams, state_dict, state_from_arrays
+from antjax.world.step import step
+
+
+def _params(**kw):
+    return WorldParams.from_config(WorldConfig(**kw))
+
+
+@pytest.mark.parametrize("n_robots", [1, 4, 16])
+def test_reset_follows_placement_rules(n_robots):
+    cfg = WorldConfig(n_robots=n_robots)
+    params = WorldParams.from_config(cfg)
+    states = state_dict(jax.jit(jax.vmap(lambda k: reset(params, k)))(
+        jax.random.split(jax.random.key(0), 300)))
+    dump = layout.dump_mask(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size)
+    interior = np.zeros_like(dump)
+    interior[1:-1, 1:-1] = True
+    headings = []
+    for e in range(300):
+        s = {k: v[e] for k, v in states.items()}
+        under = np.zeros_like(dump)
+        for x, y in s["pos"]:
+            block = (slice(y, y + 2), slice(x, x + 2))
+            assert interior[block].all() and not dump[block].any() and not under[block].any()
+            under[block] = True
+        assert s["resources"].sum() == cfg.n_resources and s["resources"].max() == 1
+        placed = s["resources"] > 0
+        assert not (placed & (under | dump | ~interior)).any()
+        assert (s["last_dropper"] == -1).all() and s["total_units"] == cfg.n_resources
+        headings.extend(s["heading"])
+    counts = np.bincount(headings, minlength=4) / len(headings)
+    np.testing.assert_allclose(counts, 0.25, atol=0.05)
+
+
+def test_reset_is_uniform_over_cells():
+    """Over many resets every allowed resource cell is used about equally often."""
+    cfg = WorldConfig(n_robots=1)
+    params = WorldParams.from_config(cfg)
+    res = np.asarray(jax.jit(jax.vmap(lambda k: reset(params, k).resources))(
+        jax.random.split(jax.random.key(1), 4000))).mean(0)
+    dump = layout.dump_mask(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size)
+    allowed = ~dump
+    allowed[[0, -1], :] = allowed[:, [0, -1]] = False
+    freq = res[allowed]
+    assert (res[~allowed] == 0).all()
+    expected = cfg.n_resources / (allowed.sum() - 4)  # one robot covers 4 cells
+    assert abs(freq.mean() - expected) < 0.01 and freq.min() > 0.5 * expected
+
+
+def test_rollout_invariants_and_metrics():
+    params = _params(n_robots=8, capacity=3, behaviours="primitives", timesteps=120)
+    policy = random_policy(20)
+    order = jnp.asarray(np.random.default_rng(0).permutation(20), jnp.int32)
+    run = jax.jit(jax.vmap(lambda k: rollout(params, policy, k, order, trajectory=True)))
+    final, metrics, traj = run(jax.random.split(jax.random.key(3), 16))
+    traj = state_dict(traj)
+    total = traj["resources"].sum(axis=(2, 3)) + traj["carried"].sum(axis=2)
+    assert (total == 30).all()
+    pos = traj["pos"]
+    assert pos.min() >= 0 and pos.max() <= 18
+    d = np.abs(pos[:, :, :, None, :] - pos[:, :, None, :, :]).max(-1)
+    assert (d[:, :, ~np.eye(8, dtype=bool)] >= 2).all()
+    assert traj["t"][0, -1] == 120 and traj["t"][0, 0] == 0
+    world = ref.world_from_config(WorldConfig(n_robots=8, capacity=3))
+    for e in range(16):
+        expected = ref.metrics({k: v[e, -1] for k, v in traj.items()}, world)
+        for name, value in expected.items():
+            np.testing.assert_allclose(np.asarray(metrics[name][e]), value, rtol=1e-6)
+    assert np.asarray(metrics["attempted"]).min() > 0
+
+
+def test_fitness_hand_worked():
+    """3 units in the dumping area (one on each ring kind), 1 outside, 1 carried: 3 / 5."""
+    params = _params(n_robots=1)
+    res = np.zeros((20, 20), int)
+    res[7, 7] = res[8, 8] = res[10, 10] = res[2, 2] = 1
+    s = state_from_arrays(res, [[3, 15]], [0], carried=[1])
+    m = episode_metrics(params, s)
+    assert float(m["fitness"]) == pytest.approx(3 / 5)
+    assert float(m["brigade_ratio"]) == 0 and float(m["blocked_ratio"]) == 0
+
+
+def test_jit_equals_no_jit():
+    params = _params(n_robots=4, timesteps=15, behaviours="primitives")
+    policy = random_policy(20)
+    order = jnp.arange(20)[::-1]
+    key = jax.random.key(7)
+    fast = jax.jit(lambda k: rollout(params, policy, k, order, trajectory=True))(key)
+    with jax.disable_jit():
+        slow = rollout(params, policy, key, order, trajectory=True)
+    for a, b in zip(jax.tree_util.tree_leaves(fast), jax.tree_util.tree_leaves(slow),
+                    strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_step_and_rollout_compile_once():
+    params = _params(n_robots=4, timesteps=10)
+    policy = random_policy(12)
+    traces = {"step": 0, "rollout": 0}
+
+    def counted_step(p, s, b, k):
+        traces["step"] += 1
+        return step(p, s, b, k)
+
+    def counted_rollout(p, k):
+        traces["rollout"] += 1
+        return rollout(p, policy, k)[1]
+
+    jstep, jroll = jax.jit(counted_step), jax.jit(counted_rollout)
+    s = reset(params, jax.random.key(0))
+    for i in range(5):
+        bits = jax.random.bernoulli(jax.random.key(i), 0.5, (4, 12))
+        s = jstep(params, s, bits, jax.random.key(100 + i))
+        jroll(params, jax.random.key(i))
+    # Traced arrays (layout, beacon) may change without a retrace.
+    other = _params(n_robots=4, timesteps=10, partitions=16, beacon_on=False)
+    jroll(other, jax.random.key(9))
+    assert traces == {"step": 1, "rollout": 1}
+
+
+def test_explicit_order_and_key_agree():
+    """A key gives the same step as the permutation it stands for."""
+    from antjax.world.step import robot_order_from
+
+    params = _params(n_robots=4)
+    s = reset(params, jax.random.key(2))
+    bits = jax.random.bernoulli(jax.random.key(4), 0.6, (4, 12))
+    key = jax.random.key(5)
+    order = robot_order_from(key, 4)
+    assert sorted(np.asarray(order).tolist()) == [0, 1, 2, 3]
+    a, b = step(params, s, bits, key), step(params, s, bits, order)
+    for x, y in zip(jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b), strict=True):
+        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+
+
+def test_ten_thousand_worlds_step_in_one_call():
+    params = _params(n_robots=4)
+    keys = jax.random.split(jax.random.key(0), 10_000)
+    states = jax.vmap(lambda k: reset(params, k))(keys)
+    bits = jax.random.bernoulli(jax.random.key(1), 0.5, (10_000, 4, 12))
+    out = jax.jit(jax.vmap(lambda s, b, k: step(params, s, b, k)))(states, bits, keys)
+    assert out.pos.shape == (10_000, 4, 2) and int(out.t.min()) == 1
