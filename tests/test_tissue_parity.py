@@ -12,6 +12,7 @@ from antjax.tissue import develop, forward, genome, variation
 
 CFG = TissueConfig()
 N_GENOMES = 1000
+DYADIC = np.array([-1.0, -0.5, 0.0, 0.5, 1.0], dtype=np.float32)  # exact in any sum order
 
 
 def realistic_inputs(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -38,22 +39,55 @@ def random_inputs(rng: np.random.Generator, n: int) -> np.ndarray:
     return rows
 
 
-def grown(seed: int, n_behaviours: int, n: int) -> genome.Genome:
-    """``n`` pre-grown genomes (random behaviour order), batched on a leading axis."""
-    keys = jax.random.split(jax.random.key(seed), n)
-    init = jax.vmap(lambda k: genome.init_genome(k, CFG, n_behaviours, random_order=True))
-    return init(keys)
+@pytest.fixture(scope="module")
+def grown() -> genome.Genome:
+    """N_GENOMES pre-grown K = 20 genomes (random behaviour order), batched on a leading axis."""
+    keys = jax.random.split(jax.random.key(20), N_GENOMES)
+    init = jax.vmap(lambda k: genome.init_genome(k, CFG, 20, random_order=True))
+    return jax.jit(init)(keys)
 
 
-def varied(seed: int, n_behaviours: int, n: int) -> genome.Genome:
-    """``n`` offspring: crossover of two pre-grown parents, then mutation at 10× the rates."""
-    k_a, k_b, k_x, k_m = (jax.random.split(k, n) for k in
-                          jax.random.split(jax.random.key(seed), 4))
-    init = jax.vmap(lambda k: genome.init_genome(k, CFG, n_behaviours, random_order=True))
-    a, b = init(k_a), init(k_b)
+@pytest.fixture(scope="module")
+def varied(grown) -> genome.Genome:
+    """Offspring: cut-plane crossover of neighbouring grown genomes, then mutation at 10× the
+    point rate and with likely division and deletion."""
     wild = TissueConfig(p_mutation=0.25, p_grow=0.5, p_shrink=0.5)
-    child = jax.vmap(lambda k, x, y: variation.crossover(k, x, y, CFG))(k_x, a, b)
-    return jax.vmap(lambda k, g: variation.mutate(k, g, wild))(k_m, child)
+
+    def child(key, a, b):
+        k_x, k_m = jax.random.split(key)
+        return variation.mutate(k_m, variation.crossover(k_x, a, b, CFG), wild)
+
+    partners = jax.tree_util.tree_map(lambda x: jax.numpy.roll(x, 1, axis=0), grown)
+    keys = jax.random.split(jax.random.key(21), N_GENOMES)
+    return jax.jit(jax.vmap(child))(keys, grown, partners)
+
+
+@pytest.fixture(scope="module")
+def edge(grown) -> genome.Genome:
+    """Grown genomes with half their weights and thresholds replaced by values in
+    {−1, −½, 0, ½, 1}, a fifth of them with θ2 = θ1, and most concentrations in {¼, ½, 1}:
+    net inputs land exactly on thresholds and field sums tie exactly."""
+    rng = np.random.default_rng(22)
+    g = {k: np.array(v) for k, v in grown.to_dict().items()}
+    for name in ("theta", "w", "u"):
+        hit = rng.random(g[name].shape) < 0.5
+        g[name] = np.where(hit, rng.choice(DYADIC, g[name].shape), g[name])
+    same = rng.random(g["theta"].shape[:-1]) < 0.2
+    g["theta"][same, 1] = g["theta"][same, 0]
+    hit = rng.random(g["conc"].shape) < 0.7
+    g["conc"] = np.where(hit, rng.choice(np.float32([0.25, 0.5, 1.0]), g["conc"].shape), g["conc"])
+    return genome.Genome(**g)
+
+
+def with_k(genomes: genome.Genome, n_behaviours: int) -> genome.Genome:
+    """The K = 20 genomes as K = ``n_behaviours`` ones: output tags taken modulo K, identity
+    behaviour order (saves compiling the genome generators once per K)."""
+    if n_behaviours == genomes.n_behaviours:
+        return genomes
+    tag = np.asarray(genomes.tag)
+    n = len(tag)
+    return genomes.replace(tag=np.where(tag >= 0, tag % n_behaviours, -1),
+                           order=np.tile(np.arange(n_behaviours, dtype=np.int32), (n, 1)))
 
 
 @jax.jit
@@ -83,9 +117,9 @@ def mismatches(genomes: genome.Genome, inputs: np.ndarray) -> tuple[list[str], d
 
 
 @pytest.mark.parametrize("n_behaviours", [12, 20])
-@pytest.mark.parametrize("source", [grown, varied])
-def test_jax_tissue_matches_reference(source, n_behaviours):
-    genomes = source(n_behaviours, n_behaviours, N_GENOMES)
+@pytest.mark.parametrize("source", ["grown", "varied", "edge"])
+def test_jax_tissue_matches_reference(source, n_behaviours, request):
+    genomes = with_k(request.getfixturevalue(source), n_behaviours)
     inputs = random_inputs(np.random.default_rng(n_behaviours), N_GENOMES)
     problems, stats = mismatches(genomes, inputs)
     assert not problems, f"{len(problems)} mismatches, first: {problems[:5]}"
@@ -93,8 +127,11 @@ def test_jax_tissue_matches_reference(source, n_behaviours):
     assert stats["active"] > N_GENOMES // 4 and stats["triggered"] > N_GENOMES // 10, stats
 
 
-def test_one_genome_under_many_inputs():
-    one = grown(7, 12, 1)
-    many = jax.tree_util.tree_map(lambda x: np.repeat(np.asarray(x), 500, axis=0), one)
-    problems, _ = mismatches(many, random_inputs(np.random.default_rng(7), 500))
+def test_one_genome_under_many_inputs(grown):
+    """The grown genome with the most decision neurons, under N_GENOMES input vectors."""
+    pick = int(np.argmax(np.asarray(genome.n_decision(grown))))
+    many = jax.tree_util.tree_map(
+        lambda x: np.repeat(np.asarray(x)[pick:pick + 1], N_GENOMES, axis=0), grown)
+    problems, stats = mismatches(many, random_inputs(np.random.default_rng(7), N_GENOMES))
     assert not problems, problems[:5]
+    assert stats["active"] > N_GENOMES // 2, stats
