@@ -75,7 +75,8 @@ class JaxWorld:
     @staticmethod
     def sensors(world, state):
         s = jax_state(state)
-        v, c, sonar, lp, ld = map(np.asarray, _readings_jit(params_from_world(world, s.n_robots), s))
+        params = params_from_world(world, s.n_robots)
+        v, c, sonar, lp, ld = map(np.asarray, _readings_jit(params, s))
         return [{"V": [int(b) for b in v[i]], "C": [int(b) for b in c[i]],
                  "S": [int(b) for b in sonar[i]], "LP": LP_NAMES[int(lp[i])], "LD": int(ld[i]),
                  "M": [int(b) for b in state["memory"][i]]} for i in range(s.n_robots)]

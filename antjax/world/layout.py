@@ -21,7 +21,7 @@ def dump_mask(width: int, height: int, origin: tuple[int, int], size: int) -> np
 
 
 def partition_lines(width: int, height: int, partitions: int) -> tuple[list[int], list[int]]:
-    """Columns and rows of the BLUE template lines: ``floor(k·W/n)``, k = 1..n−1, n = √partitions."""
+    """Columns and rows of the BLUE template lines: ``floor(k·W/n)``, k = 1..n−1, n = √parts."""
     n = int(round(np.sqrt(partitions)))
     return [k * width // n for k in range(1, n)], [k * height // n for k in range(1, n)]
 

@@ -135,7 +135,8 @@ def _run_behaviour(params: WorldParams, b, triggered, i, sel, a: _Acting) -> _Ac
                 translates & ~moved))
     if not static or turn:
         turns = triggered & (~translates | moved | is_dump)
-        a = dataclasses.replace(a, heading=_put(sel, a.heading, jnp.where(turns, (h + turn) % 4, h)))
+        new_h = jnp.where(turns, (h + turn) % 4, h)
+        a = dataclasses.replace(a, heading=_put(sel, a.heading, new_h))
     if not static or pickup:
         a = _pickup(params, a, i, sel, moved & (pickup > 0))
     return a
