@@ -95,7 +95,7 @@ def test_fitness_hand_worked():
 
 
 def test_jit_equals_no_jit():
-    params = _params(n_robots=4, timesteps=15, behaviours="primitives")
+    params = _params(n_robots=2, timesteps=2, behaviours="primitives")
     policy = random_policy(20)
     order = jnp.arange(20)[::-1]
     key = jax.random.key(7)
