@@ -66,21 +66,27 @@ def reset(params: WorldParams, key) -> WorldState:
         removed=zero, attempted=zero, blocked=zero)
 
 
+def step_keys(key, timesteps: int):
+    """Per-timestep (policy key, robot-order key), each a key array [T], from a run key."""
+    parts = jax.vmap(jax.random.split)(jax.random.split(key, timesteps))
+    return parts[:, 0], parts[:, 1]
+
+
 def rollout_from(params: WorldParams, state: WorldState, policy: Policy, key,
                  behaviour_order=None, trajectory: bool = False):
     """Run ``params.timesteps`` steps from ``state``.
 
     Returns (final state, episode metrics dict, trajectory) where the trajectory is a
     ``WorldState`` with a leading time axis [T + 1] (initial state first) when requested,
-    else None. Each step's key is split into the policy's key and the robot-order key.
+    else None. The keys of every step come from ``step_keys(key, T)``.
     """
-    def body(s, k):
-        k_policy, k_order = jax.random.split(k)
+    def body(s, keys):
+        k_policy, k_order = keys
         bits = policy(observe(params, s), k_policy)
         s = step(params, s, bits, k_order, behaviour_order)
         return s, (s if trajectory else None)
 
-    final, states = jax.lax.scan(body, state, jax.random.split(key, params.timesteps))
+    final, states = jax.lax.scan(body, state, step_keys(key, params.timesteps))
     if trajectory:
         states = jax.tree_util.tree_map(
             lambda first, rest: jnp.concatenate([first[None], rest]), state, states)
