@@ -1,0 +1,228 @@
+"""Durable, self-checking checkpoints of evolution state, and graceful interruption.
+
+:class:`CheckpointStore` wraps an orbax ``CheckpointManager`` over ``RUN/checkpoints``. Each
+step directory holds two items: ``state`` (the pytree's leaves, flattened to a dict of numpy
+arrays; typed PRNG keys are stored as their raw key data) and ``meta`` (JSON: the caller's meta
+dict plus an integrity record — a SHA-256 over every leaf's dtype, shape and bytes, the leaves'
+tree paths and the PRNG implementation of each key leaf). :meth:`CheckpointStore.restore_latest`
+walks back from the newest step until one restores *and* passes the integrity check, warning
+about each bad step it skips.
+
+:class:`GracefulExit` turns SIGINT / SIGTERM into a flag that the run loop polls between
+generation chunks, so that an interrupted run saves and exits cleanly.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import signal
+import threading
+import warnings
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import orbax.checkpoint as ocp
+
+_FORMAT = 1
+
+
+class CheckpointError(RuntimeError):
+    """No readable checkpoint could be restored."""
+
+
+def _is_key(x) -> bool:
+    return hasattr(x, "dtype") and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key)
+
+
+def _flatten(tree):
+    """(paths, leaves) of a pytree, paths as ``jax.tree_util.keystr`` strings."""
+    pairs, treedef = jax.tree_util.tree_flatten_with_path(tree)
+    return [jax.tree_util.keystr(p) for p, _ in pairs], [x for _, x in pairs], treedef
+
+
+def _digest(arrays: list[np.ndarray], impls: list[str | None]) -> str:
+    """SHA-256 over each leaf's dtype, shape, PRNG implementation and bytes."""
+    h = hashlib.sha256()
+    for a, impl in zip(arrays, impls, strict=True):
+        h.update(f"{a.dtype.str}|{a.shape}|{impl}|".encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def _reason(e: Exception) -> str:
+    """One short line describing an exception."""
+    lines = str(e).strip().splitlines()
+    return f"{type(e).__name__}: {lines[0][:200]}" if lines else type(e).__name__
+
+
+def _leaf_spec(x) -> tuple[tuple[int, ...], np.dtype]:
+    """Stored (shape, dtype) for a leaf of ``like``: key data for typed keys."""
+    if _is_key(x):
+        x = jax.eval_shape(jax.random.key_data, x)
+    dtype = x.dtype if hasattr(x, "dtype") else np.asarray(x).dtype
+    return tuple(np.shape(x)), np.dtype(dtype)
+
+
+class CheckpointStore:
+    """The last ``keep`` checkpoints of a run, in ``directory`` (created if missing).
+
+    Saving step ``s`` first discards any checkpoints at steps ``>= s``: they belong to a
+    timeline abandoned by resuming from an earlier step (e.g. after falling back past a
+    corrupted checkpoint), and orbax refuses to overwrite a step.
+    """
+
+    def __init__(self, directory: str | Path, keep: int = 3):
+        if keep < 1:
+            raise ValueError(f"keep must be >= 1, got {keep}")
+        self.directory = Path(directory).absolute()
+        self.keep = keep
+        self.directory.mkdir(parents=True, exist_ok=True)
+        # Pruning is done here, by step number: orbax's max_to_keep prunes by save time.
+        self._manager = ocp.CheckpointManager(
+            self.directory, options=ocp.CheckpointManagerOptions(create=True)
+        )
+
+    def steps(self) -> list[int]:
+        """All steps present on disk (readable or not), ascending."""
+        self._manager.reload()
+        return sorted(int(s) for s in self._manager.all_steps())
+
+    def save(self, step: int, state, meta: dict) -> None:
+        """Write ``state`` and ``meta`` as ``step``; durable when this returns."""
+        step = int(step)
+        paths, leaves, _ = _flatten(state)
+        impls = [str(jax.random.key_impl(x)) if _is_key(x) else None for x in leaves]
+        arrays = [
+            np.asarray(jax.random.key_data(x) if impl else x)
+            for x, impl in zip(leaves, impls, strict=True)
+        ]
+        record = {
+            "meta": meta,
+            "integrity": {
+                "format": _FORMAT,
+                "sha256": _digest(arrays, impls),
+                "paths": paths,
+                "key_impls": impls,
+            },
+        }
+        for s in self.steps():
+            if s >= step:
+                self._manager.delete(s)
+        items = {f"leaf_{i:05d}": a for i, a in enumerate(arrays)}
+        self._manager.save(
+            step,
+            args=ocp.args.Composite(
+                state=ocp.args.StandardSave(items), meta=ocp.args.JsonSave(record)
+            ),
+            force=True,
+        )
+        self._manager.wait_until_finished()
+        for s in self.steps()[: -self.keep]:
+            self._manager.delete(s)
+
+    def _restore(self, step: int, like):
+        """(state, meta) of ``step``, or raise if it is unreadable or fails its checks."""
+        paths, leaves, treedef = _flatten(like)
+        specs = [_leaf_spec(x) for x in leaves]
+        target = {f"leaf_{i:05d}": np.zeros(s, d) for i, (s, d) in enumerate(specs)}
+        out = self._manager.restore(
+            step,
+            args=ocp.args.Composite(
+                state=ocp.args.StandardRestore(target), meta=ocp.args.JsonRestore()
+            ),
+        )
+        record = out["meta"]
+        integrity = record["integrity"]
+        if integrity["paths"] != paths:
+            raise ValueError("tree structure differs from `like`")
+        arrays = [np.asarray(out["state"][k]) for k in target]
+        for a, (shape, dtype) in zip(arrays, specs, strict=True):
+            if a.shape != shape or a.dtype != dtype:
+                raise ValueError(f"leaf {a.dtype}{list(a.shape)} != {dtype}{list(shape)}")
+        impls = integrity["key_impls"]
+        if _digest(arrays, impls) != integrity["sha256"]:
+            raise ValueError("checksum mismatch")
+        restored = []
+        for a, impl, x in zip(arrays, impls, leaves, strict=True):
+            if _is_key(x) != (impl is not None):
+                raise ValueError("PRNG key leaves differ from `like`")
+            if impl is not None:
+                restored.append(jax.random.wrap_key_data(jnp.asarray(a), impl=impl))
+            elif jax.dtypes.canonicalize_dtype(a.dtype) == a.dtype:
+                restored.append(jnp.asarray(a))
+            else:  # e.g. float64 with x64 disabled: keep numpy to keep the dtype
+                restored.append(a)
+        return jax.tree_util.tree_unflatten(treedef, restored), record["meta"]
+
+    def restore_latest(self, like) -> tuple[int, object, dict]:
+        """(step, state, meta) of the newest checkpoint that restores and checks out.
+
+        ``like`` is a pytree (arrays or ``jax.ShapeDtypeStruct``) with the saved structure,
+        shapes and dtypes. Bad steps are skipped with a warning; if none is readable, raise
+        :class:`CheckpointError`.
+        """
+        steps = self.steps()
+        if not steps:
+            raise CheckpointError(f"no checkpoints found in {self.directory}")
+        failures = []
+        for step in reversed(steps):
+            try:
+                state, meta = self._restore(step, like)
+            except Exception as e:  # any failure at all means "not readable"
+                reason = _reason(e)
+                failures.append(f"step {step} ({reason})")
+                warnings.warn(
+                    f"checkpoint step {step} in {self.directory} is unreadable or corrupted "
+                    f"({reason}); falling back to an earlier step",
+                    stacklevel=2,
+                )
+                continue
+            return step, state, meta
+        raise CheckpointError(f"no readable checkpoint in {self.directory}: " + "; ".join(failures))
+
+    def close(self) -> None:
+        """Finish pending writes and release the orbax manager."""
+        self._manager.close()
+
+    def __enter__(self) -> CheckpointStore:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class GracefulExit:
+    """Context manager: SIGINT / SIGTERM set :attr:`requested` instead of interrupting.
+
+    The previous handlers are restored on exit. Outside the main thread (where Python cannot
+    install signal handlers) it installs nothing and :attr:`requested` stays False.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self._requested = False
+        self.signum: int | None = None
+        self._previous: dict[int, object] = {}
+
+    @property
+    def requested(self) -> bool:
+        """Whether a SIGINT or SIGTERM arrived inside the context."""
+        return self._requested
+
+    def _handle(self, signum, frame) -> None:
+        self._requested = True
+        self.signum = signum
+
+    def __enter__(self) -> GracefulExit:
+        if threading.current_thread() is threading.main_thread():
+            for sig in self.SIGNALS:
+                self._previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        self._previous.clear()
