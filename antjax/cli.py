@@ -16,7 +16,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from antjax.config import load_sections
+from antjax.config import load_run
 from antjax.world import render
 from antjax.world.sim import random_policy, rollout
 from antjax.world.state import WorldParams, to_numpy
@@ -24,7 +24,7 @@ from antjax.world.state import WorldParams, to_numpy
 
 def episode(args: argparse.Namespace) -> dict:
     """Roll out one random-policy episode and write its GIF, snapshot and metrics."""
-    world = load_sections(args.config, args.set)["world"]
+    world = load_run(args.config, args.set).world
     params = WorldParams.from_config(world)
     run = jax.jit(lambda k: rollout(params, random_policy(world.n_behaviours, args.p), k,
                                     trajectory=True))

@@ -217,7 +217,92 @@ class TissueConfig:
                         f"must be in [1, {self.n_sites}]")
 
 
-SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig}
+@dataclass(frozen=True)
+class GAConfig:
+    """The generational GA of SPEC §3."""
+
+    population: int = _spec(100, lo=2, doc="individuals P")
+    generations: int = _spec(100, lo=0, doc="generations of a run (its total)")
+    tournament: float = _spec(0.06, lo=0.0, hi=1.0,
+                              doc="tournament size as a fraction of P (at least 2)")
+    p_crossover: float = _spec(0.7, lo=0.0, hi=1.0)
+    elite: int = _spec(1, lo=0, doc="best individuals copied unchanged")
+    checkpoint_every: int = _spec(10, lo=1, doc="generations between checkpoints")
+    keep_checkpoints: int = _spec(3, lo=1)
+
+    def __post_init__(self) -> None:
+        _check_fields("ga", self)
+        if self.elite >= self.population:
+            raise _fail("ga", "elite", self.elite, f"must be in [0, {self.population - 1}]")
+
+    @property
+    def tournament_size(self) -> int:
+        return max(2, round(self.tournament * self.population))
+
+
+@dataclass(frozen=True)
+class EvaluationConfig:
+    """How individuals are scored (SPEC §1.8, §3)."""
+
+    scenarios: int = _spec(100, lo=1, doc="training scenarios per individual")
+    resample: bool = _spec(False, doc="draw new training scenarios every generation")
+    batch_size: int = _spec(0, lo=0, doc="individuals per evaluation chunk; 0 = all at once")
+    held_out: int = _spec(1000, lo=1, doc="held-out scenarios for reported results")
+    brigade_ratio: float = _spec(0.1, lo=0.0, doc="bucket-brigade threshold on the ratio")
+    brigade_handoffs: float = _spec(1.0, lo=0.0, doc="bucket-brigade threshold on hand-offs")
+
+    def __post_init__(self) -> None:
+        _check_fields("evaluation", self)
+
+
+SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig, "ga": GAConfig,
+                             "evaluation": EvaluationConfig}
+CONTROLLERS = ("ant",)
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A whole run: every section plus the controller kind and the seed."""
+
+    world: WorldConfig = field(default_factory=WorldConfig)
+    tissue: TissueConfig = field(default_factory=TissueConfig)
+    ga: GAConfig = field(default_factory=GAConfig)
+    evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
+    controller: str = "ant"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise _fail("run", "controller", self.controller, f"must be one of {CONTROLLERS}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise _fail("run", "seed", self.seed, "must be an integer >= 0")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (tuples as lists), the form written to a run folder's config.toml."""
+        out: dict[str, Any] = {"controller": self.controller, "seed": self.seed}
+        for name in SECTIONS:
+            section = dataclasses.asdict(getattr(self, name))
+            out[name] = {k: list(v) if isinstance(v, tuple) else v
+                         for k, v in section.items() if v is not None}
+        return out
+
+
+def to_toml(config: dict[str, Any]) -> str:
+    """A config dict (top-level scalars, then one table per section) as TOML text."""
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return repr(v)
+
+    lines = [f"{k} = {value(v)}" for k, v in config.items() if not isinstance(v, dict)]
+    for name, table in config.items():
+        if isinstance(table, dict):
+            lines += ["", f"[{name}]"] + [f"{k} = {value(v)}" for k, v in table.items()]
+    return "\n".join(lines) + "\n"
 
 
 def register_section(name: str, cls: type) -> type:
@@ -265,17 +350,31 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     return section, key, value
 
 
-def load_sections(path: str | Path | None, overrides: list[str] = ()) -> dict[str, Any]:
-    """Every known section of a TOML file (defaults where absent), with ``--set`` overrides."""
-    raw = load_toml(path) if path is not None else {}
-    tables = {name: dict(raw.get(name, {})) for name in SECTIONS}
-    unknown = sorted(k for k, v in raw.items() if isinstance(v, dict) and k not in SECTIONS)
-    if unknown:
-        raise ValueError(f"unknown config section [{unknown[0]}]: allowed are {sorted(SECTIONS)}")
+def load_run(path: str | Path | None, overrides: list[str] = ()) -> RunConfig:
+    """A ``RunConfig`` from a TOML file (defaults where absent) with ``--set`` overrides.
+
+    Overrides are ``section.key=value``; the top-level keys are ``run.controller`` and
+    ``run.seed`` (or plain ``controller=...`` / ``seed=...``).
+    """
+    raw = dict(load_toml(path)) if path is not None else {}
+    tables = {name: dict(raw.pop(name, {})) for name in SECTIONS}
+    top = {k: raw.pop(k) for k in ("controller", "seed") if k in raw}
+    if raw:
+        key = sorted(raw)[0]
+        raise ValueError(f"unknown config key or section {key!r}: allowed sections are "
+                         f"{sorted(SECTIONS)} and top-level keys ['controller', 'seed']")
     for text in overrides:
+        if "." not in text.partition("=")[0]:
+            text = "run." + text
         section, key, value = parse_override(text)
-        if section not in tables:
+        if section == "run":
+            if key not in ("controller", "seed"):
+                raise ValueError(f"--set {text!r}: top-level keys are controller and seed")
+            top[key] = value
+        elif section in tables:
+            tables[section][key] = value
+        else:
             raise ValueError(f"--set {text!r}: unknown section {section!r}, "
-                             f"allowed are {sorted(SECTIONS)}")
-        tables[section][key] = value
-    return {name: build_section(name, values) for name, values in tables.items()}
+                             f"allowed are {sorted(SECTIONS)} and run")
+    sections = {name: build_section(name, values) for name, values in tables.items()}
+    return RunConfig(**sections, **top)

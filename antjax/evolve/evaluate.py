@@ -1,0 +1,80 @@
+"""Population × scenarios × robots evaluated in one jit-compiled call (SPEC §3).
+
+All individuals are scored on the same scenarios (common random numbers). Every world of the
+P × S batch advances in lock-step inside one ``lax.scan`` over timesteps, so the controller is
+called once per timestep for the whole population (``act_population``) and each genome is
+developed once per evaluation, outside the time loop. A scenario is one key: its reset key and
+per-step keys are derived exactly as in ``antjax.world.sim.rollout``, so a champion's episode
+replayed with ``rollout`` is the episode it was scored on.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from antjax.controllers.protocol import Controller, act_population
+from antjax.world.metrics import episode_metrics
+from antjax.world.sensors import observe
+from antjax.world.sim import reset, step_keys
+from antjax.world.state import WorldParams
+from antjax.world.step import step
+
+
+def scenario_keys(key, n: int):
+    """``n`` scenario keys drawn from ``key``."""
+    return jax.random.split(key, n)
+
+
+def _episodes(controller: Controller, params: WorldParams, genomes, keys):
+    """Per-episode metrics dict of arrays [P, S] for genomes [P] on scenario keys [S]."""
+    phenotypes = jax.vmap(controller.develop)(genomes)
+    orders = jax.vmap(controller.behaviour_order)(genomes)  # [P, K]
+    k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
+    start = jax.vmap(lambda k: reset(params, k))(k_reset)  # [S]
+    p = orders.shape[0]
+    states = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (p,) + a.shape), start)
+    _, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)  # [S, T]
+
+    def one_world(s, bits, key, order):
+        return step(params, s, bits, key, order)
+
+    step_ps = jax.vmap(jax.vmap(one_world, in_axes=(0, 0, 0, None)), in_axes=(0, 0, None, 0))
+    observe_ps = jax.vmap(jax.vmap(lambda s: observe(params, s)))
+
+    def body(s, keys_t):
+        bits = act_population(controller, phenotypes, observe_ps(s))  # [P, S, N, K]
+        return step_ps(s, bits, keys_t, orders), None
+
+    final, _ = jax.lax.scan(body, states, order_keys.transpose(1, 0))
+    return jax.vmap(jax.vmap(lambda s: episode_metrics(params, s)))(final)
+
+
+def evaluate(controller: Controller, params: WorldParams, genomes, keys,
+             batch_size: int = 0) -> dict:
+    """Mean episode metrics per individual, each an array [P] (``fitness`` among them).
+
+    ``genomes``: a population pytree with leading axis P; ``keys``: scenario keys [S].
+    ``batch_size`` > 0 evaluates that many individuals at a time (``lax.map``) to bound
+    memory when P × S is large; 0 evaluates all at once. Both give the same numbers.
+    """
+    def mean_metrics(g):
+        return jax.tree_util.tree_map(lambda a: jnp.mean(a.astype(jnp.float32), axis=-1),
+                                      _episodes(controller, params, g, keys))
+
+    p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
+    if batch_size <= 0 or batch_size >= p:
+        return mean_metrics(genomes)
+    if p % batch_size:
+        raise ValueError(f"evaluation.batch_size = {batch_size} is not allowed: must divide "
+                         f"the population ({p})")
+    chunks = jax.tree_util.tree_map(lambda a: a.reshape((p // batch_size, batch_size)
+                                                        + a.shape[1:]), genomes)
+    out = jax.lax.map(mean_metrics, chunks)
+    return jax.tree_util.tree_map(lambda a: a.reshape(p), out)
+
+
+def episode_table(controller: Controller, params: WorldParams, genome, keys) -> dict:
+    """Per-scenario metrics of one genome: each an array [S] (for confidence intervals)."""
+    one = jax.tree_util.tree_map(lambda a: a[None], genome)
+    return jax.tree_util.tree_map(lambda a: a[0], _episodes(controller, params, one, keys))

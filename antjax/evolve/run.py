@@ -1,0 +1,199 @@
+"""A run: the loop around the GA, its folder, checkpoints, resume, and progress.
+
+A run folder holds::
+
+    config.toml      the resolved config (every value, defaults included)
+    metrics.jsonl    one JSON line per generation (0 = the initial population)
+    checkpoints/     orbax checkpoints of the GAState (every ga.checkpoint_every generations,
+                     at the end, and on SIGINT / SIGTERM)
+    fitness.png      fitness curves and tissue size (``antjax plot``)
+
+One generation is one compiled call (traced once for the whole run); a resumed run continues
+from the newest readable checkpoint and is bit-for-bit the run that was never interrupted.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+from jax.sharding import Mesh, NamedSharding
+from jax.sharding import PartitionSpec as P
+
+from antjax.config import RunConfig, load_run, to_toml
+from antjax.controllers.ant import ANTController
+from antjax.evolve.checkpoint import CheckpointError, CheckpointStore, GracefulExit
+from antjax.evolve.ga import GA, GAState
+from antjax.world.state import WorldParams
+
+CONFIG_FILE, METRICS_FILE, CHECKPOINTS = "config.toml", "metrics.jsonl", "checkpoints"
+
+
+def make_controller(run: RunConfig):
+    """The controller named by ``run.controller`` for this world's behaviours."""
+    world = run.world
+    return ANTController(run.tissue, world.n_behaviours,
+                         evolve_order=world.behaviours == "primitives")
+
+
+def make_ga(run: RunConfig) -> GA:
+    return GA(make_controller(run), WorldParams.from_config(run.world), run.ga, run.evaluation)
+
+
+def config_hash(run: RunConfig) -> str:
+    """Hash of everything that shapes the run except its length (``ga.generations``)."""
+    d = run.to_dict()
+    d["ga"] = {k: v for k, v in d["ga"].items() if k != "generations"}
+    return hashlib.sha256(to_toml(d).encode()).hexdigest()[:16]
+
+
+def shard_population(state: GAState) -> GAState:
+    """Shard the population axis over all devices (replicated when P does not divide)."""
+    devices = jax.devices()
+    p = state.fitness.shape[0]
+    if len(devices) == 1 or p % len(devices):
+        return state
+    mesh = Mesh(np.array(devices), ("pop",))
+    by_pop = NamedSharding(mesh, P("pop"))
+    return GAState(
+        population=jax.device_put(state.population, by_pop),
+        fitness=jax.device_put(state.fitness, by_pop),
+        **{k: getattr(state, k) for k in ("key", "scenarios", "generation", "best",
+                                          "best_fitness")})
+
+
+def _scalars(metrics: dict) -> dict:
+    return {k: np.asarray(v).item() for k, v in metrics.items()}
+
+
+class Run:
+    """An open run folder: its config, GA, checkpoints and metrics log."""
+
+    def __init__(self, folder: Path, run: RunConfig):
+        self.folder, self.config = Path(folder), run
+        self.ga = make_ga(run)
+        self.store = CheckpointStore(self.folder / CHECKPOINTS, keep=run.ga.keep_checkpoints)
+        self._step = jax.jit(self.ga.step)
+        self.traces = 0
+
+    @property
+    def metrics_path(self) -> Path:
+        return self.folder / METRICS_FILE
+
+    def like(self) -> GAState:
+        """Abstract GAState (shapes and dtypes) to restore checkpoints against."""
+        state, _ = jax.eval_shape(self.ga.init, jax.random.key(0))
+        return state
+
+    def save(self, state: GAState) -> None:
+        gen = int(state.generation)
+        self.store.save(gen, state, {"generation": gen, "config_hash": config_hash(self.config),
+                                     "saved_at": time.time()})
+
+    def log(self, metrics: dict, seconds: float) -> None:
+        with open(self.metrics_path, "a") as fh:
+            fh.write(json.dumps(_scalars(metrics) | {"seconds": seconds}) + "\n")
+
+    def truncate_log(self, generation: int) -> None:
+        """Drop metrics lines past ``generation`` (written after the last checkpoint)."""
+        if not self.metrics_path.exists():
+            return
+        keep = [line for line in self.metrics_path.read_text().splitlines()
+                if line and json.loads(line)["generation"] <= generation]
+        self.metrics_path.write_text("".join(line + "\n" for line in keep))
+
+    def evolve(self, state: GAState, generations: int, progress=sys.stderr) -> GAState:
+        """Run until ``state.generation == generations``; checkpoint every k and at the end.
+        SIGINT / SIGTERM: finish the current generation, save, return."""
+        every = self.config.ga.checkpoint_every
+        start, t_start = int(state.generation), time.perf_counter()
+        state = shard_population(state)
+        with GracefulExit() as stop:
+            while int(state.generation) < generations:
+                t0 = time.perf_counter()
+                state, metrics = self._step(state)
+                jax.block_until_ready(state)
+                seconds = time.perf_counter() - t0
+                self.log(metrics, seconds)
+                gen = int(state.generation)
+                if gen % every == 0 or gen == generations or stop.requested:
+                    self.save(state)
+                if progress is not None:
+                    done = gen - start
+                    eta = (time.perf_counter() - t_start) / done * (generations - gen)
+                    print(f"gen {gen:4d}/{generations}  best {float(metrics['best_fitness']):.3f}"
+                          f"  mean {float(metrics['mean_fitness']):.3f}"
+                          f"  neurons {float(metrics['mean_neurons']):5.1f}"
+                          f"  {seconds:5.2f} s/gen  ETA {eta:6.0f} s", file=progress, flush=True)
+                if stop.requested:
+                    print(f"stopped by signal at generation {gen}; checkpoint saved, resume with "
+                          f"`antjax evolve --resume {self.folder}`", file=progress)
+                    break
+        return state
+
+
+def start(run: RunConfig, folder: str | Path, generations: int | None = None,
+          progress=sys.stderr) -> GAState:
+    """A new run in ``folder`` (must be empty or absent) for ``generations`` (default
+    ``ga.generations``) generations."""
+    folder = Path(folder)
+    if folder.exists() and any(folder.iterdir()):
+        raise ValueError(f"run folder {folder} is not empty: resume it with --resume, or "
+                         "choose another --out")
+    folder.mkdir(parents=True, exist_ok=True)
+    if generations is not None:
+        run = RunConfig(**{**run.__dict__, "ga": type(run.ga)(**{**run.ga.__dict__,
+                                                                  "generations": generations})})
+    (folder / CONFIG_FILE).write_text(to_toml(run.to_dict()))
+    r = Run(folder, run)
+    t0 = time.perf_counter()
+    state, metrics = jax.jit(r.ga.init)(jax.random.key(run.seed))
+    jax.block_until_ready(state)
+    r.log(metrics, time.perf_counter() - t0)
+    r.save(state)
+    return r.evolve(state, run.ga.generations, progress)
+
+
+def open_run(folder: str | Path, overrides: list[str] = (), force: bool = False) -> Run:
+    """An existing run folder; ``overrides`` change its config only with ``force``."""
+    folder = Path(folder)
+    path = folder / CONFIG_FILE
+    if not path.exists():
+        raise ValueError(f"{folder} is not a run folder: {CONFIG_FILE} is missing")
+    saved = load_run(path)
+    run = load_run(path, list(overrides))
+    if config_hash(run) != config_hash(saved) and not force:
+        raise ValueError(f"the overrides change the config of the run in {folder}; "
+                         "resuming with a different config is refused (use --force)")
+    return Run(folder, run)
+
+
+def load_latest(r: Run) -> GAState:
+    """The newest readable checkpoint's state (a clear error when there is none)."""
+    try:
+        _, state, meta = r.store.restore_latest(r.like())
+    except CheckpointError as err:
+        raise ValueError(str(err)) from None
+    if meta.get("config_hash") != config_hash(r.config):
+        print(f"warning: checkpoint of {r.folder} was written with another config", file=sys.stderr)
+    return state
+
+
+def resume(folder: str | Path, generations: int | None = None, overrides: list[str] = (),
+           force: bool = False, progress=sys.stderr) -> GAState:
+    """Continue a run from its newest readable checkpoint until it has ``generations``
+    (default: its configured total)."""
+    r = open_run(folder, overrides, force)
+    state = load_latest(r)
+    r.truncate_log(int(state.generation))
+    total = generations if generations is not None else r.config.ga.generations
+    if total != r.config.ga.generations:
+        d = r.config.to_dict()
+        d["ga"]["generations"] = total
+        (r.folder / CONFIG_FILE).write_text(to_toml(d))
+    return r.evolve(state, total, progress)
