@@ -83,21 +83,69 @@ def seed_mask(cfg: TissueConfig) -> np.ndarray:
     return (z == 0) & (x >= x0) & (x < x0 + 3) & (y >= y0) & (y < y0 + 6)
 
 
+def uniforms(key: jax.Array, shapes: dict[str, tuple[int, ...]]) -> dict[str, jax.Array]:
+    """Many independent draws from ONE PRNG call: name -> float32 uniform in (0, 1).
+
+    Every operator draws all its randomness this way (one threefry per call keeps compile
+    times short). Values are ``(m + 0.5) / 2**24`` for 24 random bits m: never 0 or 1.
+    """
+    sizes = {name: int(np.prod(shape, dtype=np.int64)) for name, shape in shapes.items()}
+    bits = jax.random.bits(key, (max(1, sum(sizes.values())),), jnp.uint32)
+    u = ((bits >> 8).astype(jnp.float32) + 0.5) * (1.0 / (1 << 24))
+    out, start = {}, 0
+    for name, shape in shapes.items():
+        out[name] = u[start:start + sizes[name]].reshape(shape)
+        start += sizes[name]
+    return out
+
+
+def prefixed(prefix: str, shapes: dict) -> dict:
+    """``shapes`` (or draws) with every name prefixed."""
+    return {prefix + name: v for name, v in shapes.items()}
+
+
+def unprefixed(prefix: str, draws: dict) -> dict:
+    """The draws whose name starts with ``prefix``, prefix removed."""
+    return {name[len(prefix):]: v for name, v in draws.items() if name.startswith(prefix)}
+
+
+def randint_u(u: jax.Array, lo, hi) -> jax.Array:
+    """int32 uniform in lo..hi−1 from uniforms ``u`` in (0, 1) (``hi`` may be traced)."""
+    span = hi - lo
+    return (lo + jnp.minimum((u * span).astype(jnp.int32), span - 1)).astype(jnp.int32)
+
+
+def normal_u(u: jax.Array) -> jax.Array:
+    """Standard normal from uniforms in (0, 1) (inverse CDF)."""
+    return np.float32(np.sqrt(2.0)) * jax.lax.erf_inv(2.0 * u - 1.0)
+
+
+def gene_draws(n: int) -> dict[str, tuple[int, ...]]:
+    """The uniforms ``random_genes_from`` needs for ``n`` sites."""
+    return {"fn": (n,), "theta": (n, 2), "w": (n, 9), "u": (n, N_INPUTS), "conc": (n,),
+            "radius": (n,), "tag": (n,)}
+
+
+def random_genes_from(d: dict[str, jax.Array], cfg: TissueConfig,
+                      n_behaviours: int) -> dict[str, jax.Array]:
+    """Fresh random genes (every field but ``alive``; kind = MOTOR) from ``gene_draws``."""
+    n = d["fn"].shape[0]
+    return {
+        "kind": jnp.full((n,), MOTOR, jnp.int32),
+        "fn": randint_u(d["fn"], 0, N_FN),
+        "theta": 2.0 * d["theta"] - 1.0,
+        "w": 2.0 * d["w"] - 1.0,
+        "u": 2.0 * d["u"] - 1.0,
+        "conc": CONC_MIN + (CONC_MAX - CONC_MIN) * d["conc"],
+        "radius": randint_u(d["radius"], 0, cfg.max_radius + 1),
+        "tag": randint_u(d["tag"], HIDDEN, n_behaviours),
+    }
+
+
 def random_genes(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
                  n: int) -> dict[str, jax.Array]:
     """Fresh random genes for ``n`` sites (every field but ``alive``; kind = MOTOR)."""
-    ks = jax.random.split(key, 7)
-    u11 = lambda k, shape: jax.random.uniform(k, shape, jnp.float32, -1.0, 1.0)  # noqa: E731
-    return {
-        "kind": jnp.full((n,), MOTOR, jnp.int32),
-        "fn": jax.random.randint(ks[0], (n,), 0, N_FN, jnp.int32),
-        "theta": u11(ks[1], (n, 2)),
-        "w": u11(ks[2], (n, 9)),
-        "u": u11(ks[3], (n, N_INPUTS)),
-        "conc": jax.random.uniform(ks[4], (n,), jnp.float32, CONC_MIN, CONC_MAX),
-        "radius": jax.random.randint(ks[5], (n,), 0, cfg.max_radius + 1, jnp.int32),
-        "tag": jax.random.randint(ks[6], (n,), HIDDEN, n_behaviours, jnp.int32),
-    }
+    return random_genes_from(uniforms(key, gene_draws(n)), cfg, n_behaviours)
 
 
 def seed_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
@@ -106,14 +154,14 @@ def seed_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
 
     ``order`` is ``arange(K)`` unless ``random_order`` (then a uniform random permutation).
     """
-    k_genes, k_order = jax.random.split(key)
-    genes = random_genes(k_genes, cfg, n_behaviours, cfg.n_sites)
+    d = uniforms(key, {**gene_draws(cfg.n_sites), "order": (n_behaviours,)})
+    genes = random_genes_from(d, cfg, n_behaviours)
     seed = seed_mask(cfg)
     rank = np.cumsum(seed) - 1
     tag = jnp.where(seed, jnp.asarray(rank % n_behaviours, jnp.int32), genes["tag"])
     order = jnp.arange(n_behaviours, dtype=jnp.int32)
     if random_order:
-        order = jax.random.permutation(k_order, order)
+        order = jnp.argsort(d["order"]).astype(jnp.int32)
     return Genome(alive=jnp.asarray(seed), order=order, **{**genes, "tag": tag})
 
 
@@ -128,26 +176,26 @@ def init_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
     """
     from antjax.tissue import variation  # local import: variation depends on this module
 
-    k_seed, k_target, k_loop = jax.random.split(key, 3)
+    k_seed, k_loop = jax.random.split(key)
     genome = seed_genome(k_seed, cfg, n_behaviours, random_order)
     lo, hi = cfg.init_size
-    target = jax.random.randint(k_target, (), lo, hi + 1, jnp.int32)
+    target = randint_u(uniforms(k_loop, {"t": ()})["t"], lo, hi + 1)
     max_steps = 8 * cfg.n_sites
+    shapes = {**prefixed("d", variation.divide_draws(cfg)),
+              **prefixed("x", variation.delete_draws(cfg))}
 
     def cond(carry):
-        g, step, _ = carry
-        n = n_neurons(g)
-        return (n != target) & (step < max_steps)
+        g, step = carry
+        return (n_neurons(g) != target) & (step < max_steps)
 
     def body(carry):
-        g, step, k = carry
-        k, k_div, k_del = jax.random.split(k, 3)
-        grown = variation.divide(k_div, g, cfg)
-        shrunk = variation.delete(k_del, g)
-        g = select(n_neurons(g) < target, grown, shrunk)
-        return g, step + 1, k
+        g, step = carry
+        d = uniforms(jax.random.fold_in(k_loop, step), shapes)
+        grown = variation.divide_from(unprefixed("d", d), g, cfg)
+        shrunk = variation.delete_from(unprefixed("x", d), g)
+        return select(n_neurons(g) < target, grown, shrunk), step + 1
 
-    genome, _, _ = jax.lax.while_loop(cond, body, (genome, jnp.int32(0), k_loop))
+    genome, _ = jax.lax.while_loop(cond, body, (genome, jnp.int32(0)))
     return genome
 
 

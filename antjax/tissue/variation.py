@@ -2,9 +2,11 @@
 
 Every operator takes an explicit key, is jit/vmap-compatible (no Python control flow on traced
 values), keeps at least one neuron and at most ``max_decision`` decision neurons, and keeps every
-gene in range. A structural change with no room is a no-op.
+gene in range. A structural change with no room is a no-op. All randomness of one call comes
+from one PRNG draw (``genome.uniforms``); the ``*_from`` forms take those draws (``*_draws``
+gives their shapes) so composite operators and loops draw once.
 
-Choices where SPEC §2.6 is silent (also in the module docs of the final report):
+Choices where SPEC §2.6 is silent:
 - Point mutation touches alive sites only (the genes of empty sites are never read).
 - A resampled ``kind`` is DECISION with probability ``p_decision`` (as for a division child);
   motor→decision changes that would exceed the cap are dropped, lowest site index kept first.
@@ -33,11 +35,17 @@ from antjax.tissue.genome import (
     N_FN,
     SITE_FIELDS,
     Genome,
+    gene_draws,
     n_decision,
     n_neurons,
-    random_genes,
+    normal_u,
+    prefixed,
+    randint_u,
+    random_genes_from,
     select,
     site_coords,
+    uniforms,
+    unprefixed,
 )
 
 
@@ -54,52 +62,47 @@ def neighbours(cfg: TissueConfig) -> tuple[np.ndarray, np.ndarray]:
     return idx.astype(np.int32), ok
 
 
-def _pick(key: jax.Array, mask: jax.Array) -> jax.Array:
-    """Uniform random index among the True entries of ``mask`` (0 when none)."""
-    noise = jax.random.uniform(key, mask.shape)
-    return jnp.argmax(jnp.where(mask, noise, -1.0))
+def _pick(u: jax.Array, mask: jax.Array) -> jax.Array:
+    """Uniform random index among the True entries of ``mask`` (0 when none); u uniforms."""
+    return jnp.argmax(jnp.where(mask, u, -1.0))
 
 
-def mutate_genes(key: jax.Array, genes: dict[str, jax.Array], cfg: TissueConfig,
-                 n_behaviours: int, mask: jax.Array) -> dict[str, jax.Array]:
+_PER_ELEMENT = ("theta", "w", "u", "conc", "fn", "tag", "radius")
+
+
+def gene_mutation_draws(n: int) -> dict[str, tuple[int, ...]]:
+    """The uniforms ``mutate_genes_from`` needs for ``n`` sites: a hit and a value per gene."""
+    shapes = gene_draws(n)
+    return {**prefixed("hit_", shapes), **prefixed("val_", shapes)}
+
+
+def mutate_genes_from(d: dict[str, jax.Array], genes: dict[str, jax.Array], cfg: TissueConfig,
+                      n_behaviours: int, mask: jax.Array) -> dict[str, jax.Array]:
     """Point-mutate the per-element genes (all but ``alive`` and ``kind``) of sites in ``mask``.
 
-    genes: arrays with a leading site axis [n, ...]; mask: bool[n].
+    genes: arrays with a leading site axis [n, ...]; mask: bool[n]; d: ``gene_mutation_draws``.
     """
-    p, sigma = cfg.p_mutation, cfg.mutation_sigma
-    ks = iter(jax.random.split(key, 16))
-
-    def hit(shape):
-        m = mask.reshape(mask.shape + (1,) * (len(shape) - mask.ndim))
-        return jax.random.bernoulli(next(ks), p, shape) & m
-
-    def gauss(x, lo, hi):
-        noisy = jnp.clip(x + sigma * jax.random.normal(next(ks), x.shape, x.dtype), lo, hi)
-        return jnp.where(hit(x.shape), noisy, x)
-
-    def resample(x, lo, hi):
-        return jnp.where(hit(x.shape), jax.random.randint(next(ks), x.shape, lo, hi, x.dtype), x)
-
-    step = jnp.where(jax.random.bernoulli(next(ks), 0.5, genes["radius"].shape), 1, -1)
-    radius = jnp.where(hit(genes["radius"].shape),
-                       jnp.clip(genes["radius"] + step, 0, cfg.max_radius), genes["radius"])
-    return {
-        **genes,
-        "theta": gauss(genes["theta"], -1.0, 1.0),
-        "w": gauss(genes["w"], -1.0, 1.0),
-        "u": gauss(genes["u"], -1.0, 1.0),
-        "conc": gauss(genes["conc"], CONC_MIN, CONC_MAX),
-        "fn": resample(genes["fn"], 0, N_FN),
-        "tag": resample(genes["tag"], HIDDEN, n_behaviours),
-        "radius": radius.astype(jnp.int32),
-    }
+    out = dict(genes)
+    for name in _PER_ELEMENT:
+        x, val = genes[name], d["val_" + name]
+        hit = (d["hit_" + name] < cfg.p_mutation) & mask.reshape(mask.shape + (1,) * (x.ndim - 1))
+        if name in ("theta", "w", "u", "conc"):
+            lo, hi = (CONC_MIN, CONC_MAX) if name == "conc" else (-1.0, 1.0)
+            new = jnp.clip(x + cfg.mutation_sigma * normal_u(val), lo, hi)
+        elif name == "fn":
+            new = randint_u(val, 0, N_FN)
+        elif name == "tag":
+            new = randint_u(val, HIDDEN, n_behaviours)
+        else:  # radius: ±1 with equal probability, clipped
+            new = jnp.clip(x + jnp.where(val < 0.5, -1, 1), 0, cfg.max_radius).astype(jnp.int32)
+        out[name] = jnp.where(hit, new, x)
+    return out
 
 
-def _mutate_kind(key: jax.Array, g: Genome, cfg: TissueConfig) -> jax.Array:
+def _mutate_kind(hit_u: jax.Array, val_u: jax.Array, g: Genome, cfg: TissueConfig) -> jax.Array:
     """int32[S]: kinds after resampling, within the decision cap."""
-    k_hit, k_new = jax.random.split(key)
-    hit = jax.random.bernoulli(k_hit, cfg.p_mutation, g.kind.shape) & g.alive
-    to_dec = jax.random.bernoulli(k_new, cfg.p_decision, g.kind.shape)
+    hit = (hit_u < cfg.p_mutation) & g.alive
+    to_dec = val_u < cfg.p_decision
     demote = hit & (g.kind == DECISION) & ~to_dec
     promote = hit & (g.kind == MOTOR) & to_dec
     room = cfg.max_decision - (n_decision(g) - jnp.sum(demote, dtype=jnp.int32))
@@ -107,14 +110,13 @@ def _mutate_kind(key: jax.Array, g: Genome, cfg: TissueConfig) -> jax.Array:
     return jnp.where(demote, MOTOR, jnp.where(promote, DECISION, g.kind)).astype(jnp.int32)
 
 
-def swap_order(key: jax.Array, order: jax.Array, p: float) -> jax.Array:
+def swap_order_from(hit_u: jax.Array, val_u: jax.Array, order: jax.Array, p: float) -> jax.Array:
     """Each entry, with probability ``p``, swaps with another uniformly chosen entry."""
     k = order.shape[-1]
     if k < 2:
         return order
-    k_hit, k_off = jax.random.split(key)
-    hits = jax.random.bernoulli(k_hit, p, (k,))
-    partner = (jnp.arange(k) + jax.random.randint(k_off, (k,), 1, k)) % k
+    hits = hit_u < p
+    partner = (jnp.arange(k) + randint_u(val_u, 1, k)) % k
 
     def body(i, o):
         j = partner[i]
@@ -124,37 +126,59 @@ def swap_order(key: jax.Array, order: jax.Array, p: float) -> jax.Array:
     return jax.lax.fori_loop(0, k, body, order)
 
 
-def point_mutate(key: jax.Array, g: Genome, cfg: TissueConfig,
-                 mutate_order: bool = True) -> Genome:
-    """Point mutation of every gene of every alive neuron, plus the ``order`` swap."""
-    k_genes, k_kind, k_order = jax.random.split(key, 3)
+def swap_order(key: jax.Array, order: jax.Array, p: float) -> jax.Array:
+    """The ``order`` point mutation on its own."""
+    k = order.shape[-1]
+    d = uniforms(key, {"h": (k,), "v": (k,)})
+    return swap_order_from(d["h"], d["v"], order, p)
+
+
+def point_mutation_draws(cfg: TissueConfig, n_behaviours: int) -> dict[str, tuple[int, ...]]:
+    """The uniforms ``point_mutate_from`` needs."""
+    s = cfg.n_sites
+    return {**gene_mutation_draws(s), "hit_kind": (s,), "val_kind": (s,),
+            "hit_order": (n_behaviours,), "val_order": (n_behaviours,)}
+
+
+def point_mutate_from(d: dict, g: Genome, cfg: TissueConfig, mutate_order: bool = True) -> Genome:
+    """``point_mutate`` with the draws given."""
     genes = {f: getattr(g, f) for f in SITE_FIELDS if f != "alive"}
-    genes = mutate_genes(k_genes, genes, cfg, g.n_behaviours, g.alive)
-    genes["kind"] = _mutate_kind(k_kind, g, cfg)
-    order = swap_order(k_order, g.order, cfg.p_mutation) if mutate_order else g.order
+    genes = mutate_genes_from(d, genes, cfg, g.n_behaviours, g.alive)
+    genes["kind"] = _mutate_kind(d["hit_kind"], d["val_kind"], g, cfg)
+    order = g.order
+    if mutate_order:
+        order = swap_order_from(d["hit_order"], d["val_order"], g.order, cfg.p_mutation)
     return g.replace(order=order, **genes)
 
 
-def divide(key: jax.Array, g: Genome, cfg: TissueConfig) -> Genome:
-    """Cell division: a random neuron places a child in a random empty 26-neighbour.
+def point_mutate(key: jax.Array, g: Genome, cfg: TissueConfig,
+                 mutate_order: bool = True) -> Genome:
+    """Point mutation of every gene of every alive neuron, plus the ``order`` swap."""
+    return point_mutate_from(uniforms(key, point_mutation_draws(cfg, g.n_behaviours)), g, cfg,
+                             mutate_order)
 
-    The child is DECISION with probability ``p_decision`` while under the cap, else MOTOR; a
-    child of the parent's kind is a point-mutated copy, one of the other kind gets fresh genes.
-    No empty neighbour: no-op.
-    """
-    k_par, k_site, k_kind, k_mut, k_fresh = jax.random.split(key, 5)
+
+def divide_draws(cfg: TissueConfig) -> dict[str, tuple[int, ...]]:
+    """The uniforms ``divide_from`` needs."""
+    return {"parent": (cfg.n_sites,), "site": (26,), "kind": (),
+            **prefixed("m", gene_mutation_draws(1)), **prefixed("f", gene_draws(1))}
+
+
+def divide_from(d: dict, g: Genome, cfg: TissueConfig) -> Genome:
+    """``divide`` with the draws given."""
     nb_idx, nb_ok = (jnp.asarray(a) for a in neighbours(cfg))
-    parent = _pick(k_par, g.alive)
+    parent = _pick(d["parent"], g.alive)
     nb, ok = nb_idx[parent], nb_ok[parent]
     empty = ok & ~g.alive[nb]
     room = jnp.any(empty)
-    child = nb[_pick(k_site, empty)]
-    want_dec = jax.random.bernoulli(k_kind, cfg.p_decision) & (n_decision(g) < cfg.max_decision)
+    child = nb[_pick(d["site"], empty)]
+    want_dec = (d["kind"] < cfg.p_decision) & (n_decision(g) < cfg.max_decision)
     kind = jnp.where(want_dec, DECISION, MOTOR).astype(jnp.int32)
     names = [f for f in SITE_FIELDS if f not in ("alive", "kind")]
     parent_genes = {f: getattr(g, f)[parent][None] for f in names}
-    copy = mutate_genes(k_mut, parent_genes, cfg, g.n_behaviours, jnp.ones((1,), bool))
-    fresh = random_genes(k_fresh, cfg, g.n_behaviours, 1)
+    copy = mutate_genes_from(unprefixed("m", d), parent_genes, cfg, g.n_behaviours,
+                             jnp.ones((1,), bool))
+    fresh = random_genes_from(unprefixed("f", d), cfg, g.n_behaviours)
     same = kind == g.kind[parent]
     changes = {}
     for f in names:
@@ -166,19 +190,41 @@ def divide(key: jax.Array, g: Genome, cfg: TissueConfig) -> Genome:
     return g.replace(**changes)
 
 
-def delete(key: jax.Array, g: Genome) -> Genome:
-    """Deletion: a random neuron becomes empty, unless it is the last one."""
-    victim = _pick(key, g.alive)
+def divide(key: jax.Array, g: Genome, cfg: TissueConfig) -> Genome:
+    """Cell division: a random neuron places a child in a random empty 26-neighbour.
+
+    The child is DECISION with probability ``p_decision`` while under the cap, else MOTOR; a
+    child of the parent's kind is a point-mutated copy, one of the other kind gets fresh genes.
+    No empty neighbour: no-op.
+    """
+    return divide_from(uniforms(key, divide_draws(cfg)), g, cfg)
+
+
+def delete_draws(cfg: TissueConfig) -> dict[str, tuple[int, ...]]:
+    """The uniforms ``delete_from`` needs."""
+    return {"victim": (cfg.n_sites,)}
+
+
+def delete_from(d: dict, g: Genome) -> Genome:
+    """``delete`` with the draws given."""
+    victim = _pick(d["victim"], g.alive)
     keep = n_neurons(g) <= 1
     return g.replace(alive=g.alive.at[victim].set(g.alive[victim] & keep))
 
 
+def delete(key: jax.Array, g: Genome) -> Genome:
+    """Deletion: a random neuron becomes empty, unless it is the last one."""
+    return delete_from(uniforms(key, {"victim": g.alive.shape}), g)
+
+
 def mutate(key: jax.Array, g: Genome, cfg: TissueConfig, mutate_order: bool = True) -> Genome:
     """Point mutation, then division with ``p_grow``, then deletion with ``p_shrink``."""
-    k_pm, k_grow, k_div, k_shrink, k_del = jax.random.split(key, 5)
-    g = point_mutate(k_pm, g, cfg, mutate_order)
-    g = select(jax.random.bernoulli(k_grow, cfg.p_grow), divide(k_div, g, cfg), g)
-    return select(jax.random.bernoulli(k_shrink, cfg.p_shrink), delete(k_del, g), g)
+    d = uniforms(key, {**prefixed("p", point_mutation_draws(cfg, g.n_behaviours)),
+                       **prefixed("d", divide_draws(cfg)), **prefixed("x", delete_draws(cfg)),
+                       "grow": (), "shrink": ()})
+    g = point_mutate_from(unprefixed("p", d), g, cfg, mutate_order)
+    g = select(d["grow"] < cfg.p_grow, divide_from(unprefixed("d", d), g, cfg), g)
+    return select(d["shrink"] < cfg.p_shrink, delete_from(unprefixed("x", d), g), g)
 
 
 def repair_decision_cap(g: Genome, cfg: TissueConfig) -> Genome:
@@ -191,13 +237,13 @@ def repair_decision_cap(g: Genome, cfg: TissueConfig) -> Genome:
 def crossover_mask(key: jax.Array, cfg: TissueConfig) -> jax.Array:
     """bool[S]: the sites an offspring takes from parent A (one side of a random cut plane)."""
     axes = [i for i, n in enumerate(cfg.lattice) if n >= 2]
-    k_axis, k_cut, k_side = jax.random.split(key, 3)
-    which = jax.random.randint(k_axis, (), 0, len(axes))
+    d = uniforms(key, {"axis": (), "cut": (), "side": ()})
+    which = randint_u(d["axis"], 0, len(axes))
     axis = jnp.asarray(axes, jnp.int32)[which]
     length = jnp.asarray([cfg.lattice[a] for a in axes], jnp.int32)[which]
-    cut = jax.random.randint(k_cut, (), 1, length)
+    cut = randint_u(d["cut"], 1, length)
     coord = jnp.asarray(site_coords(cfg))[:, axis]
-    return (coord < cut) ^ jax.random.bernoulli(k_side)
+    return (coord < cut) ^ (d["side"] < 0.5)
 
 
 def crossover(key: jax.Array, a: Genome, b: Genome, cfg: TissueConfig) -> Genome:
