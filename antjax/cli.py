@@ -1,9 +1,14 @@
-"""Command line: ``antjax episode`` renders an episode of a random policy.
+"""Command line (``antjax`` or ``python -m antjax``).
 
-    antjax episode [CONFIG.toml] [--set world.n_robots=8 ...] [--out DIR] [--seed N]
+    antjax evolve CONFIG [--set section.key=value ...] [--out DIR] [--generations N]
+    antjax evolve --resume DIR [--generations N] [--force --set ...]
+    antjax evaluate DIR [--scenarios N] [--robots N] [--beacon on|off] [--timesteps T]
+    antjax render DIR [--out FILE.gif] [--scenario K]
+    antjax plot DIR
+    antjax episode [CONFIG] [--set ...] [--out DIR]     (a random-policy episode)
 
-writes ``DIR/episode.gif`` (the animated episode), ``DIR/snapshot.png`` (the final state with
-the robots' trajectories) and ``DIR/metrics.json`` (the episode metrics of SPEC §1.7).
+Bad input (config values, folders, checkpoints) ends with one clear ``antjax: error:`` line and
+exit status 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -17,12 +22,48 @@ import jax
 import numpy as np
 
 from antjax.config import load_run
+from antjax.evolve import champion, plot
+from antjax.evolve import run as runs
 from antjax.world import render
 from antjax.world.sim import random_policy, rollout
 from antjax.world.state import WorldParams, to_numpy
 
 
-def episode(args: argparse.Namespace) -> dict:
+def cmd_evolve(args) -> dict:
+    if args.resume:
+        if args.config:
+            raise ValueError("give either CONFIG (a new run) or --resume DIR, not both")
+        folder = Path(args.resume)
+        state = runs.resume(folder, args.generations, args.set, args.force)
+    else:
+        if not args.config:
+            raise ValueError("evolve needs a CONFIG file (or --resume DIR)")
+        cfg = load_run(args.config, args.set)
+        folder = Path(args.out or Path("runs") / Path(args.config).stem)
+        state = runs.start(cfg, folder, args.generations)
+    out = {"run": str(folder), "generation": int(state.generation),
+           "best_fitness": float(state.best_fitness),
+           "plot": str(plot.plot_run(folder))}
+    if not args.no_render:
+        out["episode"] = champion.render_champion(folder, every=args.every)["gif"]
+    return out
+
+
+def cmd_evaluate(args) -> dict:
+    beacon = None if args.beacon is None else args.beacon == "on"
+    return champion.evaluate_champion(args.dir, args.scenarios, n_robots=args.robots,
+                                      beacon_on=beacon, timesteps=args.timesteps)
+
+
+def cmd_render(args) -> dict:
+    return champion.render_champion(args.dir, args.out, args.scenario, args.every)
+
+
+def cmd_plot(args) -> dict:
+    return {"plot": str(plot.plot_run(args.dir, args.out))}
+
+
+def cmd_episode(args) -> dict:
     """Roll out one random-policy episode and write its GIF, snapshot and metrics."""
     world = load_run(args.config, args.set).world
     params = WorldParams.from_config(world)
@@ -40,18 +81,54 @@ def episode(args: argparse.Namespace) -> dict:
     return summary
 
 
+def _overrides(p):
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a config value (TOML syntax), repeatable")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="antjax", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
+
+    ev = sub.add_parser("evolve", help="evolve a population (new run or --resume)")
+    ev.add_argument("config", nargs="?", help="TOML config of a new run")
+    ev.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
+    ev.add_argument("--out", help="run folder (default runs/CONFIG-NAME)")
+    ev.add_argument("--generations", type=int, help="the run's total number of generations")
+    ev.add_argument("--force", action="store_true", help="resume with a changed config")
+    ev.add_argument("--no-render", action="store_true", help="skip the champion's GIF")
+    ev.add_argument("--every", type=int, default=1, help="GIF: render every k-th state")
+    _overrides(ev)
+    ev.set_defaults(run=cmd_evolve)
+
+    ea = sub.add_parser("evaluate", help="champion on held-out scenarios, as JSON")
+    ea.add_argument("dir")
+    ea.add_argument("--scenarios", type=int)
+    ea.add_argument("--robots", type=int)
+    ea.add_argument("--beacon", choices=["on", "off"])
+    ea.add_argument("--timesteps", type=int)
+    ea.set_defaults(run=cmd_evaluate)
+
+    re = sub.add_parser("render", help="champion's episode as GIF + PNG")
+    re.add_argument("dir")
+    re.add_argument("--out", help="GIF path (default DIR/episode.gif)")
+    re.add_argument("--scenario", type=int, default=0, help="held-out scenario index")
+    re.add_argument("--every", type=int, default=1)
+    re.set_defaults(run=cmd_render)
+
+    pl = sub.add_parser("plot", help="fitness curves and tissue size of a run")
+    pl.add_argument("dir")
+    pl.add_argument("--out", help="PNG path (default DIR/fitness.png)")
+    pl.set_defaults(run=cmd_plot)
+
     ep = sub.add_parser("episode", help="render a random-policy episode to GIF and PNG")
     ep.add_argument("config", nargs="?", help="TOML config (defaults of SPEC.md if omitted)")
-    ep.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                    help="override a config value (TOML syntax), repeatable")
     ep.add_argument("--out", default="runs/episode", help="output folder")
     ep.add_argument("--seed", type=int, default=0)
     ep.add_argument("--p", type=float, default=0.5, help="trigger probability per behaviour")
     ep.add_argument("--every", type=int, default=1, help="render every k-th state")
-    ep.set_defaults(run=episode)
+    _overrides(ep)
+    ep.set_defaults(run=cmd_episode)
     return parser
 
 
@@ -59,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         result = args.run(args)
-    except ValueError as err:  # bad config: one clear line, no traceback
+    except (ValueError, FileNotFoundError) as err:  # bad input: one clear line
         print(f"antjax: error: {err}", file=sys.stderr)
         return 2
     print(json.dumps(result, indent=2))

@@ -29,3 +29,13 @@ WORLD_IMPLS = {
 def world_impl(request):
     """One implementation of the world (observe, sensors, step), per registered name."""
     return WORLD_IMPLS[request.param]()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _compilation_cache(tmp_path_factory):
+    """Share compiled programs between tests (many build identical runs and worlds)."""
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", str(tmp_path_factory.mktemp("jax-cache")))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)

@@ -25,7 +25,7 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from antjax.config import RunConfig, load_run, to_toml
+from antjax.config import RunConfig, load_run, to_toml  # noqa: F401 (to_toml re-exported)
 from antjax.controllers.ant import ANTController
 from antjax.evolve.checkpoint import CheckpointError, CheckpointStore, GracefulExit
 from antjax.evolve.ga import GA, GAState
@@ -121,8 +121,6 @@ class Run:
                 seconds = time.perf_counter() - t0
                 self.log(metrics, seconds)
                 gen = int(state.generation)
-                if gen % every == 0 or gen == generations or stop.requested:
-                    self.save(state)
                 if progress is not None:
                     done = gen - start
                     eta = (time.perf_counter() - t_start) / done * (generations - gen)
@@ -130,6 +128,8 @@ class Run:
                           f"  mean {float(metrics['mean_fitness']):.3f}"
                           f"  neurons {float(metrics['mean_neurons']):5.1f}"
                           f"  {seconds:5.2f} s/gen  ETA {eta:6.0f} s", file=progress, flush=True)
+                if gen % every == 0 or gen == generations or stop.requested:
+                    self.save(state)
                 if stop.requested:
                     print(f"stopped by signal at generation {gen}; checkpoint saved, resume with "
                           f"`antjax evolve --resume {self.folder}`", file=progress)

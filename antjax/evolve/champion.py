@@ -1,0 +1,92 @@
+"""The champion of a run: evaluated on held-out scenarios and replayed for rendering."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from antjax.config import RunConfig
+from antjax.evolve.evaluate import episode_table, scenario_keys
+from antjax.evolve.run import Run, load_latest, make_controller, open_run
+from antjax.world import render
+from antjax.world.sim import rollout
+from antjax.world.state import WorldParams, to_numpy
+
+HELD_OUT_STREAM = 2  # fold_in tag: held-out scenarios never overlap the training ones
+
+
+def held_out_keys(run: RunConfig, n: int | None = None):
+    """The run's held-out scenario keys (``evaluation.held_out`` of them by default)."""
+    key = jax.random.fold_in(jax.random.key(run.seed), HELD_OUT_STREAM)
+    return scenario_keys(key, n or run.evaluation.held_out)
+
+
+def with_world(run: RunConfig, **changes) -> RunConfig:
+    """The run config with some world values replaced (validated like any config)."""
+    changes = {k: v for k, v in changes.items() if v is not None}
+    return dataclasses.replace(run, world=dataclasses.replace(run.world, **changes))
+
+
+def mean_ci(x: np.ndarray) -> dict:
+    """Mean and 95 % normal-approximation confidence interval of per-scenario values."""
+    x = np.asarray(x, np.float64)
+    half = 1.96 * x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else float("nan")
+    return {"mean": float(x.mean()), "ci95": [float(x.mean() - half), float(x.mean() + half)]}
+
+
+def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world) -> dict:
+    """Champion fitness with a CI, hand-offs and antagonism metrics on held-out scenarios,
+    optionally in another world (other robot count, beacon, episode length)."""
+    r: Run = open_run(folder)
+    state = load_latest(r)
+    run = with_world(r.config, **world)
+    params = WorldParams.from_config(run.world)
+    table = jax.jit(lambda g, k: episode_table(make_controller(run), params, g, k))(
+        state.best, held_out_keys(run, scenarios))
+    table = {k: np.asarray(v) for k, v in table.items()}
+    ev = run.evaluation
+    brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
+                   and table["handoffs"].mean() >= ev.brigade_handoffs)
+    return {"run": str(folder), "generation": int(state.generation),
+            "training_fitness": float(state.best_fitness), "scenarios": len(table["fitness"]),
+            "world": {"n_robots": run.world.n_robots, "beacon_on": run.world.beacon_on,
+                      "timesteps": run.world.timesteps},
+            "fitness": mean_ci(table["fitness"]),
+            "solved_fraction": float((table["fitness"] > 0.9).mean()),
+            **{k: mean_ci(table[k]) for k in ("handoffs", "brigade_ratio", "delivered",
+                                               "removed", "blocked_ratio")},
+            "bucket_brigade": brigade}
+
+
+def champion_episode(folder: str | Path, scenario: int = 0):
+    """(params, trajectory, metrics) of the champion on held-out scenario ``scenario``."""
+    r = open_run(folder)
+    state = load_latest(r)
+    controller = make_controller(r.config)
+    params = WorldParams.from_config(r.config.world)
+    key = held_out_keys(r.config, max(scenario + 1, 1))[scenario]
+
+    def episode(genome, k):
+        phenotype = controller.develop(genome)
+        return rollout(params, lambda obs, _: controller.act(phenotype, obs), k,
+                       controller.behaviour_order(genome), trajectory=True)
+
+    _, metrics, traj = jax.jit(episode)(state.best, key)
+    return params, to_numpy(traj), {k: np.asarray(v).item() for k, v in metrics.items()}
+
+
+def render_champion(folder: str | Path, out: str | Path | None = None, scenario: int = 0,
+                    every: int = 1) -> dict:
+    """The champion's episode as a GIF and a final snapshot PNG with trajectories."""
+    folder = Path(folder)
+    gif = Path(out) if out else folder / "episode.gif"
+    params, traj, metrics = champion_episode(folder, scenario)
+    render.render_gif(params, traj, gif, every=every)
+    png = gif.with_suffix(".png")
+    final = jax.tree_util.tree_map(lambda a: a[-1], traj)
+    render.render_png(params, final, png, trajectories=traj.pos)
+    return {"gif": str(gif), "png": str(png), "scenario": scenario, **metrics}

@@ -1,0 +1,47 @@
+"""Fitness curves of a run (best / mean / median) and tissue size, from ``metrics.jsonl``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+
+def read_metrics(path: str | Path) -> dict[str, np.ndarray]:
+    """Columns of a metrics.jsonl file as arrays (one entry per generation)."""
+    rows = [json.loads(line) for line in Path(path).read_text().splitlines() if line]
+    if not rows:
+        raise ValueError(f"{path} holds no generations yet")
+    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+
+
+def fitness_figure(metrics: dict[str, np.ndarray], title: str = "") -> Figure:
+    """Two panels: fitness (best, mean, median) and neurons (best, mean) per generation."""
+    fig = Figure(figsize=(10, 4), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax, ax2 = fig.subplots(1, 2)
+    g = metrics["generation"]
+    ax.plot(g, metrics["best_fitness"], label="best", lw=2)
+    ax.plot(g, metrics["mean_fitness"], label="mean")
+    ax.plot(g, metrics["median_fitness"], label="median", ls="--")
+    ax.set(xlabel="generation", ylabel="fitness", ylim=(0, 1), title=title or "fitness")
+    ax.axhline(0.9, color="grey", lw=0.8, ls=":")
+    ax.legend()
+    ax2.plot(g, metrics["best_neurons"], label="best individual")
+    ax2.plot(g, metrics["mean_neurons"], label="population mean")
+    if "best_decision" in metrics:
+        ax2.plot(g, metrics["best_decision"], label="best: decision neurons", ls="--")
+    ax2.set(xlabel="generation", ylabel="neurons", title="tissue size")
+    ax2.legend()
+    return fig
+
+
+def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
+    """Write the run's fitness plot (default ``FOLDER/fitness.png``); returns its path."""
+    folder = Path(folder)
+    out = Path(out) if out else folder / "fitness.png"
+    fitness_figure(read_metrics(folder / "metrics.jsonl"), title=folder.name).savefig(out)
+    return out

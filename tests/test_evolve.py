@@ -1,0 +1,228 @@
+"""The evolution engine: GA operators, evaluation, runs, checkpoints, resume, CLI."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from antjax import cli
+from antjax.config import load_run
+from antjax.evolve import run as runs
+from antjax.evolve.evaluate import episode_table, evaluate
+from antjax.evolve.ga import tournament
+from antjax.world.sim import rollout
+from antjax.world.state import WorldParams
+
+TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
+        "ga.checkpoint_every=2", "evaluation.held_out=4", "world.n_resources=20"]
+
+
+def tiny(*extra):
+    return load_run(None, TINY + list(extra))
+
+
+def leaves_equal(a, b):
+    la, lb = jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b)
+    return len(la) == len(lb) and all(
+        np.array_equal(np.asarray(jax.random.key_data(x) if jax.dtypes.issubdtype(
+            x.dtype, jax.dtypes.prng_key) else x), np.asarray(jax.random.key_data(y)
+            if jax.dtypes.issubdtype(y.dtype, jax.dtypes.prng_key) else y))
+        for x, y in zip(la, lb, strict=True))
+
+
+def metrics_lines(folder):
+    rows = [json.loads(line) for line in (Path(folder) / "metrics.jsonl").read_text().splitlines()]
+    return [{k: v for k, v in r.items() if k != "seconds"} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("runs") / "straight"
+    return folder, runs.start(tiny(), folder, 6, progress=None)
+
+
+def test_tournament_of_whole_population_picks_the_best():
+    fitness = jnp.array([0.1, 0.7, 0.3, 0.7])
+    winners = tournament(jax.random.key(0), fitness, 64, 50)
+    assert set(np.asarray(winners).tolist()) <= {1, 3}
+    sizes = np.asarray(tournament(jax.random.key(1), jnp.arange(100.0), 2, 5000))
+    assert abs(sizes.mean() - 66) < 2  # E[max of 2 uniform picks] ≈ 2P/3
+
+
+def test_resume_equals_uninterrupted_run(straight, tmp_path):
+    folder, a = straight
+    b_folder = tmp_path / "halves"
+    runs.start(tiny(), b_folder, 3, progress=None)
+    b = runs.resume(b_folder, 6, progress=None)
+    assert leaves_equal(a, b)
+    assert metrics_lines(folder) == metrics_lines(b_folder)
+    assert [r["generation"] for r in metrics_lines(folder)] == list(range(7))
+
+
+def test_generation_step_is_traced_once(tmp_path):
+    r = runs.Run(tmp_path, tiny())
+    state, _ = jax.jit(r.ga.init)(jax.random.key(0))
+    count = {"n": 0}
+
+    def counted(s):
+        count["n"] += 1
+        return r.ga.step(s)
+
+    r._step = jax.jit(counted)
+    r.evolve(state, 5, progress=None)
+    assert count["n"] == 1
+
+
+def test_elite_survives_and_best_is_kept(straight):
+    folder, state = straight
+    rows = metrics_lines(folder)
+    best = [r["best_fitness"] for r in rows]
+    assert all(b2 >= b1 - 1e-7 for b1, b2 in zip(best, best[1:], strict=False))  # elite = 1
+    assert float(state.best_fitness) == pytest.approx(max(best))
+
+
+def test_evolution_improves_fitness(tmp_path):
+    run = load_run(None, ["ga.population=32", "evaluation.scenarios=6", "world.timesteps=150",
+                          "seed=1"])
+    runs.start(run, tmp_path / "improve", 15, progress=None)
+    rows = metrics_lines(tmp_path / "improve")
+    assert rows[-1]["best_fitness"] >= rows[0]["best_fitness"] + 0.02
+    assert rows[-1]["mean_fitness"] > rows[0]["mean_fitness"]
+
+
+def test_chunked_evaluation_and_rollout_agree():
+    run = tiny()
+    ga = runs.make_ga(run)
+    pop = jax.vmap(ga.controller.init)(jax.random.split(jax.random.key(4), 8))
+    keys = jax.random.split(jax.random.key(5), 3)
+    full = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys))(pop)
+    chunked = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys, 4))(pop)
+    for k in full:
+        np.testing.assert_array_equal(np.asarray(full[k]), np.asarray(chunked[k]))
+    # The individual that moves most, replayed scenario by scenario with ``rollout``.
+    i = int(jnp.argmax(full["attempted"]))
+    assert float(full["attempted"][i]) > 0
+    genome = jax.tree_util.tree_map(lambda a: a[i], pop)
+    ph = ga.controller.develop(genome)
+    table = episode_table(ga.controller, ga.params, genome, keys)
+    for s in range(3):
+        _, m, _ = rollout(ga.params, lambda obs, _: ga.controller.act(ph, obs), keys[s],
+                          ga.controller.behaviour_order(genome))
+        for k in ("fitness", "attempted", "blocked", "delivered"):
+            assert float(m[k]) == float(table[k][s])
+
+
+def test_corrupted_latest_checkpoint_falls_back(straight, tmp_path):
+    import shutil
+
+    folder = tmp_path / "copy"
+    shutil.copytree(straight[0], folder)
+    steps = sorted(int(p.name) for p in (folder / "checkpoints").iterdir() if p.name.isdigit())
+    newest = folder / "checkpoints" / str(steps[-1])
+    for f in newest.rglob("*"):
+        if f.is_file():
+            f.write_bytes(b"garbage")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = runs.open_run(folder)
+        state = runs.load_latest(r)
+    assert int(state.generation) == steps[-2]
+    assert any(str(steps[-1]) in str(w.message) for w in caught)
+
+
+def test_resume_refuses_other_config_unless_forced(straight, tmp_path):
+    import shutil
+
+    folder = tmp_path / "cfg"
+    shutil.copytree(straight[0], folder)
+    with pytest.raises(ValueError, match="refused"):
+        runs.open_run(folder, ["ga.p_crossover=0.5"])
+    assert runs.open_run(folder, ["ga.p_crossover=0.5"], force=True).config.ga.p_crossover == 0.5
+    assert runs.open_run(folder, ["ga.generations=50"]).config.ga.generations == 50
+
+
+def test_sigint_saves_and_stops(tmp_path):
+    class KillAfterFirst:
+        def __init__(self):
+            self.lines = []
+
+        def write(self, text):
+            self.lines.append(text)
+            if len(self.lines) == 1:
+                os.kill(os.getpid(), signal.SIGINT)
+
+        def flush(self):
+            pass
+
+    out = KillAfterFirst()
+    state = runs.start(tiny("ga.checkpoint_every=100"), tmp_path / "sig", 6, progress=out)
+    assert int(state.generation) == 1
+    r = runs.open_run(tmp_path / "sig")
+    assert int(runs.load_latest(r).generation) == 1
+    assert "stopped by signal" in "".join(out.lines)
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    assert cli.main(["evolve", "--resume", str(tmp_path / "nothing")]) == 2
+    assert "not a run folder" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / "config.toml").write_text(runs.to_toml(tiny().to_dict()))
+    assert cli.main(["evaluate", str(tmp_path / "empty")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("antjax: error:") and "checkpoint" in err and "Traceback" not in err
+    assert cli.main(["evolve", "configs/quick.toml", "--set", "ga.population=1"]) == 2
+
+
+def test_cli_evaluate_render_plot(straight, tmp_path, capsys):
+    folder = straight[0]
+    assert cli.main(["evaluate", str(folder), "--scenarios", "5", "--robots", "2",
+                     "--beacon", "off", "--timesteps", "30"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["scenarios"] == 5 and result["world"] == {
+        "n_robots": 2, "beacon_on": False, "timesteps": 30}
+    lo, hi = result["fitness"]["ci95"]
+    assert lo <= result["fitness"]["mean"] <= hi
+    gif = tmp_path / "champ.gif"
+    assert cli.main(["render", str(folder), "--out", str(gif), "--every", "10"]) == 0
+    assert gif.stat().st_size > 0 and gif.with_suffix(".png").stat().st_size > 0
+    assert cli.main(["plot", str(folder)]) == 0
+    assert (folder / "fitness.png").stat().st_size > 0
+
+
+SHARDED = """
+import sys, json, numpy as np, jax
+from antjax.config import load_run
+from antjax.evolve import run as runs
+assert len(jax.devices()) == 2, jax.devices()
+state = runs.start(load_run(None, sys.argv[2:]), sys.argv[1], 3, progress=None)
+print(json.dumps({"fitness": np.asarray(state.fitness).tolist(),
+                  "sharded": len(state.population.alive.sharding.device_set)}))
+"""
+
+
+def test_sharded_run_equals_single_device(tmp_path):
+    env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=2",
+           "JAX_PLATFORMS": "cpu"}
+    proc = subprocess.run([sys.executable, "-c", SHARDED, str(tmp_path / "sharded"), *TINY],
+                          capture_output=True, text=True, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    sharded = json.loads(proc.stdout.strip().splitlines()[-1])
+    single = runs.start(tiny(), tmp_path / "single", 3, progress=None)
+    assert sharded["sharded"] == 2
+    np.testing.assert_array_equal(np.asarray(single.fitness), sharded["fitness"])
+    assert metrics_lines(tmp_path / "single") == metrics_lines(tmp_path / "sharded")
+
+
+def test_world_params_follow_config():
+    run = tiny("world.n_robots=2")
+    assert WorldParams.from_config(run.world).n_robots == 2
