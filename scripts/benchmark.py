@@ -10,14 +10,13 @@ reference tissue) timed on a slice and scaled up. JSON on stdout and, with ``--o
 from __future__ import annotations
 
 import argparse
-import json
-import platform
 import resource
 import time
 
 import jax
 import numpy as np
 
+from antjax.benchmarking import emit, machine
 from antjax.config import load_run
 from antjax.evolve.run import make_ga
 from antjax.reference import tissue as ref_tissue
@@ -91,18 +90,13 @@ def main() -> None:
     reference = bench_reference(args.config, args.reference_episodes)
     results = {
         "benchmark": "generation", "config": args.config,
-        "machine": {"platform": platform.platform(), "processor": platform.processor(),
-                    "devices": [str(d) for d in jax.devices()], "jax": jax.__version__},
+        "machine": machine(),
         "table": table, "reference": reference,
         "speedup_vs_reference": reference["s_per_generation_scaled"]
         / table["paper"]["s_per_generation"],
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
-    text = json.dumps(results, indent=2)
-    print(text)
-    if args.out:
-        with open(args.out, "w") as fh:
-            fh.write(text + "\n")
+    emit(results, args.out)
 
 
 if __name__ == "__main__":

@@ -10,14 +10,13 @@ time reported separately; several repeats, best and median. Results as JSON on s
 from __future__ import annotations
 
 import argparse
-import json
-import platform
 import statistics
 import time
 
 import jax
 import numpy as np
 
+from antjax.benchmarking import emit, machine
 from antjax.config import WorldConfig
 from antjax.reference import world as ref
 from antjax.world.sim import random_policy, rollout
@@ -74,18 +73,13 @@ def main() -> None:
     results = {
         "benchmark": "world", "config": {"n_robots": 4, "timesteps": 300,
                                          "behaviours": args.behaviours},
-        "machine": {"platform": platform.platform(), "processor": platform.processor(),
-                    "devices": [str(d) for d in jax.devices()], "jax": jax.__version__},
+        "machine": machine(),
         "jax": [bench_jax(cfg, n, args.repeats) for n in args.worlds],
         "reference": bench_reference(cfg, args.reference_episodes),
     }
     best = max(r["robot_steps_per_s"] for r in results["jax"])
     results["speedup_vs_reference"] = best / results["reference"]["robot_steps_per_s"]
-    text = json.dumps(results, indent=2)
-    print(text)
-    if args.out:
-        with open(args.out, "w") as fh:
-            fh.write(text + "\n")
+    emit(results, args.out)
 
 
 if __name__ == "__main__":
