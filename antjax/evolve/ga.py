@@ -1,10 +1,10 @@
 """The generational GA of SPEC §3, generic over the controller protocol.
 
-``init(key, controller, params, run) -> GAState`` draws and scores the initial population;
-``step(state) -> (state, metrics)`` breeds the next generation (elitism, tournament selection,
-crossover, mutation) and scores it. Both are pure functions of arrays and keys. A ``GA`` bundles
-the static parts (controller, world params, configs) so that ``GA.step`` can be jitted once and
-scanned over several generations.
+``GA.init(key) -> (GAState, metrics)`` draws and scores the initial population;
+``GA.step(state) -> (GAState, metrics)`` breeds the next generation (elitism, tournament
+selection, crossover, mutation) and scores it. Both are pure functions of arrays and keys; a
+``GA`` bundles the static parts (controller, world params, configs), so ``jax.jit(ga.step)``
+compiles once for a whole run and can also be ``lax.scan``-ned over several generations.
 """
 
 from __future__ import annotations
@@ -125,7 +125,3 @@ class GA:
         out |= {f"mean_{k}": jnp.mean(v.astype(jnp.float32)) for k, v in sizes.items()}
         out |= {f"best_{k}": v[i] for k, v in scores.items() if k != "fitness"}
         return out
-
-    def run_chunk(self, state: GAState, generations: int) -> tuple[GAState, dict]:
-        """``generations`` steps in one ``lax.scan``; metrics stacked along a leading axis."""
-        return jax.lax.scan(lambda s, _: self.step(s), state, None, length=generations)
