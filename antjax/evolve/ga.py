@@ -47,6 +47,34 @@ def tournament(key, fitness, size: int, n: int):
     return jnp.take_along_axis(picks, jnp.argmax(fitness[picks], axis=1)[:, None], 1)[:, 0]
 
 
+def update_best(population, fitness, best, best_fitness):
+    """The best genome seen so far and its fitness, given a newly scored population
+    (``best`` None: the population's best)."""
+    i = jnp.argmax(fitness)
+    if best is None:
+        return _take(population, i), fitness[i]
+    better = fitness[i] > best_fitness
+    best = jax.tree_util.tree_map(lambda new, old: jnp.where(better, new, old),
+                                  _take(population, i), best)
+    return best, jnp.maximum(fitness[i], best_fitness)
+
+
+def generation_metrics(controller: Controller, state, scores: dict) -> dict:
+    """Per-generation record of SPEC §3 (all scalars) for any state with ``population``,
+    ``fitness``, ``generation`` and ``best_fitness``; ``scores`` are the mean episode
+    metrics [P] of the population."""
+    fitness = state.fitness
+    i = jnp.argmax(fitness)
+    sizes = jax.vmap(controller.describe)(state.population)
+    out = {"generation": state.generation, "best_fitness": fitness[i],
+           "mean_fitness": jnp.mean(fitness), "median_fitness": jnp.median(fitness),
+           "best_ever_fitness": state.best_fitness}
+    out |= {f"best_{k}": v[i] for k, v in sizes.items()}
+    out |= {f"mean_{k}": jnp.mean(v.astype(jnp.float32)) for k, v in sizes.items()}
+    out |= {f"best_{k}": v[i] for k, v in scores.items() if k != "fitness"}
+    return out
+
+
 @dataclass(frozen=True)
 class GA:
     """A GA for one controller kind on one world (all static, hashable)."""
@@ -72,18 +100,11 @@ class GA:
 
     def _scored(self, population, scenarios, key, generation, best, best_fitness):
         scores = self.score(population, scenarios)
-        fitness = scores["fitness"]
-        i = jnp.argmax(fitness)
-        if best is None:
-            best, best_fitness = _take(population, i), fitness[i]
-        else:
-            better = fitness[i] > best_fitness
-            best = jax.tree_util.tree_map(lambda new, old: jnp.where(better, new, old),
-                                          _take(population, i), best)
-            best_fitness = jnp.maximum(fitness[i], best_fitness)
-        state = GAState(population=population, fitness=fitness, key=key, scenarios=scenarios,
-                        generation=generation, best=best, best_fitness=best_fitness)
-        return state, self.metrics(state, scores)
+        best, best_fitness = update_best(population, scores["fitness"], best, best_fitness)
+        state = GAState(population=population, fitness=scores["fitness"], key=key,
+                        scenarios=scenarios, generation=generation, best=best,
+                        best_fitness=best_fitness)
+        return state, generation_metrics(self.controller, state, scores)
 
     def breed(self, key, population, fitness):
         """The next population: the ``elite`` best unchanged, then offspring of tournament
@@ -112,16 +133,3 @@ class GA:
             scenarios = scenario_keys(k_scen, self.evaluation.scenarios)
         return self._scored(population, scenarios, k_next, state.generation + 1, state.best,
                             state.best_fitness)
-
-    def metrics(self, state: GAState, scores: dict) -> dict:
-        """Per-generation record of SPEC §3 (all scalars)."""
-        fitness = state.fitness
-        i = jnp.argmax(fitness)
-        sizes = jax.vmap(self.controller.describe)(state.population)
-        out = {"generation": state.generation, "best_fitness": fitness[i],
-               "mean_fitness": jnp.mean(fitness), "median_fitness": jnp.median(fitness),
-               "best_ever_fitness": state.best_fitness}
-        out |= {f"best_{k}": v[i] for k, v in sizes.items()}
-        out |= {f"mean_{k}": jnp.mean(v.astype(jnp.float32)) for k, v in sizes.items()}
-        out |= {f"best_{k}": v[i] for k, v in scores.items() if k != "fitness"}
-        return out
