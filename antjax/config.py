@@ -255,9 +255,24 @@ class EvaluationConfig:
         _check_fields("evaluation", self)
 
 
+@dataclass(frozen=True)
+class ESConfig:
+    """OpenAI-ES (``algorithm = "es"``): the population size is ``ga.population`` (even)."""
+
+    sigma: float = _spec(0.05, lo=1e-6, hi=10.0, doc="std of the search distribution")
+    learning_rate: float = _spec(0.03, lo=1e-6, hi=10.0, doc="Adam step size")
+    clip: tuple[float, float] = _spec((-1.0, 1.0), doc="range of the real-valued genes")
+
+    def __post_init__(self) -> None:
+        _check_fields("es", self)
+        if self.clip[0] >= self.clip[1]:
+            raise _fail("es", "clip", self.clip, "must be [lo, hi] with lo < hi")
+
+
 SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig, "ga": GAConfig,
-                             "evaluation": EvaluationConfig}
+                             "evaluation": EvaluationConfig, "es": ESConfig}
 CONTROLLERS = ("ant",)
+ALGORITHMS = ("ga", "es")
 
 
 @dataclass(frozen=True)
@@ -268,18 +283,26 @@ class RunConfig:
     tissue: TissueConfig = field(default_factory=TissueConfig)
     ga: GAConfig = field(default_factory=GAConfig)
     evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
+    es: ESConfig = field(default_factory=ESConfig)
     controller: str = "ant"
+    algorithm: str = "ga"
     seed: int = 0
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
             raise _fail("run", "controller", self.controller, f"must be one of {CONTROLLERS}")
+        if self.algorithm not in ALGORITHMS:
+            raise _fail("run", "algorithm", self.algorithm, f"must be one of {ALGORITHMS}")
+        if self.algorithm == "es" and self.ga.population % 2:
+            raise _fail("ga", "population", self.ga.population,
+                        "must be even for ES (antithetic pairs)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise _fail("run", "seed", self.seed, "must be an integer >= 0")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (tuples as lists), the form written to a run folder's config.toml."""
-        out: dict[str, Any] = {"controller": self.controller, "seed": self.seed}
+        out: dict[str, Any] = {"controller": self.controller, "algorithm": self.algorithm,
+                               "seed": self.seed}
         for name in SECTIONS:
             section = dataclasses.asdict(getattr(self, name))
             out[name] = {k: list(v) if isinstance(v, tuple) else v
@@ -350,26 +373,29 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     return section, key, value
 
 
+TOP_LEVEL = ("controller", "algorithm", "seed")
+
+
 def load_run(path: str | Path | None, overrides: list[str] = ()) -> RunConfig:
     """A ``RunConfig`` from a TOML file (defaults where absent) with ``--set`` overrides.
 
-    Overrides are ``section.key=value``; the top-level keys are ``run.controller`` and
-    ``run.seed`` (or plain ``controller=...`` / ``seed=...``).
+    Overrides are ``section.key=value``; the top-level keys are ``run.controller``,
+    ``run.algorithm`` and ``run.seed`` (or plain ``controller=...``, ``seed=...``).
     """
     raw = dict(load_toml(path)) if path is not None else {}
     tables = {name: dict(raw.pop(name, {})) for name in SECTIONS}
-    top = {k: raw.pop(k) for k in ("controller", "seed") if k in raw}
+    top = {k: raw.pop(k) for k in TOP_LEVEL if k in raw}
     if raw:
         key = sorted(raw)[0]
         raise ValueError(f"unknown config key or section {key!r}: allowed sections are "
-                         f"{sorted(SECTIONS)} and top-level keys ['controller', 'seed']")
+                         f"{sorted(SECTIONS)} and top-level keys {list(TOP_LEVEL)}")
     for text in overrides:
         if "." not in text.partition("=")[0]:
             text = "run." + text
         section, key, value = parse_override(text)
         if section == "run":
-            if key not in ("controller", "seed"):
-                raise ValueError(f"--set {text!r}: top-level keys are controller and seed")
+            if key not in TOP_LEVEL:
+                raise ValueError(f"--set {text!r}: top-level keys are {list(TOP_LEVEL)}")
             top[key] = value
         elif section in tables:
             tables[section][key] = value

@@ -4,7 +4,7 @@ A run folder holds::
 
     config.toml      the resolved config (every value, defaults included)
     metrics.jsonl    one JSON line per generation (0 = the initial population)
-    checkpoints/     orbax checkpoints of the GAState (every ga.checkpoint_every generations,
+    checkpoints/     orbax checkpoints of the state (every ga.checkpoint_every generations,
                      at the end, and on SIGINT / SIGTERM)
     fitness.png      fitness curves and tissue size (``antjax plot``)
 
@@ -14,6 +14,7 @@ from the newest readable checkpoint and is bit-for-bit the run that was never in
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import sys
@@ -28,7 +29,8 @@ from jax.sharding import PartitionSpec as P
 from antjax.config import RunConfig, load_run, to_toml  # noqa: F401 (to_toml re-exported)
 from antjax.controllers.ant import ANTController
 from antjax.evolve.checkpoint import CheckpointError, CheckpointStore, GracefulExit
-from antjax.evolve.ga import GA, GAState
+from antjax.evolve.es import ES
+from antjax.evolve.ga import GA
 from antjax.world.state import WorldParams
 
 CONFIG_FILE, METRICS_FILE, CHECKPOINTS = "config.toml", "metrics.jsonl", "checkpoints"
@@ -41,8 +43,12 @@ def make_controller(run: RunConfig):
                          evolve_order=world.behaviours == "primitives")
 
 
-def make_ga(run: RunConfig) -> GA:
-    return GA(make_controller(run), WorldParams.from_config(run.world), run.ga, run.evaluation)
+def make_ga(run: RunConfig) -> GA | ES:
+    """The run's search algorithm (``algorithm = "ga" | "es"``) for its controller and world."""
+    args = (make_controller(run), WorldParams.from_config(run.world), run.ga, run.evaluation)
+    if run.algorithm == "es":
+        return ES(*args, run.es)
+    return GA(*args)
 
 
 def config_hash(run: RunConfig) -> str:
@@ -52,19 +58,15 @@ def config_hash(run: RunConfig) -> str:
     return hashlib.sha256(to_toml(d).encode()).hexdigest()[:16]
 
 
-def shard_population(state: GAState) -> GAState:
+def shard_population(state):
     """Shard the population axis over all devices (replicated when P does not divide)."""
     devices = jax.devices()
     p = state.fitness.shape[0]
     if len(devices) == 1 or p % len(devices):
         return state
-    mesh = Mesh(np.array(devices), ("pop",))
-    by_pop = NamedSharding(mesh, P("pop"))
-    return GAState(
-        population=jax.device_put(state.population, by_pop),
-        fitness=jax.device_put(state.fitness, by_pop),
-        **{k: getattr(state, k) for k in ("key", "scenarios", "generation", "best",
-                                          "best_fitness")})
+    by_pop = NamedSharding(Mesh(np.array(devices), ("pop",)), P("pop"))
+    return dataclasses.replace(state, population=jax.device_put(state.population, by_pop),
+                               fitness=jax.device_put(state.fitness, by_pop))
 
 
 def _scalars(metrics: dict) -> dict:
@@ -85,12 +87,12 @@ class Run:
     def metrics_path(self) -> Path:
         return self.folder / METRICS_FILE
 
-    def like(self) -> GAState:
-        """Abstract GAState (shapes and dtypes) to restore checkpoints against."""
+    def like(self):
+        """Abstract algorithm state (shapes, dtypes) to restore checkpoints against."""
         state, _ = jax.eval_shape(self.ga.init, jax.random.key(0))
         return state
 
-    def save(self, state: GAState) -> None:
+    def save(self, state) -> None:
         gen = int(state.generation)
         self.store.save(gen, state, {"generation": gen, "config_hash": config_hash(self.config),
                                      "saved_at": time.time()})
@@ -107,7 +109,7 @@ class Run:
                 if line and json.loads(line)["generation"] <= generation]
         self.metrics_path.write_text("".join(line + "\n" for line in keep))
 
-    def evolve(self, state: GAState, generations: int, progress=sys.stderr) -> GAState:
+    def evolve(self, state, generations: int, progress=sys.stderr):
         """Run until ``state.generation == generations``; checkpoint every k and at the end.
         SIGINT / SIGTERM: finish the current generation, save, return."""
         every = self.config.ga.checkpoint_every
@@ -138,7 +140,7 @@ class Run:
 
 
 def start(run: RunConfig, folder: str | Path, generations: int | None = None,
-          progress=sys.stderr) -> GAState:
+          progress=sys.stderr):
     """A new run in ``folder`` (must be empty or absent) for ``generations`` (default
     ``ga.generations``) generations."""
     folder = Path(folder)
@@ -173,7 +175,7 @@ def open_run(folder: str | Path, overrides: list[str] = (), force: bool = False)
     return Run(folder, run)
 
 
-def load_latest(r: Run) -> GAState:
+def load_latest(r: Run):
     """The newest readable checkpoint's state (a clear error when there is none)."""
     try:
         _, state, meta = r.store.restore_latest(r.like())
@@ -185,7 +187,7 @@ def load_latest(r: Run) -> GAState:
 
 
 def resume(folder: str | Path, generations: int | None = None, overrides: list[str] = (),
-           force: bool = False, progress=sys.stderr) -> GAState:
+           force: bool = False, progress=sys.stderr):
     """Continue a run from its newest readable checkpoint until it has ``generations``
     (default: its configured total)."""
     r = open_run(folder, overrides, force)
