@@ -34,16 +34,16 @@ def cmd_evolve(args) -> dict:
         if args.config:
             raise ValueError("give either CONFIG (a new run) or --resume DIR, not both")
         folder = Path(args.resume)
-        state = runs.resume(folder, args.generations, args.set, args.force)
+        runs.resume(folder, args.generations, args.set, args.force)
     else:
         if not args.config:
             raise ValueError("evolve needs a CONFIG file (or --resume DIR)")
         cfg = load_run(args.config, args.set)
         folder = Path(args.out or Path("runs") / Path(args.config).stem)
-        state = runs.start(cfg, folder, args.generations)
-    out = {"run": str(folder), "generation": int(state.generation),
-           "best_fitness": float(state.best_fitness),
-           "plot": str(plot.plot_run(folder))}
+        runs.start(cfg, folder, args.generations)
+    champ = champion.load_champion(folder)
+    out = {"run": str(folder), "generation": champ.generation,
+           "best_fitness": champ.training_fitness, "plot": str(plot.plot_run(folder))}
     if not args.no_render:
         out["episode"] = champion.render_champion(folder, every=args.every)["gif"]
     return out

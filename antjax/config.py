@@ -271,7 +271,7 @@ class ESConfig:
 
 SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig, "ga": GAConfig,
                              "evaluation": EvaluationConfig, "es": ESConfig}
-CONTROLLERS = ("ant",)
+CONTROLLERS = ("ant", "fc", "pc", "neat")
 ALGORITHMS = ("ga", "es")
 
 
@@ -293,6 +293,9 @@ class RunConfig:
             raise _fail("run", "controller", self.controller, f"must be one of {CONTROLLERS}")
         if self.algorithm not in ALGORITHMS:
             raise _fail("run", "algorithm", self.algorithm, f"must be one of {ALGORITHMS}")
+        if self.controller == "neat" and self.algorithm != "ga":
+            raise _fail("run", "algorithm", self.algorithm,
+                        "NEAT breeds with its own speciated GA: use algorithm = \"ga\"")
         if self.algorithm == "es" and self.ga.population % 2:
             raise _fail("ga", "population", self.ga.population,
                         "must be even for ES (antithetic pairs)")

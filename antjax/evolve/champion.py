@@ -11,7 +11,7 @@ import numpy as np
 
 from antjax.config import RunConfig
 from antjax.evolve.evaluate import episode_table, scenario_keys
-from antjax.evolve.run import Run, load_latest, make_controller, open_run
+from antjax.evolve.run import load_latest, make_controller, open_run, read_config
 from antjax.world import render
 from antjax.world.sim import rollout
 from antjax.world.state import WorldParams, to_numpy
@@ -38,21 +38,51 @@ def mean_ci(x: np.ndarray) -> dict:
     return {"mean": float(x.mean()), "ci95": [float(x.mean() - half), float(x.mean() + half)]}
 
 
+@dataclasses.dataclass(frozen=True)
+class Champion:
+    """The best individual of a run folder, ready to evaluate or replay."""
+
+    run: RunConfig
+    controller: object
+    genome: object
+    generation: int  # generations bred when it was read
+    training_fitness: float
+
+
+def load_champion(folder: str | Path) -> Champion:
+    """The champion from a run folder's newest readable checkpoint (GA, ES or NEAT)."""
+    run = read_config(folder)
+    if run.controller == "neat":
+        from antjax.controllers import neat
+
+        path = neat.latest_checkpoint(folder)
+        if path is None:
+            raise ValueError(f"no NEAT checkpoint in {Path(folder) / 'checkpoints'}")
+        data = neat.load_checkpoint(path)
+        config = neat.make_config(run.world.n_behaviours, run.ga.population)
+        packed = neat.pack([data["best_genome"]], config)
+        return Champion(run, neat.NEATController(run.world.n_behaviours),
+                        jax.tree_util.tree_map(lambda a: a[0], packed),
+                        data["generation"] - 1, float(data["best_fitness"]))
+    state = load_latest(open_run(folder))
+    return Champion(run, make_controller(run), state.best, int(state.generation),
+                    float(state.best_fitness))
+
+
 def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world) -> dict:
     """Champion fitness with a CI, hand-offs and antagonism metrics on held-out scenarios,
     optionally in another world (other robot count, beacon, episode length)."""
-    r: Run = open_run(folder)
-    state = load_latest(r)
-    run = with_world(r.config, **world)
+    champ = load_champion(folder)
+    run = with_world(champ.run, **world)
     params = WorldParams.from_config(run.world)
-    table = jax.jit(lambda g, k: episode_table(make_controller(run), params, g, k))(
-        state.best, held_out_keys(run, scenarios))
+    table = jax.jit(lambda g, k: episode_table(champ.controller, params, g, k))(
+        champ.genome, held_out_keys(run, scenarios))
     table = {k: np.asarray(v) for k, v in table.items()}
     ev = run.evaluation
     brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
                    and table["handoffs"].mean() >= ev.brigade_handoffs)
-    return {"run": str(folder), "generation": int(state.generation),
-            "training_fitness": float(state.best_fitness), "scenarios": len(table["fitness"]),
+    return {"run": str(folder), "controller": run.controller, "generation": champ.generation,
+            "training_fitness": champ.training_fitness, "scenarios": len(table["fitness"]),
             "world": {"n_robots": run.world.n_robots, "beacon_on": run.world.beacon_on,
                       "timesteps": run.world.timesteps},
             "fitness": mean_ci(table["fitness"]),
@@ -64,18 +94,17 @@ def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world)
 
 def champion_episode(folder: str | Path, scenario: int = 0):
     """(params, trajectory, metrics) of the champion on held-out scenario ``scenario``."""
-    r = open_run(folder)
-    state = load_latest(r)
-    controller = make_controller(r.config)
-    params = WorldParams.from_config(r.config.world)
-    key = held_out_keys(r.config, max(scenario + 1, 1))[scenario]
+    champ = load_champion(folder)
+    controller = champ.controller
+    params = WorldParams.from_config(champ.run.world)
+    key = held_out_keys(champ.run, scenario + 1)[scenario]
 
     def episode(genome, k):
         phenotype = controller.develop(genome)
         return rollout(params, lambda obs, _: controller.act(phenotype, obs), k,
                        controller.behaviour_order(genome), trajectory=True)
 
-    _, metrics, traj = jax.jit(episode)(state.best, key)
+    _, metrics, traj = jax.jit(episode)(champ.genome, key)
     return params, to_numpy(traj), {k: np.asarray(v).item() for k, v in metrics.items()}
 
 

@@ -149,9 +149,10 @@ def start(run: RunConfig, folder: str | Path, generations: int | None = None,
                          "choose another --out")
     folder.mkdir(parents=True, exist_ok=True)
     if generations is not None:
-        run = RunConfig(**{**run.__dict__, "ga": type(run.ga)(**{**run.ga.__dict__,
-                                                                  "generations": generations})})
+        run = dataclasses.replace(run, ga=dataclasses.replace(run.ga, generations=generations))
     (folder / CONFIG_FILE).write_text(to_toml(run.to_dict()))
+    if run.controller == "neat":
+        return evolve_neat(run, folder, progress)
     r = Run(folder, run)
     t0 = time.perf_counter()
     state, metrics = jax.jit(r.ga.init)(jax.random.key(run.seed))
@@ -161,10 +162,9 @@ def start(run: RunConfig, folder: str | Path, generations: int | None = None,
     return r.evolve(state, run.ga.generations, progress)
 
 
-def open_run(folder: str | Path, overrides: list[str] = (), force: bool = False) -> Run:
-    """An existing run folder; ``overrides`` change its config only with ``force``."""
-    folder = Path(folder)
-    path = folder / CONFIG_FILE
+def read_config(folder: str | Path, overrides: list[str] = (), force: bool = False):
+    """A run folder's config; ``overrides`` may change it only with ``force``."""
+    path = Path(folder) / CONFIG_FILE
     if not path.exists():
         raise ValueError(f"{folder} is not a run folder: {CONFIG_FILE} is missing")
     saved = load_run(path)
@@ -172,7 +172,23 @@ def open_run(folder: str | Path, overrides: list[str] = (), force: bool = False)
     if config_hash(run) != config_hash(saved) and not force:
         raise ValueError(f"the overrides change the config of the run in {folder}; "
                          "resuming with a different config is refused (use --force)")
-    return Run(folder, run)
+    return run
+
+
+def open_run(folder: str | Path, overrides: list[str] = (), force: bool = False) -> Run:
+    """An existing GA / ES run folder."""
+    return Run(Path(folder), read_config(folder, overrides, force))
+
+
+def evolve_neat(run: RunConfig, folder: Path, progress=sys.stderr):
+    """NEAT runs breed with neat-python (its own loop, pickled checkpoints, same metrics)."""
+    from antjax.controllers.neat import neat_evolve
+
+    return neat_evolve(WorldParams.from_config(run.world), folder, run.ga.generations,
+                       run.seed, pop_size=run.ga.population, n_scenarios=run.evaluation.scenarios,
+                       batch_size=run.evaluation.batch_size,
+                       checkpoint_every=run.ga.checkpoint_every,
+                       keep_checkpoints=run.ga.keep_checkpoints, progress=progress)
 
 
 def load_latest(r: Run):
@@ -190,12 +206,13 @@ def resume(folder: str | Path, generations: int | None = None, overrides: list[s
            force: bool = False, progress=sys.stderr):
     """Continue a run from its newest readable checkpoint until it has ``generations``
     (default: its configured total)."""
-    r = open_run(folder, overrides, force)
+    run = read_config(folder, overrides, force)
+    if generations is not None and generations != run.ga.generations:
+        run = dataclasses.replace(run, ga=dataclasses.replace(run.ga, generations=generations))
+        (Path(folder) / CONFIG_FILE).write_text(to_toml(run.to_dict()))
+    if run.controller == "neat":
+        return evolve_neat(run, Path(folder), progress)
+    r = Run(Path(folder), run)
     state = load_latest(r)
     r.truncate_log(int(state.generation))
-    total = generations if generations is not None else r.config.ga.generations
-    if total != r.config.ga.generations:
-        d = r.config.to_dict()
-        d["ga"]["generations"] = total
-        (r.folder / CONFIG_FILE).write_text(to_toml(d))
-    return r.evolve(state, total, progress)
+    return r.evolve(state, run.ga.generations, progress)

@@ -1,0 +1,631 @@
+"""The NEAT baseline of SPEC §4 (paper §5.1): neat-python's bookkeeping, our JAX evaluator.
+
+Why neat-python: it is the maintained reference implementation of NEAT in Python (2.x, on
+PyPI as ``neat-python``), and it does the real NEAT bookkeeping — global innovation numbers
+with same-generation deduplication, speciation by compatibility distance with explicit
+fitness sharing and stagnation, add-node / add-connection (and delete) mutations, crossover
+aligned by innovation number. Rewriting that as fixed-shape JAX would be a different
+algorithm; NEAT's variation is cheap and sequential, the episodes are the expensive part. So
+neat-python breeds, and every generation the whole population is *packed* into padded
+fixed-shape arrays and scored by :func:`antjax.evolve.evaluate.evaluate` (one jitted call,
+the same common training scenarios as the GA).
+
+Network semantics [decision]:
+
+- neat-python genome with 41 inputs (SPEC §1.4, bias bit included; input ``i`` is neat's key
+  ``-i-1``) and K outputs (neat keys ``0..K-1``, one per behaviour), ``feed_forward = True``.
+- Activation: every node uses the custom activation ``step(z) = 1 if z >= 0 else 0``
+  (registered as ``"step"``), aggregation ``sum`` only, response fixed at 1.0. A node
+  outputs ``step(bias + response · Σ w·x)``: a threshold unit with threshold ``−bias``, like
+  the FC / PC units (SPEC §4 "behaviour k triggered iff its unit outputs 1"). Behaviour k is
+  triggered iff output node k's value is ``>= 0.5`` (for step units: iff it is 1). ``act``
+  also implements neat's ``sigmoid`` (code 1) for experiments; the config never selects it.
+- Initial connectivity: ``full_direct`` with no hidden nodes — every input feeds every output
+  (41·K connections, K neurons), NEAT's classic minimal start; hidden nodes arise only from
+  add-node mutations. (``partial_direct 0.5`` etc. can be passed to :func:`make_config`.)
+- Other hyperparameters: neat-python's documented example values (weights / biases N(0, 1)
+  clamped to ±30, mutate power 0.5, conn add / delete 0.5, node add / delete 0.2,
+  compatibility threshold 3.0, elitism 2, survival threshold 0.2, max stagnation 20);
+  :func:`make_config` takes overrides.
+
+Packing (:func:`pack`): a genome becomes, per individual, ``max_nodes`` node slots (outputs
+at slots ``0..K-1``, hidden nodes after them in ascending neat key order) with bias,
+response, activation / aggregation codes and a *layer* index, and ``max_conns`` connection
+slots (``src`` in ``0..40`` for inputs, ``41 + slot`` for nodes; ``dst`` a node slot; weight;
+enabled; mask). Layer of a node = 0 if none of its enabled incoming connections comes from
+another node, else 1 + the largest layer among those sources (longest path over enabled
+connections); ``depth`` = number of layers. ``develop`` scatters the connections into dense
+matrices ``w_in[41, M]`` and ``w_hid[M, M]``; ``act`` computes the input contribution once
+and then, for ``d = 0..depth−1``, updates the nodes of layer ``d`` from a masked dense matmul
+(a ``fori_loop`` with a traced trip count, so the depth never triggers a recompile). Nodes
+that neat-python prunes as not required for the outputs are evaluated too; they cannot
+influence the outputs, so the outputs equal neat-python's ``FeedForwardNetwork``.
+
+Capacity policy: :func:`pack` raises a ``ValueError`` when a genome exceeds the given
+``max_nodes`` / ``max_conns``; with ``None`` it uses the population maximum rounded up to a
+multiple of ``NODE_ROUND`` / ``CONN_ROUND``. :func:`neat_evolve` keeps a capacity that only
+grows (rounded the same way), so a run recompiles the evaluator only a few times.
+
+NEAT runs use their own loop (:func:`neat_evolve`), not :class:`antjax.evolve.ga.GA`:
+``NEATController.init / mutate / crossover`` raise ``NotImplementedError``.
+A run folder holds ``metrics.jsonl`` (one line per generation, the GA's keys where they apply)
+and ``checkpoints/gen-XXXXXX.pkl`` (pickled population, species, innovation tracker, indexers,
+Python ``random`` state, best genome) from which :func:`neat_evolve` resumes bit-for-bit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import pickle
+import random
+import statistics
+import tempfile
+import time
+from dataclasses import dataclass
+from itertools import count
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import neat
+import numpy as np
+
+from antjax.config import N_INPUTS
+from antjax.evolve.checkpoint import GracefulExit
+from antjax.evolve.evaluate import evaluate, scenario_keys
+from antjax.world.state import WorldParams
+
+ACTIVATIONS = ("step", "sigmoid")  # activation codes understood by ``act``
+AGGREGATIONS = ("sum",)
+NODE_ROUND, CONN_ROUND = 16, 128  # capacity rounding of pack(…, None, None) / neat_evolve
+SCENARIO_STREAM = 1  # fold_in tag of the training scenarios (as antjax.evolve.ga)
+METRICS_FILE, CHECKPOINTS = "metrics.jsonl", "checkpoints"
+_HIGHEST = jax.lax.Precision.HIGHEST
+
+
+def step_activation(z):
+    """neat-python activation ``step``: 1.0 iff ``z >= 0``."""
+    return 1.0 if z >= 0.0 else 0.0
+
+
+# ---------------------------------------------------------------------------------- config
+
+DEFAULTS: dict[str, Any] = {
+    "NEAT": {"fitness_criterion": "max", "fitness_threshold": 1e9,
+             "no_fitness_termination": True, "reset_on_extinction": True},
+    "DefaultGenome": {
+        "num_hidden": 0, "feed_forward": True, "initial_connection": "full_direct",
+        "activation_default": "step", "activation_mutate_rate": 0.0,
+        "activation_options": "step",
+        "aggregation_default": "sum", "aggregation_mutate_rate": 0.0,
+        "aggregation_options": "sum",
+        "bias_init_mean": 0.0, "bias_init_stdev": 1.0, "bias_max_value": 30.0,
+        "bias_min_value": -30.0, "bias_mutate_power": 0.5, "bias_mutate_rate": 0.7,
+        "bias_replace_rate": 0.1,
+        "response_init_mean": 1.0, "response_init_stdev": 0.0, "response_max_value": 30.0,
+        "response_min_value": -30.0, "response_mutate_power": 0.0,
+        "response_mutate_rate": 0.0, "response_replace_rate": 0.0,
+        "weight_init_mean": 0.0, "weight_init_stdev": 1.0, "weight_max_value": 30.0,
+        "weight_min_value": -30.0, "weight_mutate_power": 0.5, "weight_mutate_rate": 0.8,
+        "weight_replace_rate": 0.1,
+        "enabled_default": True, "enabled_mutate_rate": 0.01,
+        "compatibility_disjoint_coefficient": 1.0, "compatibility_weight_coefficient": 0.5,
+        "conn_add_prob": 0.5, "conn_delete_prob": 0.5,
+        "node_add_prob": 0.2, "node_delete_prob": 0.2,
+    },
+    "DefaultSpeciesSet": {"compatibility_threshold": 3.0},
+    "DefaultStagnation": {"species_fitness_func": "max", "max_stagnation": 20,
+                          "species_elitism": 2},
+    "DefaultReproduction": {"elitism": 2, "survival_threshold": 0.2, "min_species_size": 2},
+}
+
+
+def config_text(n_behaviours: int, pop_size: int, overrides: dict | None = None) -> str:
+    """The neat-python config file text (INI) for K = ``n_behaviours`` outputs.
+
+    ``overrides``: ``{"section.key": value}`` or ``{"key": value}`` (the key's section is
+    looked up in :data:`DEFAULTS`)."""
+    sections = {s: dict(v) for s, v in DEFAULTS.items()}
+    sections["NEAT"]["pop_size"] = pop_size
+    sections["DefaultGenome"] |= {"num_inputs": N_INPUTS, "num_outputs": n_behaviours}
+    for name, value in (overrides or {}).items():
+        if "." in name:
+            section, key = name.split(".", 1)
+        else:
+            owners = [s for s, v in sections.items() if name in v]
+            if len(owners) != 1:
+                raise ValueError(f"unknown NEAT setting {name!r}: give it as 'Section.{name}' "
+                                 f"(sections: {', '.join(sections)})")
+            section, key = owners[0], name
+        if section not in sections:
+            raise ValueError(f"unknown NEAT config section {section!r}")
+        sections[section][key] = value
+    lines = []
+    for section, values in sections.items():
+        lines.append(f"[{section}]")
+        lines += [f"{k} = {v}" for k, v in values.items()]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def make_config(n_behaviours: int, pop_size: int = 150,
+                overrides: dict | None = None) -> neat.Config:
+    """A ``neat.Config`` for our 41-input, K-output feed-forward step networks."""
+    text = config_text(n_behaviours, pop_size, overrides)
+    fd, path = tempfile.mkstemp(suffix=".ini", prefix="antjax-neat-")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        config = neat.Config(neat.DefaultGenome, neat.DefaultReproduction,
+                             neat.DefaultSpeciesSet, neat.DefaultStagnation, path)
+    finally:
+        os.unlink(path)
+    config.genome_config.add_activation("step", step_activation)
+    gc = config.genome_config
+    for name in gc.activation_options:
+        if name not in ACTIVATIONS:
+            raise ValueError(f"NEAT activation {name!r} is not supported by the JAX evaluator "
+                             f"(supported: {', '.join(ACTIVATIONS)})")
+    for name in gc.aggregation_options:
+        if name not in AGGREGATIONS:
+            raise ValueError(f"NEAT aggregation {name!r} is not supported (only 'sum')")
+    if not gc.feed_forward:
+        raise ValueError("NEAT networks must be feed-forward (feed_forward = True)")
+    return config
+
+
+# ------------------------------------------------------------------------------- packing
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class PackedPopulation:
+    """Padded fixed-shape NEAT networks; every field has a leading axis P (or none, for one
+    individual). M = ``max_nodes`` node slots (outputs first), C = ``max_conns``."""
+
+    node_mask: jax.Array  # bool[P, M] slot holds a node (outputs, then hidden nodes)
+    node_bias: jax.Array  # float32[P, M]
+    node_response: jax.Array  # float32[P, M]
+    node_activation: jax.Array  # int32[P, M] index into ACTIVATIONS
+    node_aggregation: jax.Array  # int32[P, M] index into AGGREGATIONS (always 0: sum)
+    node_layer: jax.Array  # int32[P, M] evaluation layer, −1 for empty slots
+    conn_src: jax.Array  # int32[P, C] 0..40 input bit, 41 + s node slot s
+    conn_dst: jax.Array  # int32[P, C] node slot
+    conn_weight: jax.Array  # float32[P, C]
+    conn_enabled: jax.Array  # bool[P, C] expressed (mask and gene enabled)
+    conn_mask: jax.Array  # bool[P, C] slot holds a connection gene (enabled or not)
+    depth: jax.Array  # int32[P] number of layers
+    genome_key: jax.Array  # int32[P] neat-python genome id (−1 for padding individuals)
+
+
+def _round_up(n: int, multiple: int) -> int:
+    return max(multiple, -(-n // multiple) * multiple)
+
+
+def genome_size(genome) -> tuple[int, int]:
+    """(nodes, connection genes) of a genome: what ``max_nodes`` / ``max_conns`` must hold."""
+    return len(genome.nodes), len(genome.connections)
+
+
+def capacity_for(genomes, max_nodes: int = 0, max_conns: int = 0) -> tuple[int, int]:
+    """The smallest rounded capacity holding ``genomes`` and at least the given one."""
+    nodes = max([genome_size(g)[0] for g in genomes] + [1])
+    conns = max([genome_size(g)[1] for g in genomes] + [1])
+    return (max(max_nodes, _round_up(nodes, NODE_ROUND)),
+            max(max_conns, _round_up(conns, CONN_ROUND)))
+
+
+def _layers(n_outputs: int, hidden: list[int], edges: list[tuple[int, int]]) -> dict:
+    """Layer of every node key (longest path over node→node edges); ValueError on a cycle."""
+    nodes = list(range(n_outputs)) + hidden
+    preds: dict[int, list[int]] = {k: [] for k in nodes}
+    succs: dict[int, list[int]] = {k: [] for k in nodes}
+    for a, b in edges:
+        preds[b].append(a)
+        succs[a].append(b)
+    indeg = {k: len(preds[k]) for k in nodes}
+    ready = [k for k in nodes if indeg[k] == 0]
+    layer = dict.fromkeys(ready, 0)
+    done = 0
+    while ready:
+        k = ready.pop()
+        done += 1
+        for b in succs[k]:
+            layer[b] = max(layer.get(b, 0), layer[k] + 1)
+            indeg[b] -= 1
+            if indeg[b] == 0:
+                ready.append(b)
+    if done != len(nodes):
+        raise ValueError("NEAT genome has a cycle among its enabled connections; only "
+                         "feed-forward networks can be packed")
+    return layer
+
+
+def _pack_one(genome, genome_config, max_nodes: int, max_conns: int) -> dict:
+    n_out = genome_config.num_outputs
+    n_in = genome_config.num_inputs
+    if n_in != N_INPUTS:
+        raise ValueError(f"NEAT config has num_inputs = {n_in}, expected {N_INPUTS}")
+    n_nodes, n_conns = genome_size(genome)
+    if n_nodes > max_nodes or n_conns > max_conns:
+        raise ValueError(
+            f"NEAT genome {genome.key} does not fit the packing capacity: {n_nodes} nodes "
+            f"(max_nodes = {max_nodes}), {n_conns} connection genes (max_conns = {max_conns}); "
+            "pack with larger max_nodes / max_conns, or None to size from the population")
+    missing = [k for k in range(n_out) if k not in genome.nodes]
+    if missing:
+        raise ValueError(f"NEAT genome {genome.key} lacks output nodes {missing}")
+    hidden = sorted(k for k in genome.nodes if k >= n_out)
+    slot = {k: k for k in range(n_out)} | {k: n_out + i for i, k in enumerate(hidden)}
+
+    def src_index(k):
+        if k < 0:
+            if -k > n_in:
+                raise ValueError(f"NEAT genome {genome.key}: unknown input key {k}")
+            return -k - 1
+        if k not in slot:
+            raise ValueError(f"NEAT genome {genome.key}: connection from missing node {k}")
+        return n_in + slot[k]
+
+    out = {
+        "node_mask": np.zeros(max_nodes, bool),
+        "node_bias": np.zeros(max_nodes, np.float32),
+        "node_response": np.zeros(max_nodes, np.float32),
+        "node_activation": np.zeros(max_nodes, np.int32),
+        "node_aggregation": np.zeros(max_nodes, np.int32),
+        "node_layer": np.full(max_nodes, -1, np.int32),
+        "conn_src": np.zeros(max_conns, np.int32),
+        "conn_dst": np.zeros(max_conns, np.int32),
+        "conn_weight": np.zeros(max_conns, np.float32),
+        "conn_enabled": np.zeros(max_conns, bool),
+        "conn_mask": np.zeros(max_conns, bool),
+    }
+    for key, node in genome.nodes.items():
+        s = slot[key]
+        if node.activation not in ACTIVATIONS:
+            raise ValueError(f"NEAT genome {genome.key}, node {key}: activation "
+                             f"{node.activation!r} is not supported ({', '.join(ACTIVATIONS)})")
+        if node.aggregation not in AGGREGATIONS:
+            raise ValueError(f"NEAT genome {genome.key}, node {key}: aggregation "
+                             f"{node.aggregation!r} is not supported (only 'sum')")
+        out["node_mask"][s] = True
+        out["node_bias"][s] = node.bias
+        out["node_response"][s] = node.response
+        out["node_activation"][s] = ACTIVATIONS.index(node.activation)
+        out["node_aggregation"][s] = AGGREGATIONS.index(node.aggregation)
+    edges = []
+    for c, ((a, b), cg) in enumerate(sorted(genome.connections.items())):
+        if b not in slot:
+            raise ValueError(f"NEAT genome {genome.key}: connection into missing node {b}")
+        out["conn_src"][c] = src_index(a)
+        out["conn_dst"][c] = slot[b]
+        out["conn_weight"][c] = cg.weight
+        out["conn_enabled"][c] = bool(cg.enabled)
+        out["conn_mask"][c] = True
+        if cg.enabled and a >= 0:
+            edges.append((a, b))
+    layer = _layers(n_out, hidden, edges)
+    for key, v in layer.items():
+        out["node_layer"][slot[key]] = v
+    out["depth"] = np.int32(max(layer.values()) + 1)
+    out["genome_key"] = np.int32(genome.key)
+    return out
+
+
+def pack(genomes, neat_config, max_nodes: int | None = None,
+         max_conns: int | None = None) -> PackedPopulation:
+    """A :class:`PackedPopulation` [P] of a list of neat-python genomes.
+
+    ``max_nodes`` (hidden + output nodes) / ``max_conns`` (connection genes, enabled or
+    not): the padded capacity; a genome exceeding it raises ``ValueError``. ``None``: the
+    population maximum rounded up to a multiple of ``NODE_ROUND`` / ``CONN_ROUND``."""
+    genomes = list(genomes)
+    if not genomes:
+        raise ValueError("pack needs at least one genome")
+    auto_nodes, auto_conns = capacity_for(genomes)
+    max_nodes = auto_nodes if max_nodes is None else max_nodes
+    max_conns = auto_conns if max_conns is None else max_conns
+    gc = getattr(neat_config, "genome_config", neat_config)
+    if max_nodes < gc.num_outputs:
+        raise ValueError(f"max_nodes = {max_nodes} cannot hold the {gc.num_outputs} outputs")
+    rows = [_pack_one(g, gc, max_nodes, max_conns) for g in genomes]
+    return PackedPopulation(**{k: jnp.asarray(np.stack([r[k] for r in rows]))
+                               for k in rows[0]})
+
+
+def pad_population(packed: PackedPopulation, p: int) -> PackedPopulation:
+    """``packed`` with individuals appended (copies of individual 0, ``genome_key`` −1)
+    up to ``p`` individuals."""
+    n = packed.depth.shape[0]
+    if n >= p:
+        return packed
+    idx = jnp.concatenate([jnp.arange(n), jnp.zeros(p - n, jnp.int32)])
+    out = jax.tree_util.tree_map(lambda a: a[idx], packed)
+    return PackedPopulation(**{**out.__dict__,
+                               "genome_key": out.genome_key.at[n:].set(-1)})
+
+
+# ---------------------------------------------------------------------------- controller
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class NEATPhenotype:
+    """Dense weights of one packed network (M node slots)."""
+
+    w_in: jax.Array  # float32[41, M] input bit → node
+    w_hid: jax.Array  # float32[M, M] node slot → node slot
+    bias: jax.Array  # float32[M]
+    response: jax.Array  # float32[M]
+    activation: jax.Array  # int32[M]
+    layer: jax.Array  # int32[M], −1 empty slot
+    depth: jax.Array  # int32[]
+
+
+def _activate(code, z):
+    sigmoid = jax.nn.sigmoid(5.0 * jnp.clip(z, -60.0, 60.0))  # neat-python's sigmoid
+    return jnp.where(code == 0, (z >= 0).astype(jnp.float32), sigmoid)
+
+
+@dataclass(frozen=True)
+class NEATController:
+    """The evaluation half of the controller protocol for packed NEAT networks.
+
+    Genomes are :class:`PackedPopulation` rows; reproduction is neat-python's
+    (:func:`neat_evolve`), so ``init`` / ``mutate`` / ``crossover`` are not available."""
+
+    n_behaviours: int
+
+    def init(self, key):
+        raise NotImplementedError("NEAT genomes are created by neat-python; NEAT runs use "
+                                  "antjax.controllers.neat.neat_evolve, not the GA")
+
+    def mutate(self, key, genome):
+        raise NotImplementedError("NEAT mutation is neat-python's; NEAT runs use "
+                                  "antjax.controllers.neat.neat_evolve, not the GA")
+
+    def crossover(self, key, a, b):
+        raise NotImplementedError("NEAT crossover is neat-python's; NEAT runs use "
+                                  "antjax.controllers.neat.neat_evolve, not the GA")
+
+    def develop(self, genome: PackedPopulation) -> NEATPhenotype:
+        m = genome.node_mask.shape[-1]
+        w = jnp.where(genome.conn_enabled, genome.conn_weight, 0.0)
+        dense = jnp.zeros((N_INPUTS + m, m), jnp.float32).at[
+            genome.conn_src, genome.conn_dst].add(w)
+        return NEATPhenotype(w_in=dense[:N_INPUTS], w_hid=dense[N_INPUTS:],
+                             bias=genome.node_bias, response=genome.node_response,
+                             activation=genome.node_activation, layer=genome.node_layer,
+                             depth=genome.depth)
+
+    def act(self, phenotype: NEATPhenotype, inputs: jax.Array) -> jax.Array:
+        lead = inputs.shape[:-1]
+        x = inputs.reshape((-1, inputs.shape[-1])).astype(jnp.float32)
+        m = phenotype.bias.shape[0]
+        a = jnp.matmul(x, phenotype.w_in, precision=_HIGHEST)  # [R, M]
+
+        def layer(d, h):
+            z = phenotype.bias + phenotype.response * (
+                a + jnp.matmul(h, phenotype.w_hid, precision=_HIGHEST))
+            return jnp.where(phenotype.layer == d, _activate(phenotype.activation, z), h)
+
+        h = jax.lax.fori_loop(0, phenotype.depth, layer, jnp.zeros((x.shape[0], m)))
+        return (h[:, :self.n_behaviours] >= 0.5).reshape(lead + (self.n_behaviours,))
+
+    def behaviour_order(self, genome) -> jax.Array:
+        return jnp.arange(self.n_behaviours, dtype=jnp.int32)
+
+    def describe(self, genome: PackedPopulation) -> dict[str, jax.Array]:
+        return {"neurons": jnp.sum(genome.node_mask).astype(jnp.int32),
+                "decision": jnp.zeros((), jnp.int32),
+                "connections": jnp.sum(genome.conn_enabled & genome.conn_mask
+                                       ).astype(jnp.int32)}
+
+
+# ---------------------------------------------------------------------------------- runs
+
+@contextlib.contextmanager
+def _neat_random(holder: dict):
+    """Run neat-python (which uses the global ``random``) on the run's own random state,
+    leaving the caller's state untouched."""
+    outer = random.getstate()
+    random.setstate(holder["state"])
+    try:
+        yield
+    finally:
+        holder["state"] = random.getstate()
+        random.setstate(outer)
+
+
+def _peek(counter) -> int:
+    """The next value of an ``itertools.count`` (the caller replaces the counter)."""
+    return next(counter)
+
+
+@dataclass
+class NEATRun:
+    """Result of :func:`neat_evolve`."""
+
+    population: Any  # neat.Population, ready to evaluate ``generation``
+    generation: int  # next generation to evaluate
+    best_genome: Any  # best genome ever evaluated (neat-python DefaultGenome)
+    best_fitness: float
+    capacity: tuple[int, int]  # (max_nodes, max_conns) in use
+    config: Any  # the neat.Config
+
+
+def _checkpoint_path(folder: Path, generation: int) -> Path:
+    return folder / CHECKPOINTS / f"gen-{generation:06d}.pkl"
+
+
+def _save(folder: Path, pop, rng: dict, best, best_fitness, capacity, meta: dict) -> None:
+    gc = pop.config.genome_config
+    node_next = None
+    if gc.node_indexer is not None:
+        node_next = _peek(gc.node_indexer)
+        gc.node_indexer = count(node_next)
+    genome_next = _peek(pop.reproduction.genome_indexer)
+    pop.reproduction.genome_indexer = count(genome_next)
+    species_next = _peek(pop.species.indexer)
+    pop.species.indexer = count(species_next)
+    data = {"generation": pop.generation, "population": pop.population,
+            "species": pop.species.species,
+            "genome_to_species": pop.species.genome_to_species,
+            "species_next": species_next, "genome_next": genome_next, "node_next": node_next,
+            "innovation_tracker": pop.reproduction.innovation_tracker,
+            "random_state": rng["state"], "best_genome": best, "best_fitness": best_fitness,
+            "capacity": capacity, "meta": meta}
+    path = _checkpoint_path(folder, pop.generation)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "wb") as fh:
+        pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(tmp, path)
+
+
+def latest_checkpoint(folder: str | Path) -> Path | None:
+    """The newest checkpoint file of a NEAT run folder, or None."""
+    files = sorted((Path(folder) / CHECKPOINTS).glob("gen-*.pkl"))
+    return files[-1] if files else None
+
+
+def load_checkpoint(path: str | Path) -> dict:
+    """The raw checkpoint dict (``best_genome``, ``best_fitness``, ``generation``, …)."""
+    with open(path, "rb") as fh:
+        return pickle.load(fh)
+
+
+def _restore(data: dict, config) -> neat.Population:
+    species_set = config.species_set_type(config.species_set_config, neat.reporting.ReporterSet())
+    species_set.species = data["species"]
+    species_set.genome_to_species = data["genome_to_species"]
+    species_set.indexer = count(data["species_next"])
+    pop = neat.Population(config, (data["population"], species_set, data["generation"]))
+    tracker = data["innovation_tracker"]
+    pop.reproduction.innovation_tracker = tracker
+    config.genome_config.innovation_tracker = tracker
+    pop.reproduction.genome_indexer = count(data["genome_next"])
+    node_next = data["node_next"]
+    config.genome_config.node_indexer = None if node_next is None else count(node_next)
+    return pop
+
+
+def _truncate_log(path: Path, before: int) -> None:
+    if not path.exists():
+        return
+    keep = [line for line in path.read_text().splitlines()
+            if line and json.loads(line)["generation"] < before]
+    path.write_text("".join(line + "\n" for line in keep))
+
+
+def neat_evolve(params: WorldParams, folder: str | Path, generations: int, seed: int = 0,
+                pop_size: int = 150, n_scenarios: int = 100, batch_size: int = 0,
+                overrides: dict | None = None, checkpoint_every: int = 10,
+                keep_checkpoints: int = 3, progress=None) -> NEATRun:
+    """Evolve NEAT networks on ``params``'s world and log / checkpoint into ``folder``.
+
+    Generations ``0..generations`` are evaluated (0 = the initial population; like the GA,
+    ``generations`` generations are bred). All individuals are scored on the same
+    ``n_scenarios`` training scenarios, ``split(fold_in(key(seed), 1), n_scenarios)`` as
+    in the GA. neat-python's global ``random`` is seeded from ``seed`` and its state is kept
+    by the run (saved in checkpoints; the caller's ``random`` state is left untouched).
+    A folder with a checkpoint is resumed from its newest one (metrics lines past it are
+    dropped), so an interrupted run continues exactly as the uninterrupted one.
+    ``overrides``: neat-python settings (see :func:`config_text`). ``progress``: a text
+    stream for one line per generation, or None."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    k = params.n_behaviours
+    config = make_config(k, pop_size, overrides)
+    controller = NEATController(k)
+    scenarios = scenario_keys(jax.random.fold_in(jax.random.key(seed), SCENARIO_STREAM),
+                              n_scenarios)
+    metrics_path = folder / METRICS_FILE
+    meta = {"seed": seed, "pop_size": pop_size, "n_scenarios": n_scenarios,
+            "n_behaviours": k, "overrides": dict(overrides or {})}
+    latest = latest_checkpoint(folder)
+    if latest is not None:
+        data = load_checkpoint(latest)
+        if data["meta"] != meta:
+            raise ValueError(f"NEAT run in {folder} was started with {data['meta']}, "
+                             f"not {meta}; resuming with other settings is refused")
+        pop = _restore(data, config)
+        rng = {"state": data["random_state"]}
+        best, best_fitness = data["best_genome"], data["best_fitness"]
+        capacity = tuple(data["capacity"])
+        _truncate_log(metrics_path, pop.generation)
+    else:
+        outer = random.getstate()
+        random.seed(seed)
+        try:
+            pop = neat.Population(config)
+            rng = {"state": random.getstate()}
+        finally:
+            random.setstate(outer)
+        best, best_fitness, capacity = None, -math.inf, (0, 0)
+        if metrics_path.exists():
+            metrics_path.unlink()
+
+    p_eval = _round_up(pop_size, batch_size) if batch_size > 0 else pop_size
+    score = jax.jit(lambda g, s: evaluate(controller, params, g, s, batch_size))
+    sizes = jax.jit(jax.vmap(controller.describe))
+
+    with GracefulExit() as stop:
+        while pop.generation <= generations:
+            t0 = time.perf_counter()
+            ids = sorted(pop.population)
+            genomes = [pop.population[i] for i in ids]
+            capacity = capacity_for(genomes, *capacity)
+            packed = pack(genomes, config, *capacity)
+            p = max(p_eval, len(genomes))
+            if batch_size > 0:
+                p = _round_up(p, batch_size)
+            padded = pad_population(packed, p)
+            scores = jax.device_get(score(padded, scenarios))
+            described = jax.device_get(sizes(packed))
+            fitness = np.asarray(scores["fitness"], np.float64)[:len(genomes)]
+            for g, f in zip(genomes, fitness, strict=True):
+                g.fitness = float(f)
+            i = int(np.argmax(fitness))
+            if fitness[i] > best_fitness:
+                best, best_fitness = genomes[i], float(fitness[i])
+            record = {"generation": pop.generation, "best_fitness": float(fitness[i]),
+                      "mean_fitness": float(np.mean(fitness)),
+                      "median_fitness": float(statistics.median(fitness.tolist())),
+                      "best_ever_fitness": best_fitness}
+            for name, v in described.items():
+                v = np.asarray(v)
+                record[f"best_{name}"] = int(v[i])
+                record[f"mean_{name}"] = float(np.mean(v))
+            record |= {f"best_{name}": float(np.asarray(v)[i]) for name, v in scores.items()
+                       if name != "fitness"}
+            record["species"] = len(pop.species.species)
+            record["max_nodes"], record["max_conns"] = capacity
+
+            with _neat_random(rng):
+                pop.population = pop.reproduction.reproduce(config, pop.species, config.pop_size,
+                                                            pop.generation)
+                if not pop.species.species:
+                    pop.population = pop.reproduction.create_new(
+                        config.genome_type, config.genome_config, config.pop_size)
+                pop.species.speciate(config, pop.population, pop.generation)
+            pop.generation += 1
+            record["seconds"] = time.perf_counter() - t0
+            with open(metrics_path, "a") as fh:
+                fh.write(json.dumps(record) + "\n")
+            if progress is not None:
+                print(f"gen {record['generation']:4d}/{generations}  best "
+                      f"{record['best_fitness']:.3f}  mean {record['mean_fitness']:.3f}  neurons "
+                      f"{record['mean_neurons']:5.1f}  species {record['species']}  "
+                      f"{record['seconds']:5.2f} s/gen", file=progress, flush=True)
+            if (pop.generation % checkpoint_every == 0 or pop.generation > generations
+                    or stop.requested):
+                _save(folder, pop, rng, best, best_fitness, capacity, meta)
+                for old in sorted((folder / CHECKPOINTS).glob("gen-*.pkl"))[:-keep_checkpoints]:
+                    old.unlink()
+            if stop.requested:  # SIGINT / SIGTERM: saved above, stop cleanly
+                break
+    return NEATRun(population=pop, generation=pop.generation, best_genome=best,
+                   best_fitness=best_fitness, capacity=capacity, config=config)

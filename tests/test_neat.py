@@ -1,0 +1,179 @@
+"""The NEAT baseline: packed JAX networks equal neat-python's, runs log, resume, determinism."""
+
+from __future__ import annotations
+
+import json
+import random
+
+import jax
+import numpy as np
+import pytest
+
+neat = pytest.importorskip("neat")
+
+from antjax.config import WorldConfig  # noqa: E402
+from antjax.controllers import neat as nj  # noqa: E402
+from antjax.world.state import WorldParams  # noqa: E402
+
+GROW = {"initial_connection": "partial_direct 0.3", "node_add_prob": 0.7,
+        "conn_add_prob": 0.9, "conn_delete_prob": 0.2, "node_delete_prob": 0.1,
+        "enabled_mutate_rate": 0.05}
+
+
+def grown_genomes(k: int, n: int, rounds: int, seed: int, overrides=None):
+    """``n`` random genomes of a fresh population, each mutated ``rounds`` times (add-node,
+    add-connection, deletions, weight / bias / enabled mutations)."""
+    config = nj.make_config(k, n, GROW | (overrides or {}))
+    state = random.getstate()
+    random.seed(seed)
+    try:
+        genomes = list(neat.Population(config).population.values())
+        for _ in range(rounds):
+            for g in genomes:
+                g.mutate(config.genome_config)
+    finally:
+        random.setstate(state)
+    return config, genomes
+
+
+def quantize(genomes, q=0.125):
+    """Weights and biases on a grid of ``q`` in [−4, 4]: every net input is then exact in
+    float32 and float64, so the step outputs must agree bit for bit (ties z = 0 included)."""
+    for g in genomes:
+        for cg in g.connections.values():
+            cg.weight = float(np.clip(np.round(cg.weight / q) * q, -4, 4))
+        for ng in g.nodes.values():
+            ng.bias = float(np.clip(np.round(ng.bias / q) * q, -4, 4))
+
+
+def neat_outputs(genome, config, x):
+    net = neat.nn.FeedForwardNetwork.create(genome, config)
+    return np.array([[v >= 0.5 for v in net.activate(row.tolist())] for row in x])
+
+
+def jax_outputs(k, packed, x):
+    ctl = nj.NEATController(k)
+    phen = jax.vmap(ctl.develop)(packed)
+    return np.asarray(jax.jit(jax.vmap(ctl.act, in_axes=(0, None)))(phen, x))
+
+
+def random_inputs(n, seed):
+    return np.random.default_rng(seed).integers(0, 2, (n, 41)).astype(np.uint8)
+
+
+@pytest.mark.parametrize("k", [12, 20])
+def test_packed_act_equals_neat_python(k):
+    config, genomes = grown_genomes(k, 24, rounds=25, seed=k)
+    quantize(genomes)
+    hidden = [len(g.nodes) - k for g in genomes]
+    disabled = sum(not c.enabled for g in genomes for c in g.connections.values())
+    packed = nj.pack(genomes, config)
+    assert max(hidden) >= 5 and disabled > 0 and int(packed.depth.max()) >= 3
+    x = random_inputs(150, k)
+    ours = jax_outputs(k, packed, x)
+    assert ours.shape == (len(genomes), len(x), k) and ours.dtype == bool
+    for j, g in enumerate(genomes):
+        np.testing.assert_array_equal(ours[j], neat_outputs(g, config, x),
+                                      err_msg=f"genome {g.key}")
+    assert 0.05 < ours.mean() < 0.95  # non-degenerate outputs
+
+
+def test_unquantized_weights_agree():
+    """Continuous weights: float32 vs neat's float64 may only flip outputs whose net input
+    is within rounding of the threshold (essentially never)."""
+    config, genomes = grown_genomes(12, 16, rounds=20, seed=5)
+    x = random_inputs(120, 6)
+    ours = jax_outputs(12, nj.pack(genomes, config), x)
+    ref = np.stack([neat_outputs(g, config, x) for g in genomes])
+    assert np.mean(ours != ref) <= 1e-3
+
+
+def test_sigmoid_activation_agrees():
+    over = {"activation_default": "sigmoid", "activation_options": "sigmoid"}
+    config, genomes = grown_genomes(12, 8, rounds=15, seed=7, overrides=over)
+    x = random_inputs(80, 8)
+    ours = jax_outputs(12, nj.pack(genomes, config), x)
+    ref = np.stack([neat_outputs(g, config, x) for g in genomes])
+    assert np.mean(ours != ref) <= 1e-2
+
+
+def test_act_leading_axes_and_describe():
+    config, genomes = grown_genomes(12, 4, rounds=10, seed=9)
+    packed = nj.pack(genomes, config)
+    ctl = nj.NEATController(12)
+    one = jax.tree_util.tree_map(lambda a: a[0], packed)
+    x = random_inputs(24, 10)
+    flat = np.asarray(ctl.act(ctl.develop(one), x))
+    shaped = np.asarray(ctl.act(ctl.develop(one), x.reshape(2, 3, 4, 41)))
+    np.testing.assert_array_equal(shaped.reshape(24, 12), flat)
+    d = jax.vmap(ctl.describe)(packed)
+    for j, g in enumerate(genomes):
+        nodes, enabled = g.size()
+        assert int(d["neurons"][j]) == nodes and int(d["connections"][j]) == enabled
+        assert int(d["decision"][j]) == 0
+    np.testing.assert_array_equal(ctl.behaviour_order(one), np.arange(12))
+    assert int(packed.genome_key[0]) == genomes[0].key
+
+
+def test_pack_capacity_errors_and_policy():
+    config, genomes = grown_genomes(12, 6, rounds=10, seed=11)
+    nodes = max(len(g.nodes) for g in genomes)
+    conns = max(len(g.connections) for g in genomes)
+    with pytest.raises(ValueError, match="max_nodes"):
+        nj.pack(genomes, config, max_nodes=nodes - 1, max_conns=conns)
+    with pytest.raises(ValueError, match="max_conns"):
+        nj.pack(genomes, config, max_nodes=nodes, max_conns=conns - 1)
+    exact = nj.pack(genomes, config, max_nodes=nodes, max_conns=conns)
+    assert exact.node_mask.shape == (6, nodes) and exact.conn_mask.shape == (6, conns)
+    auto = nj.pack(genomes, config)
+    m, c = auto.node_mask.shape[1], auto.conn_mask.shape[1]
+    assert m % nj.NODE_ROUND == 0 and c % nj.CONN_ROUND == 0 and m >= nodes and c >= conns
+    x = random_inputs(40, 12)
+    np.testing.assert_array_equal(jax_outputs(12, exact, x), jax_outputs(12, auto, x))
+
+
+def test_unsupported_settings_and_gp_operators():
+    with pytest.raises(ValueError, match="not supported"):
+        nj.make_config(12, 10, {"activation_options": "step tanh"})
+    with pytest.raises(ValueError, match="unknown NEAT setting"):
+        nj.make_config(12, 10, {"no_such_setting": 1})
+    ctl = nj.NEATController(12)
+    for call in (lambda: ctl.init(jax.random.key(0)),
+                 lambda: ctl.mutate(jax.random.key(0), None),
+                 lambda: ctl.crossover(jax.random.key(0), None, None)):
+        with pytest.raises(NotImplementedError, match="neat_evolve"):
+            call()
+
+
+TINY = WorldParams.from_config(WorldConfig(timesteps=60))
+
+
+def metrics(folder):
+    lines = (folder / nj.METRICS_FILE).read_text().splitlines()
+    return [{k: v for k, v in json.loads(line).items() if k != "seconds"} for line in lines]
+
+
+def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
+    outer = random.getstate()
+    kw = dict(seed=3, pop_size=20, n_scenarios=3, checkpoint_every=2)
+    run = nj.neat_evolve(TINY, tmp_path / "a", generations=4, **kw)
+    assert random.getstate() == outer  # the caller's random state is untouched
+    a = metrics(tmp_path / "a")
+    assert [m["generation"] for m in a] == [0, 1, 2, 3, 4]
+    for key in ("best_fitness", "mean_fitness", "median_fitness", "best_neurons",
+                "mean_neurons", "best_ever_fitness", "best_decision", "species"):
+        assert all(key in m for m in a)
+    assert all(m["best_neurons"] >= 12 for m in a)
+    assert run.generation == 5 and run.best_fitness == max(m["best_fitness"] for m in a)
+    assert nj.latest_checkpoint(tmp_path / "a").name == "gen-000005.pkl"
+    # same seed: same metrics; interrupted after generation 1 and resumed: same metrics
+    nj.neat_evolve(TINY, tmp_path / "b", generations=1, **kw)
+    assert len(metrics(tmp_path / "b")) == 2
+    with open(tmp_path / "b" / nj.METRICS_FILE, "a") as fh:  # a line past the checkpoint
+        fh.write(json.dumps({"generation": 2, "best_fitness": -1.0}) + "\n")
+    nj.neat_evolve(TINY, tmp_path / "b", generations=4, **kw)
+    assert metrics(tmp_path / "b") == a
+    with pytest.raises(ValueError, match="resuming with other settings"):
+        nj.neat_evolve(TINY, tmp_path / "b", generations=5, **(kw | {"seed": 4}))
+    best = nj.load_checkpoint(nj.latest_checkpoint(tmp_path / "b"))["best_genome"]
+    assert best.fitness == run.best_fitness
