@@ -1,0 +1,1 @@
+"""Paper experiments built from ordinary ``antjax evolve`` runs (resumable folders)."""
