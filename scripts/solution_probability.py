@@ -22,7 +22,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from antjax.experiments.common import run_or_resume, wilson, write_json
+from antjax.experiments.common import enable_compilation_cache, run_or_resume, wilson, write_json
 
 METHODS = {
     "ANT basis": ["controller=ant", "world.behaviours=basis"],
@@ -83,6 +83,7 @@ def main() -> None:
     args = ap.parse_args()
     scale = SCALES[args.scale]
     out = Path(args.out)
+    enable_compilation_cache(out)
     results = {}
     for name in args.methods:
         curves = []

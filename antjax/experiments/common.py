@@ -24,6 +24,15 @@ def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+def enable_compilation_cache(folder: Path) -> None:
+    """Keep compiled programs on disk under ``folder``: the runs of an experiment differ only
+    in seeds, so every run after the first skips XLA compilation."""
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", str(folder / ".jax-cache"))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+
+
 def run_or_resume(config: str | None, overrides: list[str], folder: Path,
                   generations: int, progress=sys.stderr) -> dict[str, np.ndarray]:
     """Evolve into ``folder`` (resuming it if it has a run) and return its metrics columns."""
