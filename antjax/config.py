@@ -269,8 +269,37 @@ class ESConfig:
             raise _fail("es", "clip", self.clip, "must be [lo, hi] with lo < hi")
 
 
+# Fan-in limit of the FC / PC units: weights read at 2**-14 keep float32 net inputs exact
+# (see antjax/controllers/fixed.py).
+FIXED_MAX_FAN_IN = 1023
+
+
+@dataclass(frozen=True)
+class FixedConfig:
+    """The FC / PC baselines of SPEC §4 (TOML section ``[fixed]``)."""
+
+    init_size: tuple[int, int] = _spec((10, 110), lo=1, doc="hidden units drawn per individual")
+    max_neurons: int = _spec(110, lo=1, hi=FIXED_MAX_FAN_IN, doc="hidden-unit capacity H_max")
+    max_inputs: int = _spec(9, lo=1, doc="PC: most incoming connections per unit")
+    p_mutation: float = _spec(0.025, lo=0.0, hi=1.0, doc="per-weight / threshold mutation rate")
+    mutation_sigma: float = _spec(0.2, lo=0.0, hi=10.0, doc="Gaussian noise on mutated values")
+
+    def __post_init__(self) -> None:
+        _check_fields("fixed", self)
+        self.check()
+
+    def check(self) -> None:
+        lo, hi = self.init_size
+        if lo > hi:
+            raise _fail("fixed", "init_size", self.init_size, "must be [min, max] with min <= max")
+        if hi > self.max_neurons:
+            raise _fail("fixed", "init_size", self.init_size,
+                        f"max must be <= max_neurons ({self.max_neurons})")
+
+
 SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig, "ga": GAConfig,
-                             "evaluation": EvaluationConfig, "es": ESConfig}
+                             "evaluation": EvaluationConfig, "es": ESConfig,
+                             "fixed": FixedConfig}
 CONTROLLERS = ("ant", "fc", "pc", "neat")
 ALGORITHMS = ("ga", "es")
 
@@ -284,6 +313,7 @@ class RunConfig:
     ga: GAConfig = field(default_factory=GAConfig)
     evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
     es: ESConfig = field(default_factory=ESConfig)
+    fixed: FixedConfig = field(default_factory=FixedConfig)
     controller: str = "ant"
     algorithm: str = "ga"
     seed: int = 0

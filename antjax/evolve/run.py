@@ -28,6 +28,7 @@ from jax.sharding import PartitionSpec as P
 
 from antjax.config import RunConfig, load_run, to_toml  # noqa: F401 (to_toml re-exported)
 from antjax.controllers.ant import ANTController
+from antjax.controllers.fixed import FCController
 from antjax.evolve.checkpoint import CheckpointError, CheckpointStore, GracefulExit
 from antjax.evolve.es import ES
 from antjax.evolve.ga import GA
@@ -37,10 +38,14 @@ CONFIG_FILE, METRICS_FILE, CHECKPOINTS = "config.toml", "metrics.jsonl", "checkp
 
 
 def make_controller(run: RunConfig):
-    """The controller named by ``run.controller`` for this world's behaviours."""
-    world = run.world
-    return ANTController(run.tissue, world.n_behaviours,
-                         evolve_order=world.behaviours == "primitives")
+    """The controller named by ``run.controller`` for this world's behaviours (NEAT breeds
+    with its own loop, see ``evolve_neat``)."""
+    k = run.world.n_behaviours
+    if run.controller in ("fc", "pc"):
+        return FCController(run.fixed, k, partial=run.controller == "pc")
+    if run.controller == "neat":
+        raise ValueError("controller = \"neat\" breeds with neat-python, not this GA")
+    return ANTController(run.tissue, k, evolve_order=run.world.behaviours == "primitives")
 
 
 def make_ga(run: RunConfig) -> GA | ES:
