@@ -259,8 +259,8 @@ class EvaluationConfig:
 class ESConfig:
     """OpenAI-ES (``algorithm = "es"``): the population size is ``ga.population`` (even)."""
 
-    sigma: float = _spec(0.05, lo=1e-6, hi=10.0, doc="std of the search distribution")
-    learning_rate: float = _spec(0.03, lo=1e-6, hi=10.0, doc="Adam step size")
+    sigma: float = _spec(0.3, lo=1e-6, hi=10.0, doc="std of the search distribution")
+    learning_rate: float = _spec(0.1, lo=1e-6, hi=10.0, doc="Adam step size")
     clip: tuple[float, float] = _spec((-1.0, 1.0), doc="range of the real-valued genes")
 
     def __post_init__(self) -> None:

@@ -76,3 +76,15 @@ def test_es_run_resumes_exactly(tmp_path):
                     strict=True):
         np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
     assert (tmp_path / "a" / "metrics.jsonl").read_text().count("\n") == 5
+
+
+def test_es_over_fc_improves_fitness():
+    """The ES peer on the FC network, on a tiny world with a fixed seed (loose bound)."""
+    es = make_ga(load_run(None, ["controller=fc", "algorithm=es", "ga.population=32",
+                                 "evaluation.scenarios=6", "world.timesteps=150"]))
+    state, first = jax.jit(es.init)(jax.random.key(0))
+    step = jax.jit(es.step)
+    for _ in range(12):
+        state, last = step(state)
+    assert float(last["mean_fitness"]) > float(first["mean_fitness"]) + 0.01
+    assert float(state.best_fitness) > 0.1
