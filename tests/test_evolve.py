@@ -172,6 +172,17 @@ def test_sigint_saves_and_stops(tmp_path):
     assert "stopped by signal" in "".join(out.lines)
 
 
+def test_resume_before_first_checkpoint_starts_over(straight, tmp_path):
+    """A run killed while its initial population was being scored has only config.toml;
+    resuming it is the uninterrupted run."""
+    folder = tmp_path / "early"
+    folder.mkdir()
+    (folder / "config.toml").write_text(runs.to_toml(tiny().to_dict()))
+    state = runs.resume(folder, 6, progress=None)
+    assert leaves_equal(state, straight[1])
+    assert metrics_lines(folder) == metrics_lines(straight[0])
+
+
 def test_cli_errors_are_one_line(tmp_path, capsys):
     assert cli.main(["evolve", "--resume", str(tmp_path / "nothing")]) == 2
     assert "not a run folder" in capsys.readouterr().err

@@ -158,13 +158,19 @@ def start(run: RunConfig, folder: str | Path, generations: int | None = None,
     (folder / CONFIG_FILE).write_text(to_toml(run.to_dict()))
     if run.controller == "neat":
         return evolve_neat(run, folder, progress)
-    r = Run(folder, run)
+    return _from_scratch(Run(folder, run), progress)
+
+
+def _from_scratch(r: Run, progress):
+    """Score the initial population, checkpoint it as generation 0, then evolve."""
+    if r.metrics_path.exists():
+        r.metrics_path.unlink()
     t0 = time.perf_counter()
-    state, metrics = jax.jit(r.ga.init)(jax.random.key(run.seed))
+    state, metrics = jax.jit(r.ga.init)(jax.random.key(r.config.seed))
     jax.block_until_ready(state)
     r.log(metrics, time.perf_counter() - t0)
     r.save(state)
-    return r.evolve(state, run.ga.generations, progress)
+    return r.evolve(state, r.config.ga.generations, progress)
 
 
 def read_config(folder: str | Path, overrides: list[str] = (), force: bool = False):
@@ -218,6 +224,11 @@ def resume(folder: str | Path, generations: int | None = None, overrides: list[s
     if run.controller == "neat":
         return evolve_neat(run, Path(folder), progress)
     r = Run(Path(folder), run)
+    if not r.store.steps():  # stopped before its first checkpoint: nothing to lose
+        if progress is not None:
+            print(f"{folder} has no checkpoint yet: starting it from generation 0",
+                  file=progress)
+        return _from_scratch(r, progress)
     state = load_latest(r)
     r.truncate_log(int(state.generation))
     return r.evolve(state, run.ga.generations, progress)
