@@ -154,3 +154,18 @@ def test_ten_thousand_worlds_step_in_one_call():
     bits = jax.random.bernoulli(jax.random.key(1), 0.5, (10_000, 4, 12))
     out = jax.jit(jax.vmap(lambda s, b, k: step(params, s, b, k)))(states, bits, keys)
     assert out.pos.shape == (10_000, 4, 2) and int(out.t.min()) == 1
+
+
+@pytest.mark.parametrize("typed", [True, False])
+def test_step_keys_equal_jax_split(typed):
+    """The fused Threefry in ``step_keys`` is exactly ``vmap(split)(split(key, T))``."""
+    from antjax.world.sim import step_keys
+
+    key = jax.random.key(11) if typed else jax.random.PRNGKey(11)
+    data = jax.random.key_data if typed else (lambda k: k)
+    expected = jax.vmap(jax.random.split)(jax.random.split(key, 37))
+    for jitted in (False, True):
+        fn = jax.jit(step_keys, static_argnums=1) if jitted else step_keys
+        policy, order = fn(key, 37)
+        np.testing.assert_array_equal(np.asarray(data(policy)), np.asarray(data(expected[:, 0])))
+        np.testing.assert_array_equal(np.asarray(data(order)), np.asarray(data(expected[:, 1])))

@@ -6,140 +6,239 @@ branch-free function driven by a row of ``behaviours.MOTION``; memory writes hav
 within the step, so they are applied afterwards in closed form (the later in execution order
 wins).
 
-Speed: the acting robot is selected with a one-hot mask (elementwise, fusable) rather than a
-dynamic index, and every grid access is one gather and one scatter of the two front-row cells
-of the packed grid (units and last dropper share an int32, see ``state.pack_cells``).
+Speed (see docs/performance.md): per-robot values are split into one scalar per robot (tuples
+below), so that under ``vmap`` every operation runs on a contiguous [worlds] vector instead of
+a [worlds, N, 2] array with tiny minor dimensions; the acting robot is chosen by a chain of
+selects over the static robot index and heading tables are select chains (no gathers). Motion
+never depends on the grid, so a robot first moves through all its behaviours and records its
+dumps and pickups as events; these are then applied with one gather and one scatter of all
+their front-row cells (units and last dropper share an int32, see ``state.pack_cells``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from antjax.world import behaviours, geometry
-from antjax.world.state import (
-    DROPPER_BITS,
-    MAX_ROBOTS,
-    WorldParams,
-    WorldState,
-    cell_dropper,
-    cell_units,
-)
+from antjax.world.state import DROPPER_BITS, MAX_ROBOTS, WorldParams, WorldState
+
+DELIVERED, HANDOFFS, REMOVED, ATTEMPTED, BLOCKED = range(5)
+ROBOT_UNROLL = 4  # robots per unrolled loop iteration: faster, longer compile
 
 
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass(frozen=True)
 class _Acting:
-    """Mutable view of the world while robots act (all arrays; grid flat)."""
+    """The world while robots act: flat grid, per-robot scalars, counters (tuples of int32[])."""
 
     cells: jax.Array  # int32[H·W] packed units / last dropper
-    pos: jax.Array  # int32[N, 2]
-    heading: jax.Array  # int32[N]
-    carried: jax.Array  # int32[N]
-    counters: jax.Array  # int32[5]: delivered, handoffs, removed, attempted, blocked
+    x: tuple  # N × int32[]: north-west cell of each robot's block
+    y: tuple  # N × int32[]
+    heading: tuple  # N × int32[]
+    carried: tuple  # N × int32[]
+    counters: tuple  # 5 × int32[]: delivered, handoffs, removed, attempted, blocked
 
 
-DELIVERED, HANDOFFS, REMOVED, ATTEMPTED, BLOCKED = range(5)
-ROBOT_UNROLL = 4  # robots per unrolled loop iteration: ~25 % faster, longer compile
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class _Robot:
+    """The acting robot: its index, one-hot over robots, and its pose and load (int32[])."""
+
+    i: jax.Array  # int32[]
+    sel: tuple  # N × bool[]: sel[r] = (r == i)
+    x: jax.Array
+    y: jax.Array
+    heading: jax.Array
+    carried: jax.Array
 
 
-def _pick(sel, x):
-    """Row of ``x`` [N, ...] selected by the one-hot ``sel`` bool[N]."""
-    mask = sel.reshape(sel.shape + (1,) * (x.ndim - 1))
-    return jnp.sum(jnp.where(mask, x, 0), axis=0)
+@dataclasses.dataclass(frozen=True)
+class _Event:
+    """A grid access of the acting robot on its front row: a dump or a pickup."""
+
+    dump: bool  # static: a dump (else a pickup)
+    active: jax.Array  # bool[]: whether it happens
+    idx: tuple  # 2 × int32[]: flat indices y·W + x of the front-left and front-right cells
+    in_dump: tuple  # 2 × bool[]: whether those cells lie in the dumping area
 
 
-def _put(sel, x, value):
-    """``x`` with the row selected by ``sel`` replaced by ``value``."""
-    mask = sel.reshape(sel.shape + (1,) * (x.ndim - 1))
-    return jnp.where(mask, value, x)
+def _materialise(tree):
+    """``tree`` unchanged, computed into memory: a fusion boundary for XLA's CPU backend.
 
-
-def _block_free(params: WorldParams, pos, sel, dest):
-    """bool[]: the 2 × 2 block at ``dest`` is inside the grid and overlaps no other robot."""
-    inside = ((dest[0] >= 0) & (dest[0] <= params.width - 2)
-              & (dest[1] >= 0) & (dest[1] <= params.height - 2))
-    overlap = jnp.all(jnp.abs(pos - dest[None, :]) <= 1, axis=-1) & ~sel
-    return inside & ~overlap.any()
-
-
-def _front_row(params: WorldParams, pos_i, heading_i):
-    """Front-left and front-right cells: flat indices int32[2] and dumping-area flags bool[2]."""
-    xy = pos_i[None, :] + jnp.asarray(geometry.FRONT_ROW_OFFSETS)[heading_i]
-    x, y = xy[:, 0], xy[:, 1]
-    return y * params.width + x, params.in_dump_xy(x, y)
-
-
-def _dump(params: WorldParams, a: _Acting, i, sel, active) -> _Acting:
-    """If ``active``: drop every carried unit on the front row, alternating from the left."""
-    idx, in_dump = _front_row(params, _pick(sel, a.pos), _pick(sel, a.heading))
-    load = jnp.where(active, _pick(sel, a.carried), 0)
-    amounts = jnp.stack([(load + 1) // 2, load // 2])
-    old = a.cells[idx]
-    dropper = jnp.where(amounts > 0, i + 1, old & MAX_ROBOTS)
-    new = ((cell_units(old) + amounts) << DROPPER_BITS) | dropper
-    return dataclasses.replace(
-        a, cells=a.cells.at[idx].set(new, unique_indices=True),
-        carried=_put(sel, a.carried, _pick(sel, a.carried) - load),
-        counters=a.counters.at[DELIVERED].add(jnp.sum(jnp.where(in_dump, amounts, 0))))
-
-
-def _pickup(params: WorldParams, a: _Acting, i, sel, active) -> _Acting:
-    """If ``active``: fill the scoop from the front-left cell, then the front-right (§6.5)."""
-    idx, in_dump = _front_row(params, _pick(sel, a.pos), _pick(sel, a.heading))
-    old = a.cells[idx]
-    piles, last = cell_units(old), cell_dropper(old)
-    carried = _pick(sel, a.carried)
-    room = jnp.where(active, params.capacity - carried, 0)
-    take_left = jnp.minimum(piles[0], room)
-    take = jnp.stack([take_left, jnp.minimum(piles[1], room - take_left)])
-    handed = (~in_dump) & (last >= 0) & (last != i)
-    counters = (a.counters.at[HANDOFFS].add(jnp.sum(jnp.where(handed, take, 0)))
-                .at[REMOVED].add(jnp.sum(jnp.where(in_dump, take, 0))))
-    return dataclasses.replace(
-        a, cells=a.cells.at[idx].set(old - (take << DROPPER_BITS), unique_indices=True),
-        carried=_put(sel, a.carried, carried + jnp.sum(take)), counters=counters)
-
-
-def _row(b):
-    """The behaviour's (lateral, forward, turn, pickup): Python ints when ``b`` is static."""
-    if isinstance(b, int):
-        return tuple(int(v) for v in behaviours.MOTION[b])
-    return tuple(jnp.asarray(behaviours.MOTION)[b, k] for k in range(4))
-
-
-def _run_behaviour(params: WorldParams, b, triggered, i, sel, a: _Acting) -> _Acting:
-    """Execute behaviour ``b`` for robot ``i`` (one-hot ``sel``) if ``triggered``.
-
-    ``b`` is a Python int (static execution order: code for effects the behaviour cannot have
-    is not emitted) or a traced index (evolved execution order).
+    Each int32 / bool leaf goes through a reduction with the identity (max with the dtype's
+    minimum), which XLA does not duplicate into several consumers (it may still fuse it into a
+    single one). Without such boundaries XLA fuses the long elementwise chains of a step into a
+    few huge kernels that recompute shared values in each consumer and vectorise badly (several
+    times slower, and minutes to compile); ``lax.optimization_barrier`` is removed by the CPU
+    pipeline before fusion, so it does not help here.
     """
-    lateral, forward, turn, pickup = _row(b)
+    def leaf(x):
+        x = jnp.asarray(x)
+        low = False if x.dtype == jnp.bool_ else jnp.iinfo(x.dtype).min
+        return jnp.max(jnp.stack([x, jnp.full_like(x, low)]), axis=0)
+    return jax.tree_util.tree_map(leaf, tree)
+
+
+def _materialise_pose(me: _Robot) -> _Robot:
+    """``me`` with its pose and load materialised (see ``_materialise``)."""
+    x, y, heading, carried = _materialise((me.x, me.y, me.heading, me.carried))
+    return dataclasses.replace(me, x=x, y=y, heading=heading, carried=carried)
+
+
+def _select(sel, values):
+    """``values[i]`` for the one-hot ``sel`` (N × bool[]) over N same-shaped arrays."""
+    out = values[0]
+    for s, v in zip(sel[1:], values[1:], strict=True):
+        out = jnp.where(s, v, out)
+    return out
+
+
+def _by_heading(h, table):
+    """``table[h]`` for int32[] ``h`` and a static table of 4 ints: selects, not a gather."""
+    t = [int(v) for v in np.asarray(table).reshape(4)]
+    if len(set(t)) == 1:
+        return jnp.full_like(h, t[0])
+    out = jnp.full_like(h, t[3])
+    for k in (2, 1, 0):
+        out = jnp.where(h == k, t[k], out)
+    return out
+
+
+def _block_free(params: WorldParams, a: _Acting, me: _Robot, dx, dy):
+    """bool[]: the 2 × 2 block at (dx, dy) is inside the grid and overlaps no other robot."""
+    free = (dx >= 0) & (dx <= params.width - 2) & (dy >= 0) & (dy <= params.height - 2)
+    for s, x, y in zip(me.sel, a.x, a.y, strict=True):
+        free = free & (s | (jnp.abs(x - dx) > 1) | (jnp.abs(y - dy) > 1))
+    return free
+
+
+def _front_row(params: WorldParams, me: _Robot) -> _Event:
+    """The front-left and front-right cells of the acting robot (``active`` and ``dump`` unset)."""
+    off = geometry.FRONT_ROW_OFFSETS  # [4 headings, 2 cells, (dx, dy)]
+    idx, in_dump = [], []
+    for c in range(2):
+        x = me.x + _by_heading(me.heading, off[:, c, 0])
+        y = me.y + _by_heading(me.heading, off[:, c, 1])
+        idx.append(y * params.width + x)
+        in_dump.append(params.in_dump_xy(x, y))
+    return _Event(dump=False, active=None, idx=tuple(idx), in_dump=tuple(in_dump))
+
+
+def _dump(params: WorldParams, e: _Event, i, carried, old):
+    """Drop the load (if ``e.active``) on the front row, alternating from the left.
+
+    ``old``: the two cells' packed values. Returns (new values, carried, units delivered)."""
+    load = jnp.where(e.active, carried, 0)
+    new, delivered = [], 0
+    for amount, o, in_dump in zip(((load + 1) // 2, load // 2), old, e.in_dump, strict=True):
+        dropper = jnp.where(amount > 0, i + 1, o & MAX_ROBOTS)
+        new.append((((o >> DROPPER_BITS) + amount) << DROPPER_BITS) | dropper)
+        delivered = delivered + jnp.where(in_dump, amount, 0)
+    return new, carried - load, {DELIVERED: delivered}
+
+
+def _pickup(params: WorldParams, e: _Event, i, carried, old):
+    """Fill the scoop (if ``e.active``) from the front-left cell, then the front-right (§6.5).
+
+    ``old``: the two cells' packed values. Returns (new values, carried, counter increments)."""
+    room = jnp.where(e.active, params.capacity - carried, 0)
+    new, handoffs, removed = [], 0, 0
+    for o, in_dump in zip(old, e.in_dump, strict=True):
+        take = jnp.minimum(o >> DROPPER_BITS, room)
+        last = (o & MAX_ROBOTS) - 1
+        handed = (~in_dump) & (last >= 0) & (last != i)
+        new.append(o - (take << DROPPER_BITS))
+        handoffs = handoffs + jnp.where(handed, take, 0)
+        removed = removed + jnp.where(in_dump, take, 0)
+        room, carried = room - take, carried + take
+    return new, carried, {HANDOFFS: handoffs, REMOVED: removed}
+
+
+def _apply_events(params: WorldParams, cells, i, carried, counters, events):
+    """Apply a robot's grid accesses in order with one gather and one scatter of all their cells.
+
+    Between the gather and the scatter, each access sees the values written by the earlier
+    ones (matched by cell). Flat indices behave exactly as in ``cells[idx]`` (negative ones
+    count from the end, then clamped) and ``cells.at[idx].set`` (out of range: dropped).
+    Returns (cells, carried, counters).
+    """
+    size = cells.shape[0]
+    raw = [q for e in events for q in e.idx]  # 2 cells per access
+    norm = [jnp.where(q < 0, q + size, q) for q in raw]
+    cell = [jnp.clip(q, 0, size - 1) for q in norm]  # the cell a slot reads
+    writes = [(q >= 0) & (q < size) for q in norm]  # whether a write to the slot lands
+    vals = list(cells[jnp.stack(raw)])
+    for k, e in enumerate(events):
+        slots = (2 * k, 2 * k + 1)
+        new, carried, inc = (_dump if e.dump else _pickup)(
+            params, e, i, carried, [vals[s] for s in slots])
+        counters = _add(counters, inc)
+        for s, v in zip(slots, new, strict=True):  # later slots on the same cell see it
+            for t in range(2 * k, len(vals)):
+                vals[t] = v if t == s else jnp.where(writes[s] & (cell[t] == cell[s]), v, vals[t])
+    vals, carried, counters = _materialise((vals, carried, counters))
+    # Write each cell once, from its last slot; every other slot goes out of range (dropped).
+    target = []
+    for s in range(len(vals)):
+        later = [writes[t] & (cell[t] == cell[s]) for t in range(s + 1, len(vals))]
+        keep = writes[s] & ~functools.reduce(jnp.logical_or, later, jnp.bool_(False))
+        target.append(jnp.where(keep, norm[s], size))
+    cells = cells.at[jnp.stack(target)].set(jnp.stack(vals), mode="drop")
+    return cells, carried, counters
+
+
+def _add(counters, increments: dict):
+    """``counters`` with ``increments`` {position: int or bool[]} added."""
+    out = list(counters)
+    for k, v in increments.items():
+        out[k] = out[k] + jnp.asarray(v, jnp.int32)
+    return tuple(out)
+
+
+def _run_behaviour(params: WorldParams, b, row, triggered, a: _Acting, me: _Robot):
+    """Move and turn the acting robot for behaviour ``b`` (its ``MOTION`` row) if ``triggered``.
+
+    ``b`` and ``row`` are Python ints (static execution order: code for effects the behaviour
+    cannot have is not emitted) or traced (evolved execution order). Grid accesses (dump before
+    the motion, pickup after it) are returned as events for ``_apply_events``: motion never
+    depends on the grid. Returns (me, counters, events).
+    """
+    lateral, forward, turn, pickup = row
     static = isinstance(b, int)
     is_dump = triggered & (b == behaviours.DUMP)
+    counters, events = a.counters, []
     if not static or b == behaviours.DUMP:
-        a = _dump(params, a, i, sel, is_dump)
+        events.append(dataclasses.replace(_front_row(params, me), dump=True, active=is_dump))
 
-    pos_i, h = _pick(sel, a.pos), _pick(sel, a.heading)
     translates = triggered & ((lateral != 0) | (forward != 0))
     moved = translates
+    h = me.heading
     if not static or lateral or forward:
-        dest = (pos_i + lateral * jnp.asarray(geometry.RIGHT)[h]
-                + forward * jnp.asarray(geometry.FORWARD)[h])
-        moved = translates & _block_free(params, a.pos, sel, dest)
-        a = dataclasses.replace(
-            a, pos=_put(sel, a.pos, jnp.where(moved, dest, pos_i)),
-            counters=a.counters.at[ATTEMPTED].add(translates).at[BLOCKED].add(
-                translates & ~moved))
+        if static:
+            dx = me.x + _by_heading(h, lateral * geometry.RIGHT[:, 0] + forward
+                                    * geometry.FORWARD[:, 0])
+            dy = me.y + _by_heading(h, lateral * geometry.RIGHT[:, 1] + forward
+                                    * geometry.FORWARD[:, 1])
+        else:
+            dx = (me.x + lateral * _by_heading(h, geometry.RIGHT[:, 0])
+                  + forward * _by_heading(h, geometry.FORWARD[:, 0]))
+            dy = (me.y + lateral * _by_heading(h, geometry.RIGHT[:, 1])
+                  + forward * _by_heading(h, geometry.FORWARD[:, 1]))
+        moved = translates & _block_free(params, a, me, dx, dy)
+        me = dataclasses.replace(me, x=jnp.where(moved, dx, me.x), y=jnp.where(moved, dy, me.y))
+        counters = _add(counters, {ATTEMPTED: translates, BLOCKED: translates & ~moved})
     if not static or turn:
         turns = triggered & (~translates | moved | is_dump)
-        new_h = jnp.where(turns, (h + turn) % 4, h)
-        a = dataclasses.replace(a, heading=_put(sel, a.heading, new_h))
+        me = dataclasses.replace(me, heading=jnp.where(turns, (h + turn) % 4, h))
+    me = _materialise_pose(me)
     if not static or pickup:
-        a = _pickup(params, a, i, sel, moved & (pickup > 0))
-    return a
+        events.append(dataclasses.replace(_front_row(params, me), active=moved & (pickup > 0)))
+    return me, counters, events
 
 
 def _motion_order(behaviour_order):
@@ -162,12 +261,57 @@ def _memory_after(memory, bits, behaviour_order):
     return jnp.stack(out, axis=-1)
 
 
+RANK_SORT_MAX = 16  # up to this many robots, argsort by pairwise comparisons (no sort)
+
+
+def _argsort_small(v):
+    """int32[N]: ``jnp.argsort(v)`` (stable) by counting, elementwise on scalars for small N."""
+    n = v.shape[0]
+    vs = [v[r] for r in range(n)]
+    rank = [sum((vs[s] < vs[r]) | ((vs[s] == vs[r]) & (s < r)) for s in range(n) if s != r)
+            for r in range(n)]
+    rank = [jnp.asarray(x, jnp.int32) for x in rank]
+    return jnp.stack([sum(jnp.where(rank[r] == j, r, 0) for r in range(n)) for j in range(n)])
+
+
 def robot_order_from(key_or_order, n_robots: int):
-    """int32[N]: an explicit robot order, or a random permutation drawn from a PRNG key."""
+    """int32[N]: an explicit robot order, or a random permutation drawn from a PRNG key.
+
+    The permutation is ``argsort`` of ``n_robots`` random 32-bit words (stable).
+    """
     x = jnp.asarray(key_or_order)
     if jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key) or x.dtype == jnp.uint32:
-        return jnp.argsort(jax.random.bits(x, (n_robots,))).astype(jnp.int32)
+        words = jax.random.bits(x, (n_robots,))
+        if n_robots <= RANK_SORT_MAX:
+            return _argsort_small(words).astype(jnp.int32)
+        return jnp.argsort(words).astype(jnp.int32)
     return x.astype(jnp.int32)
+
+
+def _acting_robot(a: _Acting, i) -> _Robot:
+    """The robot ``i`` (int32[]) picked out of ``a``."""
+    sel = tuple(i == r for r in range(len(a.x)))
+    return _materialise_pose(_Robot(i=i, sel=sel, x=_select(sel, a.x), y=_select(sel, a.y),
+                                    heading=_select(sel, a.heading),
+                                    carried=_select(sel, a.carried)))
+
+
+def _put_back(a: _Acting, me: _Robot) -> _Acting:
+    """``a`` with the acting robot's pose and load written back."""
+    put = lambda old, v: tuple(jnp.where(s, v, o) for s, o in zip(me.sel, old, strict=True))  # noqa: E731
+    return dataclasses.replace(a, x=put(a.x, me.x), y=put(a.y, me.y),
+                               heading=put(a.heading, me.heading),
+                               carried=put(a.carried, me.carried))
+
+
+def _grid(params: WorldParams, a: _Acting, me: _Robot, events) -> tuple[_Acting, _Robot]:
+    """``a`` and ``me`` after the acting robot's grid accesses ``events`` (in order)."""
+    if not events:
+        return a, me
+    cells, carried, counters = _apply_events(params, a.cells, me.i, me.carried, a.counters,
+                                             events)
+    return (dataclasses.replace(a, cells=cells, counters=counters),
+            dataclasses.replace(me, carried=carried))
 
 
 def step(params: WorldParams, state: WorldState, bits, key_or_order,
@@ -185,30 +329,43 @@ def step(params: WorldParams, state: WorldState, bits, key_or_order,
     if static_order:
         behaviour_order = jnp.arange(k, dtype=jnp.int32)
         motion = [b for b in range(k) if not behaviours.IS_MEMORY[b]]
+        bits_by_robot = tuple(bits[r] for r in range(n))
     else:
         behaviour_order = jnp.asarray(behaviour_order, jnp.int32)
         motion = _motion_order(behaviour_order)
+        rows = jnp.asarray(behaviours.MOTION)[motion]  # [K − 8, 4]
+        bits_by_robot = tuple(bits[r][motion] for r in range(n))  # execution order
 
     def act(j, a):
-        i = order[j]
-        sel = jnp.arange(n) == i
-        bits_i = _pick(sel, bits)
+        me = _acting_robot(a, order[j])
+        bits_i = _select(me.sel, bits_by_robot)
         if static_order:  # unrolled, each behaviour's code specialised
+            events = []
             for b in motion:
-                a = _run_behaviour(params, b, bits_i[b], i, sel, a)
-            return a
-        return jax.lax.fori_loop(  # one generic body keeps compile time small
-            0, motion.shape[0],
-            lambda p, a: _run_behaviour(params, motion[p], bits_i[motion[p]], i, sel, a), a)
+                row = tuple(int(v) for v in behaviours.MOTION[b])
+                me, counters, ev = _run_behaviour(params, b, row, bits_i[b], a, me)
+                a, events = dataclasses.replace(a, counters=counters), events + ev
+            a, me = _grid(params, a, me, events)
+        else:  # one generic body keeps compile time small
+            def body(p, carry):
+                a, me = carry
+                me, counters, ev = _run_behaviour(params, motion[p], tuple(rows[p]),
+                                                  bits_i[p], a, me)
+                return _grid(params, dataclasses.replace(a, counters=counters), me, ev)
+            a, me = jax.lax.fori_loop(0, motion.shape[0], body, (a, me))
+        return _put_back(a, me)
 
-    a = _Acting(cells=state.cells.reshape(-1), pos=state.pos, heading=state.heading,
-                carried=state.carried,
-                counters=jnp.stack([state.delivered, state.handoffs, state.removed,
-                                    state.attempted, state.blocked]).astype(jnp.int32))
+    counters = (state.delivered, state.handoffs, state.removed, state.attempted, state.blocked)
+    a = _Acting(cells=state.cells.reshape(-1), x=tuple(state.pos[:, 0]),
+                y=tuple(state.pos[:, 1]), heading=tuple(state.heading),
+                carried=tuple(state.carried),
+                counters=tuple(jnp.asarray(c, jnp.int32) for c in counters))
     a = jax.lax.fori_loop(0, n, act, a, unroll=min(n, ROBOT_UNROLL))
     c = a.counters
     return dataclasses.replace(
-        state, cells=a.cells.reshape(state.cells.shape), pos=a.pos, heading=a.heading,
-        carried=a.carried, memory=_memory_after(state.memory, bits, behaviour_order),
-        t=state.t + 1, delivered=c[DELIVERED], handoffs=c[HANDOFFS], removed=c[REMOVED],
+        state, cells=a.cells.reshape(state.cells.shape),
+        pos=jnp.stack([jnp.stack(a.x), jnp.stack(a.y)], axis=-1),
+        heading=jnp.stack(a.heading), carried=jnp.stack(a.carried),
+        memory=_memory_after(state.memory, bits, behaviour_order), t=state.t + 1,
+        delivered=c[DELIVERED], handoffs=c[HANDOFFS], removed=c[REMOVED],
         attempted=c[ATTEMPTED], blocked=c[BLOCKED])
