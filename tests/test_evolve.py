@@ -115,9 +115,10 @@ def test_chunked_evaluation_and_rollout_agree():
     genome = jax.tree_util.tree_map(lambda a: a[i], pop)
     ph = ga.controller.develop(genome)
     table = episode_table(ga.controller, ga.params, genome, keys)
+    replay = jax.jit(lambda k: rollout(ga.params, lambda obs, _: ga.controller.act(ph, obs), k,
+                                       ga.controller.behaviour_order(genome))[1])
     for s in range(3):
-        _, m, _ = rollout(ga.params, lambda obs, _: ga.controller.act(ph, obs), keys[s],
-                          ga.controller.behaviour_order(genome))
+        m = replay(keys[s])
         for k in ("fitness", "attempted", "blocked", "delivered"):
             assert float(m[k]) == float(table[k][s])
 
