@@ -6,14 +6,13 @@ import json
 import random
 
 import jax
+import neat
 import numpy as np
 import pytest
 
-neat = pytest.importorskip("neat")
-
-from antjax.config import WorldConfig  # noqa: E402
-from antjax.controllers import neat as nj  # noqa: E402
-from antjax.world.state import WorldParams  # noqa: E402
+from antjax.config import WorldConfig
+from antjax.controllers import neat as nj
+from antjax.world.state import WorldParams
 
 GROW = {"initial_connection": "partial_direct 0.3", "node_add_prob": 0.7,
         "conn_add_prob": 0.9, "conn_delete_prob": 0.2, "node_delete_prob": 0.1,
@@ -177,3 +176,12 @@ def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
         nj.neat_evolve(TINY, tmp_path / "b", generations=5, **(kw | {"seed": 4}))
     best = nj.load_checkpoint(nj.latest_checkpoint(tmp_path / "b"))["best_genome"]
     assert best.fitness == run.best_fitness
+
+
+def test_neat_improves_fitness(tmp_path):
+    """NEAT on a tiny world with a fixed seed: the best and mean fitness rise (loose bound)."""
+    params = WorldParams.from_config(WorldConfig(timesteps=150))
+    nj.neat_evolve(params, tmp_path, 12, seed=0, pop_size=32, n_scenarios=6)
+    rows = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
+    assert rows[-1]["best_fitness"] >= rows[0]["best_fitness"] + 0.05
+    assert rows[-1]["mean_fitness"] > rows[0]["mean_fitness"]
