@@ -238,3 +238,13 @@ def test_sharded_run_equals_single_device(tmp_path):
 def test_world_params_follow_config():
     run = tiny("world.n_robots=2")
     assert WorldParams.from_config(run.world).n_robots == 2
+
+
+def test_cli_random_episode(tmp_path, capsys):
+    out = tmp_path / "ep"
+    assert cli.main(["episode", "--set", "world.timesteps=12", "--set", "world.n_robots=3",
+                     "--out", str(out), "--every", "4"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert 0.0 <= metrics["fitness"] <= 1.0 and metrics["attempted"] > 0
+    assert (out / "episode.gif").stat().st_size > 0 and (out / "snapshot.png").stat().st_size > 0
+    assert json.loads(capsys.readouterr().out) == metrics
