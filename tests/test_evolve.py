@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from antjax import cli
-from antjax.config import load_run
+from antjax.config import load_run, to_toml
 from antjax.evolve import run as runs
 from antjax.evolve.evaluate import episode_table, evaluate
 from antjax.evolve.ga import tournament
@@ -178,7 +178,7 @@ def test_resume_before_first_checkpoint_starts_over(straight, tmp_path):
     resuming it is the uninterrupted run."""
     folder = tmp_path / "early"
     folder.mkdir()
-    (folder / "config.toml").write_text(runs.to_toml(tiny().to_dict()))
+    (folder / "config.toml").write_text(to_toml(tiny().to_dict()))
     state = runs.resume(folder, 6, progress=None)
     assert leaves_equal(state, straight[1])
     assert metrics_lines(folder) == metrics_lines(straight[0])
@@ -188,7 +188,7 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     assert cli.main(["evolve", "--resume", str(tmp_path / "nothing")]) == 2
     assert "not a run folder" in capsys.readouterr().err
     (tmp_path / "empty").mkdir()
-    (tmp_path / "empty" / "config.toml").write_text(runs.to_toml(tiny().to_dict()))
+    (tmp_path / "empty" / "config.toml").write_text(to_toml(tiny().to_dict()))
     assert cli.main(["evaluate", str(tmp_path / "empty")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("antjax: error:") and "checkpoint" in err and "Traceback" not in err

@@ -77,13 +77,13 @@ import numpy as np
 from antjax.config import N_INPUTS
 from antjax.evolve.checkpoint import GracefulExit
 from antjax.evolve.evaluate import evaluate, scenario_keys
+from antjax.evolve.ga import SCENARIO_STREAM
+from antjax.evolve.run import CHECKPOINTS, METRICS_FILE, truncate_metrics
 from antjax.world.state import WorldParams
 
 ACTIVATIONS = ("step", "sigmoid")  # activation codes understood by ``act``
 AGGREGATIONS = ("sum",)
 NODE_ROUND, CONN_ROUND = 16, 128  # capacity rounding of pack(…, None, None) / neat_evolve
-SCENARIO_STREAM = 1  # fold_in tag of the training scenarios (as antjax.evolve.ga)
-METRICS_FILE, CHECKPOINTS = "metrics.jsonl", "checkpoints"
 _HIGHEST = jax.lax.Precision.HIGHEST
 
 
@@ -512,14 +512,6 @@ def _restore(data: dict, config) -> neat.Population:
     return pop
 
 
-def _truncate_log(path: Path, before: int) -> None:
-    if not path.exists():
-        return
-    keep = [line for line in path.read_text().splitlines()
-            if line and json.loads(line)["generation"] < before]
-    path.write_text("".join(line + "\n" for line in keep))
-
-
 def neat_evolve(params: WorldParams, folder: str | Path, generations: int, seed: int = 0,
                 pop_size: int = 150, n_scenarios: int = 100, batch_size: int = 0,
                 overrides: dict | None = None, checkpoint_every: int = 10,
@@ -555,7 +547,7 @@ def neat_evolve(params: WorldParams, folder: str | Path, generations: int, seed:
         rng = {"state": data["random_state"]}
         best, best_fitness = data["best_genome"], data["best_fitness"]
         capacity = tuple(data["capacity"])
-        _truncate_log(metrics_path, pop.generation)
+        truncate_metrics(metrics_path, pop.generation - 1)
     else:
         outer = random.getstate()
         random.seed(seed)

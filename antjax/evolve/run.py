@@ -26,7 +26,7 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from antjax.config import RunConfig, load_run, to_toml  # noqa: F401 (to_toml re-exported)
+from antjax.config import RunConfig, load_run, to_toml
 from antjax.controllers.ant import ANTController
 from antjax.controllers.fixed import FCController
 from antjax.evolve.checkpoint import CheckpointError, CheckpointStore, GracefulExit
@@ -74,6 +74,16 @@ def shard_population(state):
                                fitness=jax.device_put(state.fitness, by_pop))
 
 
+def truncate_metrics(path: Path, generation: int) -> None:
+    """Drop the lines of a metrics.jsonl past ``generation`` (written after the checkpoint a
+    run resumes from), so a resumed run's log equals the uninterrupted run's."""
+    if not path.exists():
+        return
+    keep = [line for line in path.read_text().splitlines()
+            if line and json.loads(line)["generation"] <= generation]
+    path.write_text("".join(line + "\n" for line in keep))
+
+
 def _scalars(metrics: dict) -> dict:
     return {k: np.asarray(v).item() for k, v in metrics.items()}
 
@@ -86,7 +96,6 @@ class Run:
         self.ga = make_ga(run)
         self.store = CheckpointStore(self.folder / CHECKPOINTS, keep=run.ga.keep_checkpoints)
         self._step = jax.jit(self.ga.step)
-        self.traces = 0
 
     @property
     def metrics_path(self) -> Path:
@@ -105,14 +114,6 @@ class Run:
     def log(self, metrics: dict, seconds: float) -> None:
         with open(self.metrics_path, "a") as fh:
             fh.write(json.dumps(_scalars(metrics) | {"seconds": seconds}) + "\n")
-
-    def truncate_log(self, generation: int) -> None:
-        """Drop metrics lines past ``generation`` (written after the last checkpoint)."""
-        if not self.metrics_path.exists():
-            return
-        keep = [line for line in self.metrics_path.read_text().splitlines()
-                if line and json.loads(line)["generation"] <= generation]
-        self.metrics_path.write_text("".join(line + "\n" for line in keep))
 
     def evolve(self, state, generations: int, progress=sys.stderr):
         """Run until ``state.generation == generations``; checkpoint every k and at the end.
@@ -230,5 +231,5 @@ def resume(folder: str | Path, generations: int | None = None, overrides: list[s
                   file=progress)
         return _from_scratch(r, progress)
     state = load_latest(r)
-    r.truncate_log(int(state.generation))
+    truncate_metrics(r.metrics_path, int(state.generation))
     return r.evolve(state, run.ga.generations, progress)
