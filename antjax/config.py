@@ -361,12 +361,6 @@ def to_toml(config: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def register_section(name: str, cls: type) -> type:
-    """Make ``cls`` loadable as the TOML table ``[name]`` (used by the tissue and GA modules)."""
-    SECTIONS[name] = cls
-    return cls
-
-
 def build_section(name: str, values: dict[str, Any]) -> Any:
     """Build a section dataclass from a TOML table, rejecting unknown keys by name."""
     if name not in SECTIONS:
