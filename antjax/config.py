@@ -297,9 +297,29 @@ class FixedConfig:
                         f"max must be <= max_neurons ({self.max_neurons})")
 
 
+@dataclass(frozen=True)
+class CueConfig:
+    """Co-evolved task cues (TOML section ``[cues]``, the paper's title): the light beacon's
+    vertex and the BLUE template lines become genes evolved with the controller
+    (``antjax/controllers/cued.py``). With ``evolve`` they replace ``world.beacon`` and
+    ``world.partitions``, and the initial population starts from random cues."""
+
+    evolve: bool = _spec(False, doc="evolve the cue layout with the controller (GA: ant, fc, "
+                         "pc); false = the fixed cues of [world]")
+    beacon_margin: int = _spec(3, lo=0, doc="the beacon vertex ranges over the dumping area's "
+                               "vertices [x0 - m, x1 + m] x [y0 - m, y1 + m], clipped to the grid")
+    max_lines: int = _spec(3, lo=0, hi=15, doc="BLUE line slots per axis (each evolves a "
+                           "column / row in 1..W-2 / 1..H-2 and an on-bit)")
+    p_mutation: float = _spec(0.1, lo=0.0, hi=1.0, doc="per cue gene: a position moves by "
+                              "-2, -1, +1 or +2 (clipped), an on-bit flips")
+
+    def __post_init__(self) -> None:
+        _check_fields("cues", self)
+
+
 SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig, "ga": GAConfig,
                              "evaluation": EvaluationConfig, "es": ESConfig,
-                             "fixed": FixedConfig}
+                             "fixed": FixedConfig, "cues": CueConfig}
 CONTROLLERS = ("ant", "fc", "pc", "neat")
 ALGORITHMS = ("ga", "es")
 
@@ -314,6 +334,7 @@ class RunConfig:
     evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
     es: ESConfig = field(default_factory=ESConfig)
     fixed: FixedConfig = field(default_factory=FixedConfig)
+    cues: CueConfig = field(default_factory=CueConfig)
     controller: str = "ant"
     algorithm: str = "ga"
     seed: int = 0
@@ -331,6 +352,18 @@ class RunConfig:
                         "must be even for ES (antithetic pairs)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise _fail("run", "seed", self.seed, "must be an integer >= 0")
+        self._check_cues()
+
+    def _check_cues(self) -> None:
+        """Co-evolved cues need the GA over a controller of this package (ant, fc, pc)."""
+        if not self.cues.evolve:
+            return
+        if self.controller == "neat":
+            raise _fail("cues", "evolve", True, "cue co-evolution is available for the ant, fc "
+                        "and pc controllers, not NEAT (it breeds with neat-python)")
+        if self.algorithm == "es":
+            raise _fail("cues", "evolve", True, "cue co-evolution needs algorithm = \"ga\": ES "
+                        "only searches float genes and the cue genes are integers and bits")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (tuples as lists), the form written to a run folder's config.toml."""

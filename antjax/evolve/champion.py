@@ -10,6 +10,7 @@ import jax
 import numpy as np
 
 from antjax.config import RunConfig
+from antjax.controllers.cued import world_of
 from antjax.evolve.evaluate import episode_table, scenario_keys
 from antjax.evolve.run import load_latest, make_controller, open_run, read_config
 from antjax.world import render
@@ -71,7 +72,10 @@ def load_champion(folder: str | Path) -> Champion:
 
 def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world) -> dict:
     """Champion fitness with a CI, hand-offs and antagonism metrics on held-out scenarios,
-    optionally in another world (other robot count, beacon, episode length)."""
+    optionally in another world (other robot count, beacon, episode length). A champion with
+    co-evolved cues is scored in its own cue layout (``episode_table`` applies it), which the
+    JSON reports under ``cues``; the override's beacon position and partitions then have no
+    effect, its ``beacon_on`` does."""
     champ = load_champion(folder)
     run = with_world(champ.run, **world)
     params = WorldParams.from_config(run.world)
@@ -81,10 +85,12 @@ def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world)
     ev = run.evaluation
     brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
                    and table["handoffs"].mean() >= ev.brigade_handoffs)
+    cues = {"cues": champ.controller.cue_layout(champ.genome)} if run.cues.evolve else {}
     return {"run": str(folder), "controller": run.controller, "generation": champ.generation,
             "training_fitness": champ.training_fitness, "scenarios": len(table["fitness"]),
             "world": {"n_robots": run.world.n_robots, "beacon_on": run.world.beacon_on,
                       "timesteps": run.world.timesteps},
+            **cues,
             "fitness": mean_ci(table["fitness"]),
             "solved_fraction": float((table["fitness"] > 0.9).mean()),
             **{k: mean_ci(table[k]) for k in ("handoffs", "brigade_ratio", "delivered",
@@ -93,10 +99,11 @@ def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world)
 
 
 def champion_episode(folder: str | Path, scenario: int = 0):
-    """(params, trajectory, metrics) of the champion on held-out scenario ``scenario``."""
+    """(params, trajectory, metrics) of the champion on held-out scenario ``scenario``; the
+    params are the champion's own world (its cue layout when cues co-evolve)."""
     champ = load_champion(folder)
     controller = champ.controller
-    params = WorldParams.from_config(champ.run.world)
+    params = world_of(controller, WorldParams.from_config(champ.run.world), champ.genome)
     key = held_out_keys(champ.run, scenario + 1)[scenario]
 
     def episode(genome, k):

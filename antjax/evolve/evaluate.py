@@ -27,7 +27,12 @@ def scenario_keys(key, n: int):
 
 
 def _episodes(controller: Controller, params: WorldParams, genomes, keys):
-    """Per-episode metrics dict of arrays [P, S] for genomes [P] on scenario keys [S]."""
+    """Per-episode metrics dict of arrays [P, S] for genomes [P] on scenario keys [S].
+
+    A controller with a ``world`` method (co-evolved cues) scores each individual in its own
+    world, ``controller.world(params, genome)`` (params with a P axis); otherwise all share
+    ``params``. Reset does not read the cues, so start states come from ``params`` either way.
+    """
     phenotypes = jax.vmap(controller.develop)(genomes)
     orders = jax.vmap(controller.behaviour_order)(genomes)  # [P, K]
     k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
@@ -35,19 +40,26 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys):
     p = orders.shape[0]
     states = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (p,) + a.shape), start)
     _, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)  # [S, T]
+    if hasattr(controller, "world"):
+        worlds, p_axis = jax.vmap(lambda g: controller.world(params, g))(genomes), 0
+    else:
+        worlds, p_axis = params, None
 
-    def one_world(s, bits, key, order):
-        return step(params, s, bits, key, order)
+    def over_ps(f, p_axes=(), s_axes=()):
+        """``f(params, state, *rest)`` over states [P, S]: params on ``p_axis`` of P, shared
+        over S; the other arguments' axes of P and of S as given."""
+        return jax.vmap(jax.vmap(f, in_axes=(None, 0, *s_axes)), in_axes=(p_axis, 0, *p_axes))
 
-    step_ps = jax.vmap(jax.vmap(one_world, in_axes=(0, 0, 0, None)), in_axes=(0, 0, None, 0))
-    observe_ps = jax.vmap(jax.vmap(lambda s: observe(params, s)))
+    # step's other arguments: bits [P, S, N, K], step keys [S] and behaviour orders [P, K]
+    step_ps = over_ps(step, p_axes=(0, None, 0), s_axes=(0, 0, None))
+    observe_ps = over_ps(observe)
 
     def body(s, keys_t):
-        bits = act_population(controller, phenotypes, observe_ps(s))  # [P, S, N, K]
-        return step_ps(s, bits, keys_t, orders), None
+        bits = act_population(controller, phenotypes, observe_ps(worlds, s))  # [P, S, N, K]
+        return step_ps(worlds, s, bits, keys_t, orders), None
 
     final, _ = jax.lax.scan(body, states, order_keys.transpose(1, 0))
-    return jax.vmap(jax.vmap(lambda s: episode_metrics(params, s)))(final)
+    return over_ps(episode_metrics)(worlds, final)
 
 
 def evaluate(controller: Controller, params: WorldParams, genomes, keys,

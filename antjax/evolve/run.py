@@ -28,6 +28,7 @@ from jax.sharding import PartitionSpec as P
 
 from antjax.config import RunConfig, load_run, to_toml
 from antjax.controllers.ant import ANTController
+from antjax.controllers.cued import CuedController
 from antjax.controllers.fixed import FCController
 from antjax.evolve.checkpoint import CheckpointError, CheckpointStore, GracefulExit
 from antjax.evolve.es import ES
@@ -39,13 +40,18 @@ CONFIG_FILE, METRICS_FILE, CHECKPOINTS = "config.toml", "metrics.jsonl", "checkp
 
 def make_controller(run: RunConfig):
     """The controller named by ``run.controller`` for this world's behaviours (NEAT breeds
-    with its own loop, see ``evolve_neat``)."""
+    with its own loop, see ``evolve_neat``), wrapped in a ``CuedController`` when the cue
+    layout co-evolves (``cues.evolve``)."""
     k = run.world.n_behaviours
-    if run.controller in ("fc", "pc"):
-        return FCController(run.fixed, k, partial=run.controller == "pc")
     if run.controller == "neat":
         raise ValueError("controller = \"neat\" breeds with neat-python, not this GA")
-    return ANTController(run.tissue, k, evolve_order=run.world.behaviours == "primitives")
+    if run.controller in ("fc", "pc"):
+        controller = FCController(run.fixed, k, partial=run.controller == "pc")
+    else:
+        controller = ANTController(run.tissue, k, evolve_order=run.world.behaviours == "primitives")
+    if run.cues.evolve:
+        return CuedController.for_world(controller, run.cues, run.world)
+    return controller
 
 
 def make_ga(run: RunConfig) -> GA | ES:
