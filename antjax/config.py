@@ -46,6 +46,10 @@ def _coerce(section: str, name: str, value: Any, annotation: Any) -> Any:
         return _coerce(section, name, value, inner[0])
     if origin is tuple:
         args = typing.get_args(annotation)
+        if len(args) == 2 and args[1] is Ellipsis:  # tuple[T, ...]: any length
+            if not isinstance(value, list | tuple):
+                raise _fail(section, name, value, "must be a list")
+            return tuple(_coerce(section, name, v, args[0]) for v in value)
         if not isinstance(value, list | tuple) or len(value) != len(args):
             raise _fail(section, name, value, f"must be a list of {len(args)} values")
         return tuple(_coerce(section, name, v, a) for v, a in zip(value, args, strict=True))
@@ -250,6 +254,9 @@ class EvaluationConfig:
     held_out: int = _spec(1000, lo=1, doc="held-out scenarios for reported results")
     brigade_ratio: float = _spec(0.1, lo=0.0, doc="bucket-brigade threshold on the ratio")
     brigade_handoffs: float = _spec(1.0, lo=0.0, doc="bucket-brigade threshold on hand-offs")
+    robot_counts: tuple[int, ...] = _spec(
+        (), lo=1, hi=255, doc="hybrid training: score every individual with each of these robot "
+        "counts and average; empty = world.n_robots only")
 
     def __post_init__(self) -> None:
         _check_fields("evaluation", self)
@@ -352,6 +359,7 @@ class RunConfig:
                         "must be even for ES (antithetic pairs)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise _fail("run", "seed", self.seed, "must be an integer >= 0")
+        self._check_robot_counts()
         self._check_cues()
 
     def _check_cues(self) -> None:
@@ -364,6 +372,19 @@ class RunConfig:
         if self.algorithm == "es":
             raise _fail("cues", "evolve", True, "cue co-evolution needs algorithm = \"ga\": ES "
                         "only searches float genes and the cue genes are integers and bits")
+
+    def _check_robot_counts(self) -> None:
+        """Every hybrid-training robot count must be placeable in this world."""
+        counts = self.evaluation.robot_counts
+        if counts and self.controller == "neat":
+            raise _fail("evaluation", "robot_counts", list(counts),
+                        "hybrid training is available for the GA / ES controllers, not NEAT")
+        for n in counts:
+            try:
+                dataclasses.replace(self.world, n_robots=n)
+            except ValueError as err:
+                raise _fail("evaluation", "robot_counts", list(counts),
+                            f"{n} robots do not fit this world ({err})") from None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (tuples as lists), the form written to a run folder's config.toml."""

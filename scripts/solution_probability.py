@@ -22,7 +22,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from antjax.experiments.common import enable_compilation_cache, run_or_resume, wilson, write_json
+from antjax.experiments.common import enable_compilation_cache, run_or_resume, write_json
+from antjax.stats import wilson
 
 METHODS = {
     "ANT basis": ["controller=ant", "world.behaviours=basis"],

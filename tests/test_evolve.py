@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -248,3 +249,44 @@ def test_cli_random_episode(tmp_path, capsys):
     assert 0.0 <= metrics["fitness"] <= 1.0 and metrics["attempted"] > 0
     assert (out / "episode.gif").stat().st_size > 0 and (out / "snapshot.png").stat().st_size > 0
     assert json.loads(capsys.readouterr().out) == metrics
+
+
+def test_hybrid_training_scores_each_robot_count_and_averages():
+    # Paper Fig. 8's hybrid training: every individual scored with 1 and with 3 robots on the
+    # same scenario keys; fitness = mean of the two per-count means. Checked against rollouts
+    # replayed one episode at a time.
+    run = tiny("world.timesteps=12", "evaluation.robot_counts=[1, 3]")
+    ga = runs.make_ga(run)
+    pop = jax.vmap(ga.controller.init)(jax.random.split(jax.random.key(7), 3))
+    keys = jax.random.split(jax.random.key(8), 2)
+    hybrid = jax.jit(lambda g: ga.score(g, keys))(pop)
+    c = ga.controller
+    expected = 0.0
+    for n in (1, 3):
+        params = WorldParams.from_config(dataclasses.replace(run.world, n_robots=n))
+
+        def fitness(genome, key, params=params):
+            ph = c.develop(genome)
+            return rollout(params, lambda obs, _: c.act(ph, obs), key,
+                           c.behaviour_order(genome))[1]["fitness"]
+
+        per_episode = jax.jit(jax.vmap(jax.vmap(fitness, (None, 0)), (0, None)))(pop, keys)
+        expected = expected + np.asarray(per_episode).mean(1) / 2
+    np.testing.assert_allclose(np.asarray(hybrid["fitness"]), expected, rtol=1e-6)
+    single = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys))(pop)
+    assert not np.array_equal(np.asarray(single["attempted"]), np.asarray(hybrid["attempted"]))
+
+
+@pytest.mark.parametrize("counts, message", [
+    ("[0, 4]", "evaluation.robot_counts"),
+    ("[1, 200]", "200 robots do not fit"),
+    ("4", "must be a list"),
+])
+def test_bad_robot_counts_are_refused_by_name(counts, message):
+    with pytest.raises(ValueError, match=message):
+        load_run(None, [f"evaluation.robot_counts={counts}"])
+
+
+def test_hybrid_training_is_refused_for_neat():
+    with pytest.raises(ValueError, match="not NEAT"):
+        load_run(None, ["controller=neat", "evaluation.robot_counts=[1, 4]"])

@@ -1,10 +1,19 @@
-"""Experiment helpers: the Wilson interval, resuming run folders."""
+"""Statistics, and the paper's experiments on a tiny study: shared run folders, cached
+champion evaluations, summaries over seeds."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
+import numpy as np
 import pytest
 
-from antjax.experiments.common import wilson
+from antjax.config import load_run
+from antjax.evolve import champion as champions
+from antjax.experiments import paper
+from antjax.experiments.study import Scale, Study, condition_name
+from antjax.stats import mean_ci, t95, wilson
 
 
 @pytest.mark.parametrize("k, n, lo, hi", [
@@ -19,3 +28,96 @@ def test_wilson_interval(k, n, lo, hi):
 
 def test_wilson_without_runs_is_uninformative():
     assert wilson(0, 0) == (0.0, 1.0)
+
+
+def test_t_quantiles_match_tables_and_normal_limit():
+    assert t95(1) == 12.706 and t95(2) == 4.303 and t95(30) == 2.042
+    assert t95(40) == pytest.approx(2.021, abs=2e-3)  # table value
+    assert t95(120) == pytest.approx(1.980, abs=2e-3)
+    assert t95(100_000) == pytest.approx(1.95996, abs=1e-4)
+    with pytest.raises(ValueError, match="degrees of freedom"):
+        t95(0)
+
+
+def test_mean_ci_hand_worked():
+    # x = 1, 2, 3: mean 2, s = 1, half width = t(2) · 1 / √3 = 4.303 / 1.7321 = 2.4843.
+    out = mean_ci([1.0, 2.0, 3.0])
+    assert out["mean"] == 2.0 and out["n"] == 3
+    assert out["ci95"] == pytest.approx([2 - 2.4843, 2 + 2.4843], abs=1e-4)
+    single = mean_ci([0.5])
+    assert single["mean"] == 0.5 and all(v != v for v in single["ci95"])  # NaN: no spread
+
+
+# ------------------------------------------------------------------ studies and experiments
+
+TINY = Scale(seeds=2, generations=1, held_out=4,
+             overrides=("ga.population=4", "evaluation.scenarios=2", "world.timesteps=12",
+                        "world.n_resources=12", "ga.checkpoint_every=1"))
+
+
+def test_condition_names_share_equal_configs():
+    study_base = load_run(None, ["world.n_robots=4"])
+    name = lambda *o: condition_name(load_run(None, list(o)), study_base)  # noqa: E731
+    assert name() == "base" == name("world.n_robots=4", "seed=3", "ga.generations=7")
+    assert name("world.n_robots=8") == "world.n_robots=8"
+    assert (name("evaluation.robot_counts=[1, 16]", "world.n_robots=16")
+            == "evaluation.robot_counts=[1,16]__world.n_robots=16")
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """A tiny study with robot counts 1 and 2, Fig. 5 already run."""
+    mp = pytest.MonkeyPatch()
+    mp.setattr(paper, "ROBOTS", (1, 2))
+    mp.setattr(paper, "TEAM", 2)
+    s = Study(tmp_path_factory.mktemp("study"), TINY, config=None, progress=None)
+    result = paper.run_experiment("fig5", s)
+    yield s, result
+    mp.undo()
+
+
+def test_density_experiment_summarises_seeds(study):
+    s, r = study
+    saved = json.loads((s.out / "fig5.json").read_text())
+    assert saved["optimal_robots"] == r["optimal_robots"] in (1, 2)
+    assert (s.out / "fig5.png").stat().st_size > 10_000
+    for n in ("1", "2"):
+        c = saved["conditions"][n]
+        assert len(c["folders"]) == 2 and len(c["curve"]["mean"]) == TINY.generations + 1
+        per_run = np.array(c["fitness_per_run"])
+        assert c["fitness"]["mean"] == pytest.approx(per_run.mean())
+        # each run's value is its champion's mean over the held-out scenarios
+        ev = champions.evaluate_champion(c["folders"][1], TINY.held_out)
+        assert per_run[1] == pytest.approx(ev["fitness"]["mean"])
+
+
+def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
+    s, _ = study
+    before = sorted(p for p in (s.out / "runs").rglob("metrics.jsonl"))
+    stamps = [p.stat().st_mtime_ns for p in before]
+
+    def no_evaluation(*a, **k):
+        raise AssertionError("evaluated again instead of using the cache")
+
+    monkeypatch.setattr(champions, "evaluate_champion", no_evaluation)
+    r = paper.run_experiment("fig9", s)  # same runs as Fig. 5, same evaluations
+    assert sorted((s.out / "runs").rglob("metrics.jsonl")) == before
+    assert [p.stat().st_mtime_ns for p in before] == stamps
+    assert set(r["conditions"]) == {"1", "2"}
+    c = r["conditions"]["2"]
+    assert c["ci95"] == list(wilson(c["brigade_runs"], c["runs"]))
+
+
+def test_snapshots_mark_handoffs_of_the_best_champion(study):
+    s, _ = study
+    r = paper.run_experiment("fig6", s)
+    assert r["timesteps"] == [0, 2, 6, 12] and Path(r["png"]).exists()
+    assert r["metrics"]["handoffs"] == sum(e["count"] for e in {e["t"]: e for e in
+                                                                 r["handoff_events"]}.values())
+
+
+def test_study_rejects_bad_scale_and_seeds(tmp_path):
+    with pytest.raises(ValueError, match="scale = 'huge' is not allowed"):
+        Study(tmp_path, "huge")
+    with pytest.raises(ValueError, match="seeds = 0 is not allowed"):
+        Study(tmp_path, "cpu", seeds=0)

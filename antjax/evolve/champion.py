@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 
 import jax
@@ -13,11 +12,15 @@ from antjax.config import RunConfig
 from antjax.controllers.cued import world_of
 from antjax.evolve.evaluate import episode_table, scenario_keys
 from antjax.evolve.run import load_latest, make_controller, open_run, read_config
+from antjax.stats import mean_ci
 from antjax.world import render
 from antjax.world.sim import rollout
 from antjax.world.state import WorldParams, to_numpy
 
 HELD_OUT_STREAM = 2  # fold_in tag: held-out scenarios never overlap the training ones
+# One compiled program per (controller, world shape): evaluating many champions of a study
+# with the same settings traces and compiles once.
+_episode_table = jax.jit(episode_table, static_argnums=0)
 
 
 def held_out_keys(run: RunConfig, n: int | None = None):
@@ -30,13 +33,6 @@ def with_world(run: RunConfig, **changes) -> RunConfig:
     """The run config with some world values replaced (validated like any config)."""
     changes = {k: v for k, v in changes.items() if v is not None}
     return dataclasses.replace(run, world=dataclasses.replace(run.world, **changes))
-
-
-def mean_ci(x: np.ndarray) -> dict:
-    """Mean and 95 % normal-approximation confidence interval of per-scenario values."""
-    x = np.asarray(x, np.float64)
-    half = 1.96 * x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else float("nan")
-    return {"mean": float(x.mean()), "ci95": [float(x.mean() - half), float(x.mean() + half)]}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,6 +66,20 @@ def load_champion(folder: str | Path) -> Champion:
                     float(state.best_fitness))
 
 
+def _scenario_table(champ: Champion, run: RunConfig, scenarios: int | None) -> dict:
+    params = WorldParams.from_config(run.world)
+    table = _episode_table(champ.controller, params, champ.genome, held_out_keys(run, scenarios))
+    return {k: np.asarray(v) for k, v in table.items()}
+
+
+def scenario_table(folder: str | Path, scenarios: int | None = None, **world) -> dict:
+    """Per-scenario episode metrics of a run's champion on its first ``scenarios`` held-out
+    scenarios (each an array [S]; scenario ``i`` is ``champion_episode(folder, i)``),
+    optionally in another world like :func:`evaluate_champion`."""
+    champ = load_champion(folder)
+    return _scenario_table(champ, with_world(champ.run, **world), scenarios)
+
+
 def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world) -> dict:
     """Champion fitness with a CI, hand-offs and antagonism metrics on held-out scenarios,
     optionally in another world (other robot count, beacon, episode length). A champion with
@@ -78,10 +88,7 @@ def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world)
     effect, its ``beacon_on`` does."""
     champ = load_champion(folder)
     run = with_world(champ.run, **world)
-    params = WorldParams.from_config(run.world)
-    table = jax.jit(lambda g, k: episode_table(champ.controller, params, g, k))(
-        champ.genome, held_out_keys(run, scenarios))
-    table = {k: np.asarray(v) for k, v in table.items()}
+    table = _scenario_table(champ, run, scenarios)
     ev = run.evaluation
     brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
                    and table["handoffs"].mean() >= ev.brigade_handoffs)

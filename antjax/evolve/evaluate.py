@@ -10,6 +10,8 @@ replayed with ``rollout`` is the episode it was scored on.
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 
@@ -63,16 +65,22 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys):
 
 
 def evaluate(controller: Controller, params: WorldParams, genomes, keys,
-             batch_size: int = 0) -> dict:
+             batch_size: int = 0, robot_counts: tuple[int, ...] = ()) -> dict:
     """Mean episode metrics per individual, each an array [P] (``fitness`` among them).
 
     ``genomes``: a population pytree with leading axis P; ``keys``: scenario keys [S].
     ``batch_size`` > 0 evaluates that many individuals at a time (``lax.map``) to bound
     memory when P × S is large; 0 evaluates all at once. Both give the same numbers.
+    ``robot_counts`` (hybrid training, paper Fig. 8): score every individual on the same
+    scenario keys once per robot count and average the per-count means with equal weight;
+    empty scores with ``params.n_robots`` only.
     """
+    worlds = [dataclasses.replace(params, n_robots=n) for n in robot_counts] or [params]
+
     def mean_metrics(g):
-        return jax.tree_util.tree_map(lambda a: jnp.mean(a.astype(jnp.float32), axis=-1),
-                                      _episodes(controller, params, g, keys))
+        per_world = [jax.tree_util.tree_map(lambda a: jnp.mean(a.astype(jnp.float32), axis=-1),
+                                            _episodes(controller, w, g, keys)) for w in worlds]
+        return jax.tree_util.tree_map(lambda *m: sum(m) / len(m), *per_world)
 
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
     if batch_size <= 0 or batch_size >= p:

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -12,16 +13,6 @@ import numpy as np
 from antjax.config import load_run
 from antjax.evolve import run as runs
 from antjax.evolve.plot import read_metrics
-
-
-def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a binomial proportion (sensible at 0 and n)."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 def enable_compilation_cache(folder: Path) -> None:
@@ -33,16 +24,32 @@ def enable_compilation_cache(folder: Path) -> None:
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 
 
+@contextlib.contextmanager
+def locked(folder: Path):
+    """Hold an exclusive lock on ``folder`` (a sibling ``.lock`` file, released when the
+    process dies), so two experiment processes that share a run wait for each other
+    instead of evolving the same folder at once."""
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    with open(folder.with_name(folder.name + ".lock"), "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
 def run_or_resume(config: str | None, overrides: list[str], folder: Path,
                   generations: int, progress=sys.stderr) -> dict[str, np.ndarray]:
-    """Evolve into ``folder`` (resuming it if it has a run) and return its metrics columns."""
+    """Evolve into ``folder`` (resuming it if it has a run, skipping it when it has all
+    ``generations``) and return its metrics columns."""
     done = folder / runs.METRICS_FILE
-    if (folder / runs.CONFIG_FILE).exists():
-        rows = read_metrics(done) if done.exists() else {"generation": np.array([-1])}
-        if int(rows["generation"].max()) < generations:
-            runs.resume(folder, generations, progress=progress)
-    else:
-        runs.start(load_run(config, overrides), folder, generations, progress=progress)
+    with locked(folder):
+        if (folder / runs.CONFIG_FILE).exists():
+            rows = read_metrics(done) if done.exists() else {"generation": np.array([-1])}
+            if int(rows["generation"].max()) < generations:
+                runs.resume(folder, generations, progress=progress)
+        else:
+            runs.start(load_run(config, overrides), folder, generations, progress=progress)
     return read_metrics(done)
 
 

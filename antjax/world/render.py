@@ -38,6 +38,7 @@ GRID_COLOUR = "#b9b09b"
 UNIT_COLOUR = "#222222"  # resource units, on the floor and in a scoop
 BEACON_ON = "#ffd700"
 BEACON_OFF = "#9a9a9a"
+MARK_COLOUR = "#ffffff"  # highlighted events (hand-offs) in snapshots
 # Robot colours chosen to stand out from the blue / red / orange floor cues.
 ROBOT_COLOURS = ("#2ca02c", "#9467bd", "#e377c2", "#17becf", "#8c564b", "#bcbd22", "#5a5a5a",
                  "#006d5b")
@@ -343,10 +344,12 @@ def render_gif(params, trajectory, path, fps: float = 8, every: int = 1, trail: 
 
 
 def snapshot_grid(params, trajectory, timesteps, path, dpi: int = DEFAULT_DPI,
-                  panel_inches: float = 4.0):
+                  panel_inches: float = 4.0, marks=()):
     """The paper's Fig. 6 layout: a row of panels at the given timesteps (frame indices into
     ``trajectory``, negative counting from the end), each showing the robots' paths from the
-    start up to that time. Returns the path of the written image (PNG unless the suffix says
+    start up to that time. ``marks``: events ``(t, x, y)`` to highlight (e.g. hand-offs, see
+    :func:`antjax.world.events.handoff_events`); each panel shows those up to its time as
+    stars on their cells. Returns the path of the written image (PNG unless the suffix says
     otherwise)."""
     traj = to_numpy(trajectory)
     _check_trajectory(traj)
@@ -363,6 +366,12 @@ def snapshot_grid(params, trajectory, timesteps, path, dpi: int = DEFAULT_DPI,
         state = _frame(traj, k)
         title = f"t = {times[k]}   fitness = {fitness(params, state):.2f}"
         draw_state(ax, params, state, trajectories=traj.pos[:k + 1], title=title)
+        shown = [(x + 0.5, y + 0.5) for t, x, y in marks if t <= times[k] and x >= 0]
+        if shown:
+            ax.scatter(*zip(*shown, strict=True), marker="*", s=140, color=MARK_COLOUR,
+                       edgecolors="black", linewidths=0.8, zorder=10,
+                       label=f"hand-offs so far: {len(shown)}")
+            ax.legend(loc="lower right", fontsize=7)
     path = Path(path)
     fig.savefig(path, dpi=dpi)
     return path

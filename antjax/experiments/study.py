@@ -1,0 +1,140 @@
+"""A study: many conditions × seeds of ordinary run folders, shared between experiments.
+
+Every run of an experiment is a plain ``antjax evolve`` run folder under
+``OUT/runs/<condition>/seed-<k>``, where ``<condition>`` names the config values that differ
+from the study's base config (``base`` when none do). Two experiments that need the same
+condition — Fig. 5's 4-robot runs are Table 3's one-partition runs and Fig. 10's beacon-on
+long-episode runs — therefore share the same folders and evolve them once. Rerunning a study
+resumes unfinished runs from their checkpoints and skips finished ones; champion evaluations
+on held-out scenarios are cached in each run folder (``evaluations.json``), keyed by the
+evaluation settings and the champion's generation.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from antjax.config import RunConfig, load_run
+from antjax.evolve import champion as champions
+from antjax.evolve import run as runs
+from antjax.evolve.plot import read_metrics
+from antjax.experiments.common import enable_compilation_cache, run_or_resume
+from antjax.stats import t95
+
+EVALUATIONS_FILE = "evaluations.json"
+
+
+@dataclass(frozen=True)
+class Scale:
+    """How big a study is: seeds per condition, generations, config overrides on top of the
+    base config, and held-out scenarios per champion evaluation."""
+
+    seeds: int
+    generations: int
+    overrides: tuple[str, ...]
+    held_out: int
+
+
+SCALES = {
+    # About an hour for every experiment on a 2-core CPU (docs/results.md has the timings).
+    "cpu": Scale(seeds=4, generations=50, held_out=100,
+                 overrides=("ga.population=32", "evaluation.scenarios=8",
+                            "ga.checkpoint_every=5")),
+    # The paper's budget (configs/paper.toml: P 100, 100 scenarios, 300 steps); a GPU job.
+    "paper": Scale(seeds=10, generations=200, held_out=1000, overrides=()),
+}
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out |= _flat(v, f"{prefix}{k}.")
+        else:
+            out[prefix + k] = v
+    return out
+
+
+def condition_name(run: RunConfig, base: RunConfig) -> str:
+    """Folder name of a condition: its config values that differ from ``base`` (seed and
+    run length excluded), e.g. ``world.n_robots=8``; ``base`` when none differ."""
+    a, b = _flat(run.to_dict()), _flat(base.to_dict())
+    skip = {"seed", "ga.generations"}
+    diff = [f"{k}={json.dumps(v, separators=(',', ':'))}" for k, v in sorted(a.items())
+            if k not in skip and b.get(k) != v]
+    return "__".join(diff).replace('"', "") or "base"
+
+
+def curve_summary(curves: np.ndarray) -> dict:
+    """Per-generation mean and 95 % t-interval across runs of curves [runs, generations]."""
+    curves = np.asarray(curves, np.float64)
+    mean = curves.mean(0)
+    if len(curves) < 2:
+        return {"mean": mean.tolist(), "ci95_half": [float("nan")] * len(mean)}
+    half = t95(len(curves) - 1) * curves.std(0, ddof=1) / np.sqrt(len(curves))
+    return {"mean": mean.tolist(), "ci95_half": half.tolist()}
+
+
+class Study:
+    """Conditions of one study (same base config, scale and output folder)."""
+
+    def __init__(self, out: str | Path, scale: str | Scale = "cpu",
+                 config: str | None = "configs/paper.toml", seeds: int | None = None,
+                 progress=sys.stderr):
+        if isinstance(scale, str) and scale not in SCALES:
+            raise ValueError(f"scale = {scale!r} is not allowed: must be one of {sorted(SCALES)}")
+        if seeds is not None and seeds < 1:
+            raise ValueError(f"seeds = {seeds} is not allowed: must be >= 1")
+        self.out = Path(out)
+        self.scale_name = scale if isinstance(scale, str) else "custom"
+        self.scale = SCALES[scale] if isinstance(scale, str) else scale
+        self.config_path, self.progress = config, progress
+        self.seeds = seeds or self.scale.seeds
+        self.base = self.config([])
+        enable_compilation_cache(self.out)
+
+    def config(self, overrides: list[str], seed: int = 0) -> RunConfig:
+        """The resolved config of a condition (scale overrides, then the condition's)."""
+        return load_run(self.config_path, [*self.scale.overrides, *overrides, f"seed={seed}"])
+
+    def folder(self, overrides: list[str], seed: int) -> Path:
+        """Run folder of one seed of a condition."""
+        name = condition_name(self.config(overrides, seed), self.base)
+        return self.out / "runs" / name / f"seed-{seed}"
+
+    def runs(self, overrides: list[str]) -> list[Path]:
+        """Evolve (or resume, or skip when done) every seed of a condition; its folders."""
+        folders = []
+        for seed in range(self.seeds):
+            folder = self.folder(overrides, seed)
+            if self.progress is not None:
+                print(f"== {folder}", file=self.progress, flush=True)
+            run_or_resume(self.config_path, [*self.scale.overrides, *overrides, f"seed={seed}"],
+                          folder, self.scale.generations, progress=self.progress)
+            folders.append(folder)
+        return folders
+
+    @staticmethod
+    def curves(folders: list[Path], column: str = "best_ever_fitness") -> np.ndarray:
+        """float64[runs, generations + 1]: one metrics column of each run."""
+        return np.stack([read_metrics(f / runs.METRICS_FILE)[column] for f in folders])
+
+    def evaluate(self, folder: Path, **world) -> dict:
+        """The champion of ``folder`` on the study's held-out scenarios, optionally in another
+        world (``n_robots``, ``beacon_on``, ``timesteps``); cached in the run folder."""
+        generation = int(read_metrics(folder / runs.METRICS_FILE)["generation"].max())
+        key = json.dumps({"scenarios": self.scale.held_out, "generation": generation,
+                          **{k: v for k, v in sorted(world.items()) if v is not None}})
+        path = folder / EVALUATIONS_FILE
+        cache = json.loads(path.read_text()) if path.exists() else {}
+        if key not in cache:
+            cache[key] = champions.evaluate_champion(folder, self.scale.held_out, **world)
+            tmp = path.with_suffix(".tmp")
+            tmp.write_text(json.dumps(cache, indent=1) + "\n")
+            tmp.replace(path)  # atomic: an interrupted study never leaves a torn cache
+        return cache[key]

@@ -1,0 +1,55 @@
+"""The paper's experiments, one command each (Fig. 7 has scripts/solution_probability.py).
+
+    python scripts/experiment.py fig5 --out results          # density (1..16 robots)
+    python scripts/experiment.py fig8 --out results          # scalability, hybrid training
+    python scripts/experiment.py fig9 --out results          # bucket-brigade probability
+    python scripts/experiment.py fig10 --out results         # beacon on / off, long / short
+    python scripts/experiment.py table3 --out results        # template partitions 1 / 4 / 16
+    python scripts/experiment.py fig6 --out results          # snapshots with hand-offs
+    python scripts/experiment.py cues --out results          # fixed vs co-evolved task cues
+    python scripts/experiment.py all --out results           # every one of them
+    python scripts/experiment.py fig5 fig9 --out results     # several, in this order
+    python scripts/experiment.py fig5 --scale paper          # the paper's budget (a GPU job)
+
+Every experiment is made of ordinary run folders under OUT/runs/<condition>/seed-<k>, shared
+between experiments (Fig. 5, 8 and 9 use the same robot-count runs). Interrupt it at any time
+and run the same command again: unfinished runs resume from their last checkpoint, finished
+runs and champion evaluations are reused. Writes OUT/NAME.json (means with 95 % confidence
+intervals over seeds) and OUT/NAME.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from antjax.experiments.paper import EXPERIMENTS, run_experiment
+from antjax.experiments.study import SCALES, Study
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("experiments", nargs="+", choices=[*EXPERIMENTS, "all"], metavar="NAME",
+                    help=f"one or more of {', '.join(EXPERIMENTS)}, or all")
+    ap.add_argument("--out", default="results", help="results folder (runs are kept in OUT/runs)")
+    ap.add_argument("--scale", choices=sorted(SCALES), default="cpu")
+    ap.add_argument("--config", default="configs/paper.toml",
+                    help="base config; the scale's overrides apply on top")
+    ap.add_argument("--seeds", type=int, help="independent runs per condition (default: scale's)")
+    ap.add_argument("--quiet", action="store_true", help="no per-generation progress lines")
+    args = ap.parse_args(argv)
+    try:
+        study = Study(args.out, args.scale, args.config, args.seeds,
+                      progress=None if args.quiet else sys.stderr)
+        names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
+        for name in names:
+            run_experiment(name, study)
+            print(f"{name}: wrote {study.out / name}.json", flush=True)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
