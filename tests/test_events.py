@@ -64,3 +64,15 @@ def test_handoff_from_an_earlier_step_is_located_when_it_happens():
     events = handoff_events(PARAMS, traj)
     assert [(e["t"], e["x"], e["y"], e["giver"], e["taker"]) for e in events] == [
         (3, 5, 4, 1, 0)]
+
+
+def test_another_robots_untouched_drop_beside_the_pickup_is_not_an_event():
+    # Robot 0 (N at (4, 6), capacity 1) moves to (4, 5) and picks robot 1's unit from its
+    # front-left (4, 5); its front-right (5, 5) also holds a unit of robot 1, left untouched.
+    resources, last = np.zeros((20, 20), int), np.full((20, 20), -1)
+    resources[5, 4] = resources[5, 5] = 1
+    last[5, 4] = last[5, 5] = 1
+    st = state_from_arrays(resources, [(4, 6), (12, 16)], [N, N], last_dropper=last)
+    traj = trajectory(st, (bits([FORWARD], []), [0, 1]))
+    assert int(traj.handoffs[-1]) == 1
+    assert [(e["x"], e["y"]) for e in handoff_events(PARAMS, traj)] == [(4, 5)]

@@ -247,6 +247,19 @@ def test_snapshot_grid(params, tmp_path):
         render.snapshot_grid(params, traj, [9], tmp_path / "bad.png")
 
 
+def test_snapshot_marks_appear_from_their_time_on(params, tmp_path):
+    # A hand-off marked at t = 4 in cell (2, 17): absent from the t = 0 panel, drawn (white
+    # star) in the t = 6 panel, at the cell's centre.
+    traj = _trajectory(6)
+    plain = render.snapshot_grid(params, traj, [0, -1], tmp_path / "plain.png", dpi=60)
+    marked = render.snapshot_grid(params, traj, [0, -1], tmp_path / "marked.png", dpi=60,
+                                  marks=[(4, 2, 17)])
+    with Image.open(plain) as a, Image.open(marked) as b:
+        diff = np.any(np.asarray(a.convert("RGB")) != np.asarray(b.convert("RGB")), axis=2)
+    cols = np.flatnonzero(diff.any(0))
+    assert cols.size and cols.min() > diff.shape[1] / 2  # only the right-hand panel changed
+
+
 def test_bad_shapes_are_rejected(params, tmp_path):
     traj = _trajectory(2)
     fig, (ax,) = render.new_figure(params)

@@ -242,6 +242,7 @@ def _population(n):
     return _init(jax.random.split(jax.random.key(7), n))
 
 
+@pytest.mark.slow  # ~20 s of op-by-op execution; `pytest -m slow`
 def test_jit_vmap_and_disable_jit_agree():
     pop = _population(3)
     inputs = jax.random.bernoulli(jax.random.key(3), 0.3, (3, 5, N_INPUTS)).at[..., 40].set(True)

@@ -94,6 +94,7 @@ def test_fitness_hand_worked():
     assert float(m["brigade_ratio"]) == 0 and float(m["blocked_ratio"]) == 0
 
 
+@pytest.mark.slow  # ~20 s of op-by-op execution; `pytest -m slow`
 def test_jit_equals_no_jit():
     params = _params(n_robots=2, timesteps=2, behaviours="primitives")
     policy = random_policy(20)

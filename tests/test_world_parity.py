@@ -61,9 +61,13 @@ def _check_invariants(traj: dict, cfg: WorldConfig):
     assert (traj["carried"] <= cfg.capacity).all() and (traj["resources"] >= 0).all()
 
 
-@pytest.mark.parametrize("behaviours", ["basis", "primitives"])
-@pytest.mark.parametrize("capacity", [1, 3])
-@pytest.mark.parametrize("n_robots", [1, 4, 16])
+# 16 robots with capacity 3 (about 9 s per case) run with `-m slow`; 16 robots stay covered by
+# the capacity-1 cases in the default run.
+PARITY_CASES = [pytest.param(*case, marks=[pytest.mark.slow] if case[:2] == (16, 3) else [])
+                for case in itertools.product([1, 4, 16], [1, 3], ["basis", "primitives"])]
+
+
+@pytest.mark.parametrize("n_robots, capacity, behaviours", PARITY_CASES)
 def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
     rng = np.random.default_rng([n_robots, capacity, len(behaviours)])
     base = WorldConfig(n_robots=n_robots, capacity=capacity, behaviours=behaviours,

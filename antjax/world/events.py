@@ -2,8 +2,9 @@
 
 The simulator counts hand-offs exactly (SPEC §1.7 / §6.6) but keeps no event log, so that the
 hot loop stays lean. The events are recovered from consecutive states: at a step where the
-hand-off counter rose, a robot that picked up (its load grew) is the taker, and the cell of its
-front row (after the step) whose last dropper is another robot, outside the dumping area, is
+hand-off counter rose, a robot that picked up (its load grew) is the taker, and a cell of its
+front row (after the step), outside the dumping area, whose last dropper is another robot and
+that was picked from — it lost units, or was dropped on this step without gaining any — is
 where the unit changed hands; that last dropper is the giver. Pickups never clear a cell's last
 dropper, so this also finds a unit dropped and picked up within the same step. It can only
 misplace an event when a robot moves again after picking up in the same step (several
@@ -28,15 +29,16 @@ def handoff_events(params, trajectory) -> list[dict]:
     in_dump = np.asarray(to_numpy(params).in_dump)
     counted = np.diff(np.asarray(traj.handoffs))
     carried, pos, heading = (np.asarray(a) for a in (traj.carried, traj.pos, traj.heading))
-    dropper = np.asarray(traj.last_dropper)
+    dropper, units = np.asarray(traj.last_dropper), np.asarray(traj.resources)
     events = []
     for t in np.flatnonzero(counted > 0) + 1:
         found = []
         for j in np.flatnonzero(carried[t] > carried[t - 1]):
             for dx, dy in FRONT_ROW_OFFSETS[heading[t, j]]:
                 x, y = pos[t, j, 0] + dx, pos[t, j, 1] + dy
-                giver = dropper[t, y, x]
-                if not in_dump[y, x] and giver >= 0 and giver != j:
+                giver, change = dropper[t, y, x], units[t, y, x] - units[t - 1, y, x]
+                picked = change < 0 or (change == 0 and giver != dropper[t - 1, y, x])
+                if picked and not in_dump[y, x] and giver >= 0 and giver != j:
                     found.append((int(x), int(y), int(giver), int(j)))
         for x, y, giver, taker in found or [(-1, -1, -1, -1)]:
             events.append({"t": int(t), "count": int(counted[t - 1]), "x": x, "y": y,

@@ -347,10 +347,10 @@ def snapshot_grid(params, trajectory, timesteps, path, dpi: int = DEFAULT_DPI,
                   panel_inches: float = 4.0, marks=()):
     """The paper's Fig. 6 layout: a row of panels at the given timesteps (frame indices into
     ``trajectory``, negative counting from the end), each showing the robots' paths from the
-    start up to that time. ``marks``: events ``(t, x, y)`` to highlight (e.g. hand-offs, see
+    start up to that time. ``marks``: hand-off events ``(t, x, y)`` to highlight (see
     :func:`antjax.world.events.handoff_events`); each panel shows those up to its time as
-    stars on their cells. Returns the path of the written image (PNG unless the suffix says
-    otherwise)."""
+    stars on their cells, with the simulator's exact hand-off count so far in its legend.
+    Returns the path of the written image (PNG unless the suffix says otherwise)."""
     traj = to_numpy(trajectory)
     _check_trajectory(traj)
     params = to_numpy(params)
@@ -370,7 +370,7 @@ def snapshot_grid(params, trajectory, timesteps, path, dpi: int = DEFAULT_DPI,
         if shown:
             ax.scatter(*zip(*shown, strict=True), marker="*", s=140, color=MARK_COLOUR,
                        edgecolors="black", linewidths=0.8, zorder=10,
-                       label=f"hand-offs so far: {len(shown)}")
+                       label=f"hand-offs so far: {int(state.handoffs)}")
             ax.legend(loc="lower right", fontsize=7)
     path = Path(path)
     fig.savefig(path, dpi=dpi)
