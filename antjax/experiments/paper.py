@@ -280,8 +280,8 @@ def templates_figure(r: dict) -> Figure:
     paper = np.array([c["paper_percent"] for c in cond.values()], float)
     a.bar(xs + 0.2, paper[:, 0], 0.4, yerr=paper[:, 1], capsize=4, label="paper",
           color="#f39c34")
-    a.set(xticks=xs, xticklabels=[f"{p} partitions" for p in cond], ylabel="fitness (%)",
-          title="Table 3: template partitions, 4 robots")
+    a.set(xticks=xs, xticklabels=[f"{p} partition{'s' * (p != '1')}" for p in cond],
+          ylabel="fitness (%)", title="Table 3: template partitions, 4 robots")
     a.legend()
     return fig
 
@@ -291,18 +291,20 @@ def cues_figure(r: dict) -> Figure:
     cond = r["conditions"]
     _bars(a, list(cond), [c["fitness"] for c in cond.values()],
           "champion fitness, held out (95 % CI)", "fixed vs co-evolved cues")
-    for label, c in cond.items():
-        for layout in c["layouts"] or []:
-            if layout:
-                bx, by = layout["beacon"]
-                b.scatter(bx, by, label=label, alpha=0.7)
     (w, h), (ox, oy, size) = r["grid"], r["dump"]
+    b.add_patch(Rectangle((ox, oy), size, size, fill=False, edgecolor="#3f6fd8",
+                          label="dumping area"))
+    b.scatter(ox + size / 2, oy + size / 2, marker="*", s=200, color="#ffd700",
+              edgecolors="black", label="fixed beacon", zorder=3)
+    evolved = {k: c["layouts"] for k, c in cond.items() if c["layouts"]}
+    for i, (label, layouts) in enumerate(evolved.items()):
+        xs, ys = zip(*(lay["beacon"] for lay in layouts), strict=True)
+        lines = [len(lay["columns"]) + len(lay["rows"]) for lay in layouts]
+        b.scatter(xs, ys, color=f"C{i + 1}", s=50, alpha=0.8, zorder=4,
+                  label=f"{label} (lines per champion: {', '.join(map(str, lines))})")
     b.set(xlim=(0, w), ylim=(h, 0), aspect="equal", xlabel="x", ylabel="y",
-          title="evolved beacon positions (grid vertices)")
-    b.add_patch(Rectangle((ox, oy), size, size, fill=False, edgecolor="#3f6fd8"))
-    handles, labels = b.get_legend_handles_labels()
-    b.legend(dict(zip(labels, handles, strict=True)).values(),
-             dict(zip(labels, handles, strict=True)).keys(), fontsize=8)
+          title="champions' beacon vertices")
+    b.legend(fontsize=7, loc="upper center")
     return fig
 
 
