@@ -10,6 +10,7 @@
     python scripts/experiment.py all --out results           # every one of them
     python scripts/experiment.py fig5 fig9 --out results     # several, in this order
     python scripts/experiment.py fig5 --scale paper          # the paper's budget (a GPU job)
+    python scripts/experiment.py fig8 --set world.behaviours=primitives   # as in the paper
 
 Every experiment is made of ordinary run folders under OUT/runs/<condition>/seed-<k>, shared
 between experiments (Fig. 5, 8 and 9 use the same robot-count runs). Interrupt it at any time
@@ -36,10 +37,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", default="configs/paper.toml",
                     help="base config; the scale's overrides apply on top")
     ap.add_argument("--seeds", type=int, help="independent runs per condition (default: scale's)")
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="config override for every run of the study (repeatable), e.g. "
+                         "world.behaviours=primitives; its runs get their own folders")
     ap.add_argument("--quiet", action="store_true", help="no per-generation progress lines")
     args = ap.parse_args(argv)
     try:
-        study = Study(args.out, args.scale, args.config, args.seeds,
+        study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
                       progress=None if args.quiet else sys.stderr)
         names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
         for name in names:

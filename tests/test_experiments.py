@@ -12,6 +12,7 @@ import pytest
 from antjax.config import load_run
 from antjax.evolve import champion as champions
 from antjax.experiments import paper
+from antjax.experiments.common import run_or_resume
 from antjax.experiments.study import Scale, Study, condition_name
 from antjax.stats import mean_ci, t95, wilson
 
@@ -121,3 +122,21 @@ def test_study_rejects_bad_scale_and_seeds(tmp_path):
         Study(tmp_path, "huge")
     with pytest.raises(ValueError, match="seeds = 0 is not allowed"):
         Study(tmp_path, "cpu", seeds=0)
+
+
+def test_study_overrides_get_their_own_folders(tmp_path):
+    plain = Study(tmp_path, TINY, config=None, progress=None)
+    prims = Study(tmp_path, TINY, config=None, overrides=("world.behaviours=primitives",),
+                  progress=None)
+    assert plain.folder([], 0).parent.name == "base"
+    assert prims.folder(["world.n_robots=2"], 1) == (
+        tmp_path / "runs" / "world.behaviours=primitives__world.n_robots=2" / "seed-1")
+    assert prims.config([]).world.behaviours == "primitives"
+
+
+def test_a_folder_with_another_config_is_refused(study):
+    s, r = study
+    folder = Path(r["conditions"]["1"]["folders"][0])
+    with pytest.raises(ValueError, match="another config"):
+        run_or_resume(None, [*TINY.overrides, "world.n_robots=1", "seed=0", "ga.elite=2"],
+                      folder, TINY.generations)

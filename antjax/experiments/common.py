@@ -43,13 +43,17 @@ def run_or_resume(config: str | None, overrides: list[str], folder: Path,
     """Evolve into ``folder`` (resuming it if it has a run, skipping it when it has all
     ``generations``) and return its metrics columns."""
     done = folder / runs.METRICS_FILE
+    wanted = load_run(config, overrides)
     with locked(folder):
         if (folder / runs.CONFIG_FILE).exists():
+            if runs.config_hash(runs.read_config(folder)) != runs.config_hash(wanted):
+                raise ValueError(f"{folder} holds a run with another config than this "
+                                 "experiment asks for; use another --out")
             rows = read_metrics(done) if done.exists() else {"generation": np.array([-1])}
             if int(rows["generation"].max()) < generations:
                 runs.resume(folder, generations, progress=progress)
         else:
-            runs.start(load_run(config, overrides), folder, generations, progress=progress)
+            runs.start(wanted, folder, generations, progress=progress)
     return read_metrics(done)
 
 

@@ -85,7 +85,7 @@ class Study:
 
     def __init__(self, out: str | Path, scale: str | Scale = "cpu",
                  config: str | None = "configs/paper.toml", seeds: int | None = None,
-                 progress=sys.stderr):
+                 overrides: tuple[str, ...] = (), progress=sys.stderr):
         if isinstance(scale, str) and scale not in SCALES:
             raise ValueError(f"scale = {scale!r} is not allowed: must be one of {sorted(SCALES)}")
         if seeds is not None and seeds < 1:
@@ -95,16 +95,24 @@ class Study:
         self.scale = SCALES[scale] if isinstance(scale, str) else scale
         self.config_path, self.progress = config, progress
         self.seeds = seeds or self.scale.seeds
+        # Folder names are relative to the scale's base config, not to the study's overrides,
+        # so a study with e.g. world.behaviours=primitives never collides with the default one.
+        self.names_base = load_run(config, list(self.scale.overrides))
+        self.overrides = (*self.scale.overrides, *overrides)
         self.base = self.config([])
         enable_compilation_cache(self.out)
 
     def config(self, overrides: list[str], seed: int = 0) -> RunConfig:
-        """The resolved config of a condition (scale overrides, then the condition's)."""
-        return load_run(self.config_path, [*self.scale.overrides, *overrides, f"seed={seed}"])
+        """The resolved config of a condition (scale and study overrides, then the
+        condition's)."""
+        return load_run(self.config_path, self._overrides(overrides, seed))
+
+    def _overrides(self, overrides: list[str], seed: int) -> list[str]:
+        return [*self.overrides, *overrides, f"seed={seed}"]
 
     def folder(self, overrides: list[str], seed: int) -> Path:
         """Run folder of one seed of a condition."""
-        name = condition_name(self.config(overrides, seed), self.base)
+        name = condition_name(self.config(overrides, seed), self.names_base)
         return self.out / "runs" / name / f"seed-{seed}"
 
     def runs(self, overrides: list[str]) -> list[Path]:
@@ -114,8 +122,8 @@ class Study:
             folder = self.folder(overrides, seed)
             if self.progress is not None:
                 print(f"== {folder}", file=self.progress, flush=True)
-            run_or_resume(self.config_path, [*self.scale.overrides, *overrides, f"seed={seed}"],
-                          folder, self.scale.generations, progress=self.progress)
+            run_or_resume(self.config_path, self._overrides(overrides, seed), folder,
+                          self.scale.generations, progress=self.progress)
             folders.append(folder)
         return folders
 
