@@ -4,6 +4,8 @@ champion evaluations, summaries over seeds."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +14,8 @@ import pytest
 from antjax.config import load_run
 from antjax.evolve import champion as champions
 from antjax.experiments import paper
-from antjax.experiments.common import run_or_resume
+from antjax.experiments import study as study_module
+from antjax.experiments.common import Busy, locked, run_or_resume
 from antjax.experiments.study import Scale, Study, condition_name
 from antjax.stats import mean_ci, t95, wilson
 
@@ -140,3 +143,35 @@ def test_a_folder_with_another_config_is_refused(study):
     with pytest.raises(ValueError, match="another config"):
         run_or_resume(None, [*TINY.overrides, "world.n_robots=1", "seed=0", "ga.elite=2"],
                       folder, TINY.generations)
+
+
+def test_a_busy_seed_is_left_for_later(study, monkeypatch):
+    # Another process holds seed 0's lock: the study first does seed 1, then waits for 0.
+    s, _ = study
+    order = []
+
+    def fake(config, overrides, folder, generations, progress=None, wait=True):
+        order.append((folder.name, wait))
+        if folder.name == "seed-0" and not wait:
+            raise Busy(str(folder))
+
+    monkeypatch.setattr(study_module, "run_or_resume", fake)
+    s.runs(["world.n_robots=1"])
+    assert order == [("seed-0", False), ("seed-1", False), ("seed-0", True)]
+
+
+def test_lock_is_exclusive_between_processes(tmp_path):
+    folder = tmp_path / "run"
+    code = ("import fcntl, sys, time; fh = open(sys.argv[1], 'w'); "
+            "fcntl.flock(fh, fcntl.LOCK_EX); print('held', flush=True); time.sleep(30)")
+    other = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "run.lock")],
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        assert other.stdout.readline().strip() == "held"
+        with pytest.raises(Busy), locked(folder, wait=False):
+            pass
+    finally:
+        other.kill()
+        other.wait()
+    with locked(folder, wait=False):  # released when the holder died
+        pass

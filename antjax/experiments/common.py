@@ -24,14 +24,21 @@ def enable_compilation_cache(folder: Path) -> None:
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 
 
+class Busy(Exception):
+    """Another process holds the run folder's lock."""
+
+
 @contextlib.contextmanager
-def locked(folder: Path):
+def locked(folder: Path, wait: bool = True):
     """Hold an exclusive lock on ``folder`` (a sibling ``.lock`` file, released when the
-    process dies), so two experiment processes that share a run wait for each other
-    instead of evolving the same folder at once."""
+    process dies), so two experiment processes that share a run never evolve it at once.
+    ``wait`` False: raise :class:`Busy` at once instead of waiting for the other process."""
     folder.parent.mkdir(parents=True, exist_ok=True)
     with open(folder.with_name(folder.name + ".lock"), "w") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            raise Busy(str(folder)) from None
         try:
             yield
         finally:
@@ -39,12 +46,14 @@ def locked(folder: Path):
 
 
 def run_or_resume(config: str | None, overrides: list[str], folder: Path,
-                  generations: int, progress=sys.stderr) -> dict[str, np.ndarray]:
+                  generations: int, progress=sys.stderr,
+                  wait: bool = True) -> dict[str, np.ndarray]:
     """Evolve into ``folder`` (resuming it if it has a run, skipping it when it has all
-    ``generations``) and return its metrics columns."""
+    ``generations``) and return its metrics columns. ``wait`` False: raise :class:`Busy`
+    when another process is evolving it."""
     done = folder / runs.METRICS_FILE
     wanted = load_run(config, overrides)
-    with locked(folder):
+    with locked(folder, wait):
         if (folder / runs.CONFIG_FILE).exists():
             if runs.config_hash(runs.read_config(folder)) != runs.config_hash(wanted):
                 raise ValueError(f"{folder} holds a run with another config than this "

@@ -23,7 +23,7 @@ from antjax.config import RunConfig, load_run
 from antjax.evolve import champion as champions
 from antjax.evolve import run as runs
 from antjax.evolve.plot import read_metrics
-from antjax.experiments.common import enable_compilation_cache, run_or_resume
+from antjax.experiments.common import Busy, enable_compilation_cache, run_or_resume
 from antjax.stats import t95
 
 EVALUATIONS_FILE = "evaluations.json"
@@ -116,15 +116,21 @@ class Study:
         return self.out / "runs" / name / f"seed-{seed}"
 
     def runs(self, overrides: list[str]) -> list[Path]:
-        """Evolve (or resume, or skip when done) every seed of a condition; its folders."""
-        folders = []
-        for seed in range(self.seeds):
-            folder = self.folder(overrides, seed)
-            if self.progress is not None:
-                print(f"== {folder}", file=self.progress, flush=True)
-            run_or_resume(self.config_path, self._overrides(overrides, seed), folder,
-                          self.scale.generations, progress=self.progress)
-            folders.append(folder)
+        """Evolve (or resume, or skip when done) every seed of a condition; its folders.
+        Seeds another process is evolving are left for later, so processes that share a
+        condition work on different seeds at once."""
+        folders = [self.folder(overrides, seed) for seed in range(self.seeds)]
+        waiting = []
+        for wait in (False, True):
+            for seed in waiting if wait else range(self.seeds):
+                if self.progress is not None:
+                    print(f"== {folders[seed]}", file=self.progress, flush=True)
+                try:
+                    run_or_resume(self.config_path, self._overrides(overrides, seed),
+                                  folders[seed], self.scale.generations,
+                                  progress=self.progress, wait=wait)
+                except Busy:
+                    waiting.append(seed)
         return folders
 
     @staticmethod
