@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from antjax.experiments.common import script_exit_code
 from antjax.experiments.paper import EXPERIMENTS, run_experiment
 from antjax.experiments.study import SCALES, Study
 
@@ -42,18 +43,16 @@ def main(argv: list[str] | None = None) -> int:
                          "world.behaviours=primitives; its runs get their own folders")
     ap.add_argument("--quiet", action="store_true", help="no per-generation progress lines")
     args = ap.parse_args(argv)
-    try:
+
+    def job():
         study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
                       progress=None if args.quiet else sys.stderr)
         names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
         for name in names:
             run_experiment(name, study)
             print(f"{name}: wrote {study.out / name}.json", flush=True)
-    except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    return 0
 
+    return script_exit_code(job)
 
 if __name__ == "__main__":
     sys.exit(main())

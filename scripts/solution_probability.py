@@ -16,13 +16,19 @@ interval, best-fitness curve mean and spread, final best fitness) and OUT/fig7.p
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from antjax.experiments.common import enable_compilation_cache, run_or_resume, write_json
+from antjax.experiments.common import (
+    enable_compilation_cache,
+    run_or_resume,
+    script_exit_code,
+    write_json,
+)
 from antjax.stats import wilson
 
 METHODS = {
@@ -73,7 +79,7 @@ def figure(results: dict) -> Figure:
     return fig
 
 
-def main() -> None:
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results/fig7")
     ap.add_argument("--scale", choices=sorted(SCALES), default="cpu")
@@ -84,21 +90,26 @@ def main() -> None:
     args = ap.parse_args()
     scale = SCALES[args.scale]
     out = Path(args.out)
-    enable_compilation_cache(out)
-    results = {}
-    for name in args.methods:
-        curves = []
-        for seed in range(args.runs or scale["runs"]):
-            folder = out / name.replace(" ", "_").replace("(", "").replace(")", "") / f"seed-{seed}"
-            metrics = run_or_resume(args.config, [*scale["overrides"], *METHODS[name],
-                                                  f"seed={seed}"], folder, scale["generations"])
-            curves.append(metrics["best_fitness"])
-        results[name] = summarise(curves)
-        print(f"{name:15s} solved {results[name]['solved']}/{results[name]['runs']}  "
-              f"final best {results[name]['final_best_mean']:.3f}", flush=True)
-    write_json(out / "solution_probability.json", {"scale": args.scale, "methods": results})
-    figure(results).savefig(out / "fig7.png")
+
+    def job():
+        enable_compilation_cache(out)
+        results = {}
+        for name in args.methods:
+            curves = []
+            for seed in range(args.runs or scale["runs"]):
+                slug = name.replace(" ", "_").replace("(", "").replace(")", "")
+                metrics = run_or_resume(args.config, [*scale["overrides"], *METHODS[name],
+                                                      f"seed={seed}"],
+                                        out / slug / f"seed-{seed}", scale["generations"])
+                curves.append(metrics["best_fitness"])
+            results[name] = summarise(curves)
+            print(f"{name:15s} solved {results[name]['solved']}/{results[name]['runs']}  "
+                  f"final best {results[name]['final_best_mean']:.3f}", flush=True)
+        write_json(out / "solution_probability.json", {"scale": args.scale, "methods": results})
+        figure(results).savefig(out / "fig7.png")
+
+    return script_exit_code(job)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

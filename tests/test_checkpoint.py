@@ -12,6 +12,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from antjax.config import load_run
+from antjax.evolve import run as runs
 from antjax.evolve.checkpoint import CheckpointError, CheckpointStore, GracefulExit
 
 # When one array of a corrupted checkpoint fails to read, orbax closes its asyncio loop while
@@ -241,3 +243,14 @@ def test_graceful_exit_sets_flag_and_restores_handlers():
         os.kill(os.getpid(), signal.SIGTERM)
         assert stop.requested and stop.signum == signal.SIGTERM
     assert signal.getsignal(signal.SIGTERM) is previous_term
+
+
+def test_a_run_folder_with_square_brackets_is_refused_before_any_work(tmp_path):
+    # orbax 0.12 / tensorstore write checkpoints under such a path but never read them back
+    # (measured): the run would lose its work at the first resume.
+    folder = tmp_path / "runs" / "counts=[1,16]"
+    with pytest.raises(ValueError, match="square brackets"):
+        runs.start(load_run(None, ["ga.population=4"]), folder, 1)
+    assert not folder.exists()
+    with pytest.raises(ValueError, match=r"contains \[ \]"):
+        CheckpointStore(folder / "checkpoints")

@@ -65,7 +65,7 @@ def test_condition_names_share_equal_configs():
     assert name() == "base" == name("world.n_robots=4", "seed=3", "ga.generations=7")
     assert name("world.n_robots=8") == "world.n_robots=8"
     assert (name("evaluation.robot_counts=[1, 16]", "world.n_robots=16")
-            == "evaluation.robot_counts=[1,16]__world.n_robots=16")
+            == "evaluation.robot_counts=1+16__world.n_robots=16")
 
 
 @pytest.fixture(scope="module")

@@ -65,6 +65,21 @@ def _leaf_spec(x) -> tuple[tuple[int, ...], np.dtype]:
     return tuple(np.shape(x)), np.dtype(dtype)
 
 
+UNSAFE_PATH_CHARACTERS = "[]"  # tensorstore reads them as index syntax: saves would not load
+
+
+def check_directory(directory: str | Path) -> None:
+    """Refuse a checkpoint directory whose path orbax can write but never read back
+    (measured with orbax-checkpoint 0.12 / tensorstore: a ``[`` or ``]`` anywhere in the
+    absolute path leaves every checkpoint unreadable), before any work is done."""
+    path = str(Path(directory).absolute())
+    bad = sorted({c for c in path if c in UNSAFE_PATH_CHARACTERS})
+    if bad:
+        raise ValueError(f"run folder {path} is not allowed: its path contains "
+                         f"{' '.join(bad)}, which the checkpoint library cannot read back; "
+                         "choose a path without square brackets")
+
+
 class CheckpointStore:
     """The last ``keep`` checkpoints of a run, in ``directory`` (created if missing).
 
@@ -76,6 +91,7 @@ class CheckpointStore:
     def __init__(self, directory: str | Path, keep: int = 3):
         if keep < 1:
             raise ValueError(f"keep must be >= 1, got {keep}")
+        check_directory(directory)
         self.directory = Path(directory).absolute()
         self.keep = keep
         self.directory.mkdir(parents=True, exist_ok=True)

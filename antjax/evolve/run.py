@@ -30,7 +30,12 @@ from antjax.config import RunConfig, load_run, to_toml
 from antjax.controllers.ant import ANTController
 from antjax.controllers.cued import CuedController
 from antjax.controllers.fixed import FCController
-from antjax.evolve.checkpoint import CheckpointError, CheckpointStore, GracefulExit
+from antjax.evolve.checkpoint import (
+    CheckpointError,
+    CheckpointStore,
+    GracefulExit,
+    check_directory,
+)
 from antjax.evolve.es import ES
 from antjax.evolve.ga import GA
 from antjax.world.state import WorldParams
@@ -156,6 +161,7 @@ def start(run: RunConfig, folder: str | Path, generations: int | None = None,
     """A new run in ``folder`` (must be empty or absent) for ``generations`` (default
     ``ga.generations``) generations."""
     folder = Path(folder)
+    check_directory(folder)
     if folder.exists() and any(folder.iterdir()):
         raise ValueError(f"run folder {folder} is not empty: resume it with --resume, or "
                          "choose another --out")

@@ -28,6 +28,11 @@ class Busy(Exception):
     """Another process holds the run folder's lock."""
 
 
+class Interrupted(Exception):
+    """A run stopped early on SIGINT / SIGTERM (its checkpoint is saved): the experiment
+    stops too, and rerunning the same command resumes it."""
+
+
 @contextlib.contextmanager
 def locked(folder: Path, wait: bool = True):
     """Hold an exclusive lock on ``folder`` (a sibling ``.lock`` file, released when the
@@ -50,7 +55,8 @@ def run_or_resume(config: str | None, overrides: list[str], folder: Path,
                   wait: bool = True) -> dict[str, np.ndarray]:
     """Evolve into ``folder`` (resuming it if it has a run, skipping it when it has all
     ``generations``) and return its metrics columns. ``wait`` False: raise :class:`Busy`
-    when another process is evolving it."""
+    when another process is evolving it. A run stopped by a signal raises
+    :class:`Interrupted`, so a study does not go on to its next run."""
     done = folder / runs.METRICS_FILE
     wanted = load_run(config, overrides)
     with locked(folder, wait):
@@ -63,9 +69,26 @@ def run_or_resume(config: str | None, overrides: list[str], folder: Path,
                 runs.resume(folder, generations, progress=progress)
         else:
             runs.start(wanted, folder, generations, progress=progress)
-    return read_metrics(done)
+    metrics = read_metrics(done)
+    if int(metrics["generation"].max()) < generations:
+        raise Interrupted(f"{folder} stopped at generation {int(metrics['generation'].max())}")
+    return metrics
 
 
 def write_json(path: Path, data: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=2) + "\n")
+
+
+def script_exit_code(job) -> int:
+    """Run an experiment script's ``job()``; its exit code, with one-line messages for bad
+    input (2) and for an interrupted run (130; the same command resumes it)."""
+    try:
+        job()
+    except Interrupted as err:
+        print(f"interrupted: {err}; run the same command again to resume", file=sys.stderr)
+        return 130
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0

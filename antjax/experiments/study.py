@@ -60,14 +60,20 @@ def _flat(d: dict, prefix: str = "") -> dict:
     return out
 
 
+def _value(v) -> str:
+    if isinstance(v, list):  # no brackets: checkpoints under such a path cannot be read
+        return "+".join(_value(x) for x in v) or "none"
+    return json.dumps(v).strip('"')
+
+
 def condition_name(run: RunConfig, base: RunConfig) -> str:
     """Folder name of a condition: its config values that differ from ``base`` (seed and
-    run length excluded), e.g. ``world.n_robots=8``; ``base`` when none differ."""
+    run length excluded), e.g. ``world.n_robots=8`` or ``evaluation.robot_counts=1+16``;
+    ``base`` when none differ."""
     a, b = _flat(run.to_dict()), _flat(base.to_dict())
     skip = {"seed", "ga.generations"}
-    diff = [f"{k}={json.dumps(v, separators=(',', ':'))}" for k, v in sorted(a.items())
-            if k not in skip and b.get(k) != v]
-    return "__".join(diff).replace('"', "") or "base"
+    diff = [f"{k}={_value(v)}" for k, v in sorted(a.items()) if k not in skip and b.get(k) != v]
+    return "__".join(diff) or "base"
 
 
 def curve_summary(curves: np.ndarray) -> dict:
