@@ -102,7 +102,9 @@ def test_evolution_improves_fitness(tmp_path):
 
 
 def test_chunked_evaluation_and_rollout_agree():
-    run = tiny()
+    # FC: the evaluator is controller-agnostic, and FC compiles in a fraction of ANT's time
+    # (ANT's own act_population is checked against vmap(act) in tests/test_tissue.py).
+    run = tiny("controller=fc")
     ga = runs.make_ga(run)
     pop = jax.vmap(ga.controller.init)(jax.random.split(jax.random.key(4), 8))
     keys = jax.random.split(jax.random.key(5), 3)
@@ -223,6 +225,7 @@ print(json.dumps({"fitness": np.asarray(state.fitness).tolist(),
 """
 
 
+@pytest.mark.slow  # a 2-device subprocess compiles everything again (~30 s); `pytest -m slow`
 def test_sharded_run_equals_single_device(tmp_path):
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=2",
            "JAX_PLATFORMS": "cpu"}
@@ -255,7 +258,7 @@ def test_hybrid_training_scores_each_robot_count_and_averages():
     # Paper Fig. 8's hybrid training: every individual scored with 1 and with 3 robots on the
     # same scenario keys; fitness = mean of the two per-count means. Checked against rollouts
     # replayed one episode at a time.
-    run = tiny("world.timesteps=12", "evaluation.robot_counts=[1, 3]")
+    run = tiny("controller=fc", "world.timesteps=12", "evaluation.robot_counts=[1, 3]")
     ga = runs.make_ga(run)
     pop = jax.vmap(ga.controller.init)(jax.random.split(jax.random.key(7), 3))
     keys = jax.random.split(jax.random.key(8), 2)

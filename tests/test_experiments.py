@@ -54,9 +54,10 @@ def test_mean_ci_hand_worked():
 
 # ------------------------------------------------------------------ studies and experiments
 
+# FC: the study machinery is controller-agnostic and FC compiles far faster than ANT.
 TINY = Scale(seeds=2, generations=1, held_out=4,
-             overrides=("ga.population=4", "evaluation.scenarios=2", "world.timesteps=12",
-                        "world.n_resources=12", "ga.checkpoint_every=1"))
+             overrides=("controller=fc", "ga.population=4", "evaluation.scenarios=2",
+                        "world.timesteps=12", "world.n_resources=12", "ga.checkpoint_every=1"))
 
 
 def test_condition_names_share_equal_configs():

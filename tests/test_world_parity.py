@@ -61,9 +61,10 @@ def _check_invariants(traj: dict, cfg: WorldConfig):
     assert (traj["carried"] <= cfg.capacity).all() and (traj["resources"] >= 0).all()
 
 
-# 16 robots with capacity 3 (about 9 s per case) run with `-m slow`; 16 robots stay covered by
-# the capacity-1 cases in the default run.
-PARITY_CASES = [pytest.param(*case, marks=[pytest.mark.slow] if case[:2] == (16, 3) else [])
+# Three of the four 16-robot cases (about 9 s each) run with `-m slow`; 16 robots stay covered
+# by the capacity-1 basis case in the default run.
+PARITY_CASES = [pytest.param(*case, marks=[pytest.mark.slow]
+                             if case[0] == 16 and case != (16, 1, "basis") else [])
                 for case in itertools.product([1, 4, 16], [1, 3], ["basis", "primitives"])]
 
 

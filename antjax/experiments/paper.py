@@ -67,11 +67,14 @@ def _condition(study: Study, overrides: list[str]) -> dict:
 
 
 def _summary(study: Study, folders: list[Path], evals: list[dict]) -> dict:
+    """Means over runs (95 % t-intervals) of the champions' held-out metrics, the training
+    curves, and how many champions are bucket-brigade solutions."""
     per_run = {k: [e[k]["mean"] for e in evals]
                for k in ("fitness", "handoffs", "brigade_ratio", "removed", "blocked_ratio")}
+    curves = study.curves(folders)
     return {"folders": [str(f) for f in folders],
-            "curve": curve_summary(study.curves(folders)),
-            "final_training_best": mean_ci(study.curves(folders)[:, -1]),
+            "curve": curve_summary(curves),
+            "final_training_best": mean_ci(curves[:, -1]),
             **{k: mean_ci(v) for k, v in per_run.items()},
             "fitness_per_run": per_run["fitness"],
             "bucket_brigade_runs": int(sum(e["bucket_brigade"] for e in evals))}
