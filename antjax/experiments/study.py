@@ -2,9 +2,11 @@
 
 Every run of an experiment is a plain ``antjax evolve`` run folder under
 ``OUT/runs/<condition>/seed-<k>``, where ``<condition>`` names the config values that differ
-from the study's base config (``base`` when none do). Two experiments that need the same
-condition — Fig. 5's 4-robot runs are Table 3's one-partition runs and Fig. 10's beacon-on
-long-episode runs — therefore share the same folders and evolve them once. Rerunning a study
+from the base config at the study's scale (``base`` when none do; study-wide ``--set`` values
+are part of the name, so such a study never reuses the default one's runs). Two experiments
+that need the same condition — Fig. 5's 4-robot runs are Table 3's one-partition runs and
+Fig. 10's beacon-on long-episode runs — therefore share the same folders and evolve them
+once. Rerunning a study
 resumes unfinished runs from their checkpoints and skips finished ones; champion evaluations
 on held-out scenarios are cached in each run folder (``evaluations.json``), keyed by the
 evaluation settings and the champion's generation.
