@@ -41,7 +41,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import CueConfig, WorldConfig
-from antjax.controllers.protocol import Controller, Genome, Phenotype
+from antjax.controllers.protocol import Controller, Phenotype
 from antjax.controllers.protocol import act_population as _act_population
 from antjax.tissue.genome import randint_u, uniforms
 from antjax.world import layout
@@ -197,9 +197,3 @@ class CuedController:
                 "beacon_x": genome.beacon[0].astype(jnp.int32),
                 "beacon_y": genome.beacon[1].astype(jnp.int32)}
 
-
-def world_of(controller: Controller, params: WorldParams, genome: Genome) -> WorldParams:
-    """The world ``genome`` is scored in: its own cue layout when the controller evolves cues
-    (has a ``world`` method), else ``params`` unchanged."""
-    world = getattr(controller, "world", None)
-    return params if world is None else world(params, genome)

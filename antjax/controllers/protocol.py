@@ -12,6 +12,10 @@ vmapping it over robots (a controller may lay its work out with the robot axis i
 for the whole population use ``act_population(controller, phenotypes, inputs[P, ..., 41])``:
 it takes the controller's own ``act_population`` method when it has one (ANT: one individual
 at a time, faster on CPU) and ``jax.vmap(controller.act)`` otherwise. Both give equal values.
+
+A controller may also have ``world(params, genome) -> WorldParams``: the world that genome is
+scored in (co-evolved task cues, ``antjax/controllers/cued.py``). ``has_own_world`` tells, and
+``world_of`` gives that world, or ``params`` for controllers without the method.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ from __future__ import annotations
 from typing import Any, Protocol, runtime_checkable
 
 import jax
+
+from antjax.world.state import WorldParams
 
 Genome = Any  # a pytree of fixed-shape arrays
 Phenotype = Any  # a pytree of fixed-shape arrays
@@ -69,3 +75,14 @@ def act_population(controller: Controller, phenotypes: Phenotype, inputs: jax.Ar
     if own is not None:
         return own(phenotypes, inputs)
     return jax.vmap(controller.act)(phenotypes, inputs)
+
+
+def has_own_world(controller: Controller) -> bool:
+    """Whether each genome of ``controller`` brings its own world (``world`` method)."""
+    return hasattr(controller, "world")
+
+
+def world_of(controller: Controller, params: WorldParams, genome: Genome) -> WorldParams:
+    """The world ``genome`` is scored in: ``controller.world(params, genome)`` when the
+    controller has one (co-evolved cues), else ``params`` unchanged."""
+    return controller.world(params, genome) if has_own_world(controller) else params

@@ -9,7 +9,7 @@ import jax
 import numpy as np
 
 from antjax.config import RunConfig
-from antjax.controllers.cued import world_of
+from antjax.controllers.protocol import world_of
 from antjax.evolve.evaluate import episode_table, scenario_keys
 from antjax.evolve.run import load_latest, make_controller, open_run, read_config
 from antjax.stats import mean_ci
@@ -39,11 +39,17 @@ def with_world(run: RunConfig, **changes) -> RunConfig:
 class Champion:
     """The best individual of a run folder, ready to evaluate or replay."""
 
+    folder: Path
     run: RunConfig
     controller: object
     genome: object
     generation: int  # generations bred when it was read
     training_fitness: float
+
+
+def _loaded(source: str | Path | Champion) -> Champion:
+    """A champion given as itself or as its run folder (loaded from the newest checkpoint)."""
+    return source if isinstance(source, Champion) else load_champion(source)
 
 
 def load_champion(folder: str | Path) -> Champion:
@@ -58,11 +64,11 @@ def load_champion(folder: str | Path) -> Champion:
         data = neat.load_checkpoint(path)
         config = neat.make_config(run.world.n_behaviours, run.ga.population)
         packed = neat.pack([data["best_genome"]], config)
-        return Champion(run, neat.NEATController(run.world.n_behaviours),
+        return Champion(Path(folder), run, neat.NEATController(run.world.n_behaviours),
                         jax.tree_util.tree_map(lambda a: a[0], packed),
                         data["generation"] - 1, float(data["best_fitness"]))
     state = load_latest(open_run(folder))
-    return Champion(run, make_controller(run), state.best, int(state.generation),
+    return Champion(Path(folder), run, make_controller(run), state.best, int(state.generation),
                     float(state.best_fitness))
 
 
@@ -72,28 +78,31 @@ def _scenario_table(champ: Champion, run: RunConfig, scenarios: int | None) -> d
     return {k: np.asarray(v) for k, v in table.items()}
 
 
-def scenario_table(folder: str | Path, scenarios: int | None = None, **world) -> dict:
-    """Per-scenario episode metrics of a run's champion on its first ``scenarios`` held-out
-    scenarios (each an array [S]; scenario ``i`` is ``champion_episode(folder, i)``),
-    optionally in another world like :func:`evaluate_champion`."""
-    champ = load_champion(folder)
+def scenario_table(source: str | Path | Champion, scenarios: int | None = None,
+                   **world) -> dict:
+    """Per-scenario episode metrics of a run's champion (``source``: it, or its run folder)
+    on its first ``scenarios`` held-out scenarios (each an array [S]; scenario ``i`` is
+    ``champion_episode(source, i)``), optionally in another world like
+    :func:`evaluate_champion`."""
+    champ = _loaded(source)
     return _scenario_table(champ, with_world(champ.run, **world), scenarios)
 
 
-def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world) -> dict:
+def evaluate_champion(source: str | Path | Champion, scenarios: int | None = None,
+                      **world) -> dict:
     """Champion fitness with a CI, hand-offs and antagonism metrics on held-out scenarios,
     optionally in another world (other robot count, beacon, episode length). A champion with
     co-evolved cues is scored in its own cue layout (``episode_table`` applies it), which the
     JSON reports under ``cues``; the override's beacon position and partitions then have no
-    effect, its ``beacon_on`` does."""
-    champ = load_champion(folder)
+    effect, its ``beacon_on`` does. ``source``: the champion, or its run folder."""
+    champ = _loaded(source)
     run = with_world(champ.run, **world)
     table = _scenario_table(champ, run, scenarios)
     ev = run.evaluation
     brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
                    and table["handoffs"].mean() >= ev.brigade_handoffs)
     cues = {"cues": champ.controller.cue_layout(champ.genome)} if run.cues.evolve else {}
-    return {"run": str(folder), "controller": run.controller, "generation": champ.generation,
+    return {"run": str(champ.folder), "controller": run.controller, "generation": champ.generation,
             "training_fitness": champ.training_fitness, "scenarios": len(table["fitness"]),
             "world": {"n_robots": run.world.n_robots, "beacon_on": run.world.beacon_on,
                       "timesteps": run.world.timesteps},
@@ -105,10 +114,11 @@ def evaluate_champion(folder: str | Path, scenarios: int | None = None, **world)
             "bucket_brigade": brigade}
 
 
-def champion_episode(folder: str | Path, scenario: int = 0):
-    """(params, trajectory, metrics) of the champion on held-out scenario ``scenario``; the
-    params are the champion's own world (its cue layout when cues co-evolve)."""
-    champ = load_champion(folder)
+def champion_episode(source: str | Path | Champion, scenario: int = 0):
+    """(params, trajectory, metrics) of the champion (``source``: it, or its run folder) on
+    held-out scenario ``scenario``; the params are the champion's own world (its cue layout
+    when cues co-evolve)."""
+    champ = _loaded(source)
     controller = champ.controller
     params = world_of(controller, WorldParams.from_config(champ.run.world), champ.genome)
     key = held_out_keys(champ.run, scenario + 1)[scenario]

@@ -15,7 +15,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from antjax.controllers.protocol import Controller, act_population
+from antjax.controllers.protocol import Controller, act_population, has_own_world, world_of
 from antjax.world.metrics import episode_metrics
 from antjax.world.sensors import observe
 from antjax.world.sim import reset, step_keys
@@ -42,8 +42,8 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys):
     p = orders.shape[0]
     states = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (p,) + a.shape), start)
     _, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)  # [S, T]
-    if hasattr(controller, "world"):
-        worlds, p_axis = jax.vmap(lambda g: controller.world(params, g))(genomes), 0
+    if has_own_world(controller):
+        worlds, p_axis = jax.vmap(lambda g: world_of(controller, params, g))(genomes), 0
     else:
         worlds, p_axis = params, None
 

@@ -108,6 +108,7 @@ class Study:
         self.names_base = load_run(config, list(self.scale.overrides))
         self.overrides = (*self.scale.overrides, *overrides)
         self.base = self.config([])
+        self._champions: dict[tuple[Path, int], champions.Champion] = {}
         enable_compilation_cache(self.out)
 
     def config(self, overrides: list[str], seed: int = 0) -> RunConfig:
@@ -146,6 +147,14 @@ class Study:
         """float64[runs, generations + 1]: one metrics column of each run."""
         return np.stack([read_metrics(f / runs.METRICS_FILE)[column] for f in folders])
 
+    def champion(self, folder: Path, generation: int) -> champions.Champion:
+        """The champion of ``folder`` at ``generation``, loaded from its checkpoint once per
+        study (Fig. 8 evaluates each champion with five robot counts)."""
+        key = (Path(folder), generation)
+        if key not in self._champions:
+            self._champions[key] = champions.load_champion(folder)
+        return self._champions[key]
+
     def evaluate(self, folder: Path, **world) -> dict:
         """The champion of ``folder`` on the study's held-out scenarios, optionally in another
         world (``n_robots``, ``beacon_on``, ``timesteps``); cached in the run folder."""
@@ -155,7 +164,8 @@ class Study:
         path = folder / EVALUATIONS_FILE
         cache = json.loads(path.read_text()) if path.exists() else {}
         if key not in cache:
-            cache[key] = champions.evaluate_champion(folder, self.scale.held_out, **world)
+            cache[key] = champions.evaluate_champion(self.champion(folder, generation),
+                                                     self.scale.held_out, **world)
             tmp = path.with_suffix(".tmp")
             tmp.write_text(json.dumps(cache, indent=1) + "\n")
             tmp.replace(path)  # atomic: an interrupted study never leaves a torn cache
