@@ -156,6 +156,13 @@ class Run:
         return state
 
 
+def _with_generations(run: RunConfig, generations: int | None) -> RunConfig:
+    """``run`` with ``ga.generations`` set (unchanged for None)."""
+    if generations is None:
+        return run
+    return dataclasses.replace(run, ga=dataclasses.replace(run.ga, generations=generations))
+
+
 def start(run: RunConfig, folder: str | Path, generations: int | None = None,
           progress=sys.stderr):
     """A new run in ``folder`` (must be empty or absent) for ``generations`` (default
@@ -166,8 +173,7 @@ def start(run: RunConfig, folder: str | Path, generations: int | None = None,
         raise ValueError(f"run folder {folder} is not empty: resume it with --resume, or "
                          "choose another --out")
     folder.mkdir(parents=True, exist_ok=True)
-    if generations is not None:
-        run = dataclasses.replace(run, ga=dataclasses.replace(run.ga, generations=generations))
+    run = _with_generations(run, generations)
     (folder / CONFIG_FILE).write_text(to_toml(run.to_dict()))
     if run.controller == "neat":
         return evolve_neat(run, folder, progress)
@@ -232,7 +238,7 @@ def resume(folder: str | Path, generations: int | None = None, overrides: list[s
     (default: its configured total)."""
     run = read_config(folder, overrides, force)
     if generations is not None and generations != run.ga.generations:
-        run = dataclasses.replace(run, ga=dataclasses.replace(run.ga, generations=generations))
+        run = _with_generations(run, generations)
         (Path(folder) / CONFIG_FILE).write_text(to_toml(run.to_dict()))
     if run.controller == "neat":
         return evolve_neat(run, Path(folder), progress)
