@@ -61,12 +61,12 @@ import math
 import os
 import pickle
 import random
-import statistics
 import tempfile
 import time
 from dataclasses import dataclass
 from itertools import count
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import jax
@@ -77,7 +77,7 @@ import numpy as np
 from antjax.config import N_INPUTS
 from antjax.evolve.checkpoint import GracefulExit
 from antjax.evolve.evaluate import evaluate, scenario_keys
-from antjax.evolve.ga import SCENARIO_STREAM
+from antjax.evolve.ga import SCENARIO_STREAM, generation_metrics
 from antjax.evolve.run import CHECKPOINTS, METRICS_FILE, truncate_metrics
 from antjax.world.state import WorldParams
 
@@ -562,7 +562,6 @@ def neat_evolve(params: WorldParams, folder: str | Path, generations: int, seed:
 
     p_eval = _round_up(pop_size, batch_size) if batch_size > 0 else pop_size
     score = jax.jit(lambda g, s: evaluate(controller, params, g, s, batch_size))
-    sizes = jax.jit(jax.vmap(controller.describe))
 
     with GracefulExit() as stop:
         while pop.generation <= generations:
@@ -575,24 +574,20 @@ def neat_evolve(params: WorldParams, folder: str | Path, generations: int, seed:
             if batch_size > 0:
                 p = _round_up(p, batch_size)
             padded = pad_population(packed, p)
-            scores = jax.device_get(score(padded, scenarios))
-            described = jax.device_get(sizes(packed))
-            fitness = np.asarray(scores["fitness"], np.float64)[:len(genomes)]
+            scores = {k: np.asarray(v)[:len(genomes)]
+                      for k, v in jax.device_get(score(padded, scenarios)).items()}
+            fitness = scores["fitness"]
             for g, f in zip(genomes, fitness, strict=True):
                 g.fitness = float(f)
             i = int(np.argmax(fitness))
             if fitness[i] > best_fitness:
                 best, best_fitness = genomes[i], float(fitness[i])
-            record = {"generation": pop.generation, "best_fitness": float(fitness[i]),
-                      "mean_fitness": float(np.mean(fitness)),
-                      "median_fitness": float(statistics.median(fitness.tolist())),
-                      "best_ever_fitness": best_fitness}
-            for name, v in described.items():
-                v = np.asarray(v)
-                record[f"best_{name}"] = int(v[i])
-                record[f"mean_{name}"] = float(np.mean(v))
-            record |= {f"best_{name}": float(np.asarray(v)[i]) for name, v in scores.items()
-                       if name != "fitness"}
+            # The GA's per-generation record, for the population as packed.
+            scored = SimpleNamespace(population=packed, fitness=jnp.asarray(fitness),
+                                     generation=pop.generation,
+                                     best_fitness=jnp.float32(best_fitness))
+            record = {k: np.asarray(v).item()
+                      for k, v in generation_metrics(controller, scored, scores).items()}
             record["species"] = len(pop.species.species)
             record["max_nodes"], record["max_conns"] = capacity
 
