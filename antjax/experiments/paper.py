@@ -201,18 +201,26 @@ def _curves(ax, conditions: dict, title: str) -> None:
     ax.legend(fontsize=8)
 
 
+def _mean_err(cis: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """Means and matplotlib ``yerr`` [2, n] of ``{"mean", "ci95": [lo, hi]}`` dicts (an
+    undefined interval draws no bar)."""
+    m = np.array([c["mean"] for c in cis], float)
+    lo, hi = np.array([c["ci95"] for c in cis], float).T
+    return m, np.nan_to_num(np.stack([m - lo, hi - m]), nan=0.0)
+
+
+def _robot_axis(ax, robots, **labels) -> None:
+    """A log-scaled x axis ticked at the robot counts."""
+    ax.set(xscale="log", xticks=robots, xticklabels=robots, **labels)
+
+
 def _errorbars(ax, xs, cis: list[dict], **kw) -> None:
-    m = np.array([c["mean"] for c in cis])
-    lo = np.array([c["ci95"][0] for c in cis])
-    hi = np.array([c["ci95"][1] for c in cis])
-    err = np.nan_to_num(np.stack([m - lo, hi - m]), nan=0.0)
+    m, err = _mean_err(cis)
     ax.errorbar(xs, m, yerr=err, capsize=4, marker="o", **kw)
 
 
 def _bars(ax, labels, cis: list[dict], ylabel: str, title: str) -> None:
-    m = np.array([c["mean"] for c in cis])
-    err = np.nan_to_num(np.stack([m - [c["ci95"][0] for c in cis],
-                                  np.array([c["ci95"][1] for c in cis]) - m]), nan=0.0)
+    m, err = _mean_err(cis)
     ax.bar(labels, m, yerr=err, capsize=4, color="#3f6fd8")
     ax.set(ylabel=ylabel, title=title)
     ax.tick_params(axis="x", rotation=20)
@@ -223,15 +231,14 @@ def density_figure(r: dict) -> Figure:
     cond = r["conditions"]
     _curves(a, {f"{n} robots": cond[n] for n in cond}, "Fig. 5: best fitness per generation")
     _errorbars(b, r["robots"], [cond[n]["fitness"] for n in cond])
-    b.set(xscale="log", xticks=r["robots"], xticklabels=r["robots"], xlabel="robots",
-          ylabel="champion fitness, held out (95 % CI)",
-          title=f"density: optimum at {r['optimal_robots']} robots")
+    _robot_axis(b, r["robots"], xlabel="robots", ylabel="champion fitness, held out (95 % CI)",
+                title=f"density: optimum at {r['optimal_robots']} robots")
     _errorbars(c, r["robots"], [cond[n]["removed"] for n in cond], label="units taken from dump")
     c2 = c.twinx()
     _errorbars(c2, r["robots"], [cond[n]["blocked_ratio"] for n in cond], color="#d64541",
                label="blocked ratio")
-    c.set(xscale="log", xticks=r["robots"], xticklabels=r["robots"], xlabel="robots",
-          ylabel="units removed from dump / episode", title="antagonism")
+    _robot_axis(c, r["robots"], xlabel="robots", ylabel="units removed from dump / episode",
+                title="antagonism")
     c2.set_ylabel("blocked motions / attempts", color="#d64541")
     return fig
 
@@ -243,8 +250,8 @@ def scalability_figure(r: dict) -> Figure:
         _errorbars(a, r["robots"], [row[str(m)] for m in r["robots"]],
                    label=label if hybrid else f"trained with {label}",
                    linestyle="--" if hybrid else "-")
-    a.set(xscale="log", xticks=r["robots"], xticklabels=r["robots"], xlabel="robots evaluated",
-          ylabel="champion fitness, held out (95 % CI)", title="Fig. 8: scalability")
+    _robot_axis(a, r["robots"], xlabel="robots evaluated",
+                ylabel="champion fitness, held out (95 % CI)", title="Fig. 8: scalability")
     a.legend(fontsize=8)
     return fig
 
@@ -252,14 +259,14 @@ def scalability_figure(r: dict) -> Figure:
 def brigades_figure(r: dict) -> Figure:
     fig, (a, b) = _figure(2)
     cond = r["conditions"]
-    p = np.array([cond[n]["probability"] for n in cond])
-    lo, hi = (np.array([cond[n]["ci95"][i] for n in cond]) for i in (0, 1))
-    a.bar([str(n) for n in cond], p, yerr=[p - lo, hi - p], capsize=4, color="#3f6fd8")
-    a.set(ylim=(0, 1), xlabel="robots", ylabel="P(bucket-brigade champion), 95 % Wilson",
-          title="Fig. 9: bucket brigades")
+    _bars(a, [str(n) for n in cond],
+          [{"mean": c["probability"], "ci95": c["ci95"]} for c in cond.values()],
+          "P(bucket-brigade champion), 95 % Wilson", "Fig. 9: bucket brigades")
+    a.set(ylim=(0, 1), xlabel="robots")
+    a.tick_params(axis="x", rotation=0)
     _errorbars(b, r["robots"], [cond[n]["brigade_ratio"] for n in cond])
-    b.set(xscale="log", xticks=r["robots"], xticklabels=r["robots"], xlabel="robots",
-          ylabel="hand-offs / units delivered", title="brigade ratio of the champions")
+    _robot_axis(b, r["robots"], xlabel="robots", ylabel="hand-offs / units delivered",
+                title="brigade ratio of the champions")
     return fig
 
 
@@ -276,10 +283,7 @@ def templates_figure(r: dict) -> Figure:
     fig, (a,) = _figure(1, 6)
     cond = r["conditions"]
     xs = np.arange(len(cond))
-    ours = [c["fitness_percent"] for c in cond.values()]
-    m = np.array([c["mean"] for c in ours])
-    err = np.nan_to_num(np.stack([m - [c["ci95"][0] for c in ours],
-                                  np.array([c["ci95"][1] for c in ours]) - m]), nan=0.0)
+    m, err = _mean_err([c["fitness_percent"] for c in cond.values()])
     a.bar(xs - 0.2, m, 0.4, yerr=err, capsize=4, label="this project", color="#3f6fd8")
     paper = np.array([c["paper_percent"] for c in cond.values()], float)
     a.bar(xs + 0.2, paper[:, 0], 0.4, yerr=paper[:, 1], capsize=4, label="paper",
