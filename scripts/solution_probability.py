@@ -3,8 +3,9 @@
 N independent runs per method (ANT with basis behaviours, ANT with behaviour primitives and
 an evolved order, FC, PC, NEAT, OpenAI-ES over FC weights), every method with the same
 population, generations and training scenarios, i.e. the same number of episode
-evaluations. Each run is an ordinary resumable run folder under OUT/METHOD/seed-K; rerunning
-the command resumes unfinished runs and skips finished ones.
+evaluations. Each run is an ordinary resumable run folder of a study
+(``antjax.experiments.study``) under OUT/runs/<condition>/seed-K; rerunning the command
+resumes unfinished runs and skips finished ones.
 
     python scripts/solution_probability.py --out results/fig7              # CPU default
     python scripts/solution_probability.py --out results/fig7 --scale paper  # paper size
@@ -17,18 +18,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from antjax.experiments.common import (
-    enable_compilation_cache,
-    run_or_resume,
-    script_exit_code,
-    write_json,
-)
+from antjax.experiments.common import script_exit_code, write_json
+from antjax.experiments.study import Scale, Study
 from antjax.stats import wilson
 
 METHODS = {
@@ -39,10 +35,11 @@ METHODS = {
     "NEAT": ["controller=neat"],
     "ES (FC)": ["controller=fc", "algorithm=es"],
 }
-SCALES = {  # runs per method, and the shared budget
-    "cpu": {"runs": 3, "overrides": ["ga.population=32", "evaluation.scenarios=6",
-                                     "world.timesteps=150"], "generations": 20},
-    "paper": {"runs": 20, "overrides": [], "generations": 200},
+SCALES = {  # runs per method, and the shared budget (held_out: unused, no champion is scored)
+    "cpu": Scale(seeds=3, generations=20, held_out=1,
+                 overrides=("ga.population=32", "evaluation.scenarios=6",
+                            "world.timesteps=150")),
+    "paper": Scale(seeds=20, generations=200, held_out=1, overrides=()),
 }
 SOLVED = 0.9
 
@@ -88,25 +85,18 @@ def main() -> int:
     ap.add_argument("--runs", type=int, help="runs per method (default: the scale's)")
     ap.add_argument("--methods", nargs="+", choices=sorted(METHODS), default=list(METHODS))
     args = ap.parse_args()
-    scale = SCALES[args.scale]
-    out = Path(args.out)
 
     def job():
-        enable_compilation_cache(out)
+        study = Study(args.out, SCALES[args.scale], args.config, args.runs)
         results = {}
         for name in args.methods:
-            curves = []
-            for seed in range(args.runs or scale["runs"]):
-                slug = name.replace(" ", "_").replace("(", "").replace(")", "")
-                metrics = run_or_resume(args.config, [*scale["overrides"], *METHODS[name],
-                                                      f"seed={seed}"],
-                                        out / slug / f"seed-{seed}", scale["generations"])
-                curves.append(metrics["best_fitness"])
-            results[name] = summarise(curves)
+            curves = study.curves(study.runs(METHODS[name]), "best_fitness")
+            results[name] = summarise(list(curves))
             print(f"{name:15s} solved {results[name]['solved']}/{results[name]['runs']}  "
                   f"final best {results[name]['final_best_mean']:.3f}", flush=True)
-        write_json(out / "solution_probability.json", {"scale": args.scale, "methods": results})
-        figure(results).savefig(out / "fig7.png")
+        write_json(study.out / "solution_probability.json",
+                   {"scale": args.scale, "methods": results})
+        figure(results).savefig(study.out / "fig7.png")
 
     return script_exit_code(job)
 
