@@ -254,6 +254,9 @@ class EvaluationConfig:
     held_out: int = _spec(1000, lo=1, doc="held-out scenarios for reported results")
     brigade_ratio: float = _spec(0.1, lo=0.0, doc="bucket-brigade threshold on the ratio")
     brigade_handoffs: float = _spec(1.0, lo=0.0, doc="bucket-brigade threshold on hand-offs")
+    engine: str = _spec("auto", choices=("auto", "jax", "native"),
+                        doc="who runs the episodes: native = numba on the CPU, jax = XLA (any "
+                        "device), auto = native on a CPU, jax on an accelerator")
     robot_counts: tuple[int, ...] = _spec(
         (), lo=1, hi=255, doc="hybrid training: score every individual with each of these robot "
         "counts and average; empty = world.n_robots only")

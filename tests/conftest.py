@@ -22,6 +22,7 @@ import pytest
 WORLD_IMPLS = {
     "reference": lambda: importlib.import_module("antjax.reference.world"),
     "jax": lambda: importlib.import_module("jax_world").JaxWorld,
+    "native": lambda: importlib.import_module("native_world").NativeWorld,
 }
 
 

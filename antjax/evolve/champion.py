@@ -20,7 +20,7 @@ from antjax.world.state import WorldParams, to_numpy
 HELD_OUT_STREAM = 2  # fold_in tag: held-out scenarios never overlap the training ones
 # One compiled program per (controller, world shape): evaluating many champions of a study
 # with the same settings traces and compiles once.
-_episode_table = jax.jit(episode_table, static_argnums=0)
+_episode_table = jax.jit(episode_table, static_argnums=0, static_argnames="engine")
 
 
 def held_out_keys(run: RunConfig, n: int | None = None):
@@ -74,7 +74,8 @@ def load_champion(folder: str | Path) -> Champion:
 
 def _scenario_table(champ: Champion, run: RunConfig, scenarios: int | None) -> dict:
     params = WorldParams.from_config(run.world)
-    table = _episode_table(champ.controller, params, champ.genome, held_out_keys(run, scenarios))
+    table = _episode_table(champ.controller, params, champ.genome, held_out_keys(run, scenarios),
+                           engine=run.evaluation.engine)
     return {k: np.asarray(v) for k, v in table.items()}
 
 

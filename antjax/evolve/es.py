@@ -96,7 +96,8 @@ class ES:
         k_sample, k_next = jax.random.split(key)
         population = self._sample(k_sample, mean)
         scores = evaluate(self.controller, self.params, population, scenarios,
-                          self.evaluation.batch_size, self.evaluation.robot_counts)
+                          self.evaluation.batch_size, self.evaluation.robot_counts,
+                          self.evaluation.engine)
         fitness = scores["fitness"]
         best, best_fitness = update_best(population, fitness, best, best_fitness)
         state = ESState(mean=mean, opt_state=opt_state, population=population,

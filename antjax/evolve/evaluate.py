@@ -15,8 +15,9 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
+from antjax import engine as engines
 from antjax.controllers.protocol import Controller, act_population, has_own_world, world_of
-from antjax.world.metrics import episode_metrics
+from antjax.world.metrics import episode_counts, metrics_from_counts
 from antjax.world.sensors import observe
 from antjax.world.sim import reset, step_keys
 from antjax.world.state import WorldParams
@@ -28,12 +29,14 @@ def scenario_keys(key, n: int):
     return jax.random.split(key, n)
 
 
-def _episodes(controller: Controller, params: WorldParams, genomes, keys):
+def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine: str = "auto"):
     """Per-episode metrics dict of arrays [P, S] for genomes [P] on scenario keys [S].
 
     A controller with a ``world`` method (co-evolved cues) scores each individual in its own
     world, ``controller.world(params, genome)`` (params with a P axis); otherwise all share
     ``params``. Reset does not read the cues, so start states come from ``params`` either way.
+    ``engine`` (``antjax.engine``) runs the episodes: the same integer totals either way, and
+    the float metrics are computed from them here.
     """
     phenotypes = jax.vmap(controller.develop)(genomes)
     orders = jax.vmap(controller.behaviour_order)(genomes)  # [P, K]
@@ -46,6 +49,11 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys):
         worlds, p_axis = jax.vmap(lambda g: world_of(controller, params, g))(genomes), 0
     else:
         worlds, p_axis = params, None
+    if engines.resolve(engine, engines.native_supports(phenotypes)) == "native":
+        from antjax.engine import native
+
+        return metrics_from_counts(native.episode_counts(
+            params, worlds, phenotypes, orders, start, order_keys, controller.n_behaviours))
 
     def over_ps(f, p_axes=(), s_axes=()):
         """``f(params, state, *rest)`` over states [P, S]: params on ``p_axis`` of P, shared
@@ -61,11 +69,12 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys):
         return step_ps(worlds, s, bits, keys_t, orders), None
 
     final, _ = jax.lax.scan(body, states, order_keys.transpose(1, 0))
-    return over_ps(episode_metrics)(worlds, final)
+    return metrics_from_counts(over_ps(episode_counts)(worlds, final))
 
 
 def evaluate(controller: Controller, params: WorldParams, genomes, keys,
-             batch_size: int = 0, robot_counts: tuple[int, ...] = ()) -> dict:
+             batch_size: int = 0, robot_counts: tuple[int, ...] = (),
+             engine: str = "auto") -> dict:
     """Mean episode metrics per individual, each an array [P] (``fitness`` among them).
 
     ``genomes``: a population pytree with leading axis P; ``keys``: scenario keys [S].
@@ -73,13 +82,14 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
     memory when P × S is large; 0 evaluates all at once. Both give the same numbers.
     ``robot_counts`` (hybrid training, paper Fig. 8): score every individual on the same
     scenario keys once per robot count and average the per-count means with equal weight;
-    empty scores with ``params.n_robots`` only.
+    empty scores with ``params.n_robots`` only. ``engine``: ``evaluation.engine``
+    (``antjax.engine``); every engine gives the same numbers.
     """
     worlds = [dataclasses.replace(params, n_robots=n) for n in robot_counts] or [params]
 
     def mean_metrics(g):
         per_world = [jax.tree_util.tree_map(lambda a: jnp.mean(a.astype(jnp.float32), axis=-1),
-                                            _episodes(controller, w, g, keys)) for w in worlds]
+                                            _episodes(controller, w, g, keys, engine)) for w in worlds]
         return jax.tree_util.tree_map(lambda *m: sum(m) / len(m), *per_world)
 
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
@@ -94,7 +104,9 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
     return jax.tree_util.tree_map(lambda a: a.reshape(p), out)
 
 
-def episode_table(controller: Controller, params: WorldParams, genome, keys) -> dict:
+def episode_table(controller: Controller, params: WorldParams, genome, keys,
+                  engine: str = "auto") -> dict:
     """Per-scenario metrics of one genome: each an array [S] (for confidence intervals)."""
     one = jax.tree_util.tree_map(lambda a: a[None], genome)
-    return jax.tree_util.tree_map(lambda a: a[0], _episodes(controller, params, one, keys))
+    return jax.tree_util.tree_map(lambda a: a[0], _episodes(controller, params, one, keys,
+                                                            engine))

@@ -87,7 +87,8 @@ class GA:
     def score(self, population, scenarios) -> dict:
         """Mean episode metrics [P] of a population on scenario keys [S]."""
         return evaluate(self.controller, self.params, population, scenarios,
-                        self.evaluation.batch_size, self.evaluation.robot_counts)
+                        self.evaluation.batch_size, self.evaluation.robot_counts,
+                        self.evaluation.engine)
 
     def init(self, key) -> tuple[GAState, dict]:
         """The initial population (pre-grown, SPEC §2.5), scored, and its metrics."""

@@ -68,9 +68,11 @@ def make_ga(run: RunConfig) -> GA | ES:
 
 
 def config_hash(run: RunConfig) -> str:
-    """Hash of everything that shapes the run except its length (``ga.generations``)."""
+    """Hash of everything that shapes the run except its length (``ga.generations``) and the
+    engine that scores it (``evaluation.engine``: every engine gives the same run)."""
     d = run.to_dict()
     d["ga"] = {k: v for k, v in d["ga"].items() if k != "generations"}
+    d["evaluation"] = {k: v for k, v in d["evaluation"].items() if k != "engine"}
     return hashlib.sha256(to_toml(d).encode()).hexdigest()[:16]
 
 

@@ -6,23 +6,39 @@ import jax.numpy as jnp
 
 from antjax.world.state import WorldParams, WorldState
 
+COUNTS = ("inside", "total_units", "handoffs", "delivered", "removed", "attempted", "blocked")
+
+
+def episode_counts(params: WorldParams, state: WorldState) -> dict:
+    """The integer totals of an episode (``COUNTS``, each int32[]): units on the floor of the
+    dumping area (rings included), units in the world, and the state's counters."""
+    inside = jnp.sum(jnp.where(params.in_dump, state.resources, 0))
+    return {"inside": inside, "total_units": state.total_units, "handoffs": state.handoffs,
+            "delivered": state.delivered, "removed": state.removed,
+            "attempted": state.attempted, "blocked": state.blocked}
+
+
+def metrics_from_counts(c: dict) -> dict:
+    """Fitness, hand-offs, brigade ratio, antagonism (units removed), blocked ratio from the
+    integer totals of ``episode_counts`` (any engine: the floats are computed here only)."""
+    as_f = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
+    return {
+        "fitness": c["inside"] / jnp.maximum(c["total_units"], 1).astype(jnp.float32),
+        "handoffs": c["handoffs"],
+        "delivered": c["delivered"],
+        "removed": c["removed"],
+        "brigade_ratio": as_f(c["handoffs"]) / jnp.maximum(c["delivered"], 1),
+        "blocked_ratio": as_f(c["blocked"]) / jnp.maximum(c["attempted"], 1),
+        "attempted": c["attempted"],
+        "blocked": c["blocked"],
+    }
+
 
 def fitness(params: WorldParams, state: WorldState):
     """float32[]: units on the floor of the dumping area (rings included) / units in the world."""
-    inside = jnp.sum(jnp.where(params.in_dump, state.resources, 0))
-    return inside / jnp.maximum(state.total_units, 1).astype(jnp.float32)
+    return episode_metrics(params, state)["fitness"]
 
 
 def episode_metrics(params: WorldParams, state: WorldState) -> dict:
     """Fitness, hand-offs, brigade ratio, antagonism (units removed), blocked ratio."""
-    as_f = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
-    return {
-        "fitness": fitness(params, state),
-        "handoffs": state.handoffs,
-        "delivered": state.delivered,
-        "removed": state.removed,
-        "brigade_ratio": as_f(state.handoffs) / jnp.maximum(state.delivered, 1),
-        "blocked_ratio": as_f(state.blocked) / jnp.maximum(state.attempted, 1),
-        "attempted": state.attempted,
-        "blocked": state.blocked,
-    }
+    return metrics_from_counts(episode_counts(params, state))

@@ -63,9 +63,14 @@ def sonar(params: WorldParams, state: WorldState):
 
 def light(params: WorldParams, state: WorldState):
     """LP int32[N] (0 Left, 1 Center, 2 Right) and LD int32[N] (0..10), SPEC §6.3."""
-    f = jnp.asarray(geometry.FORWARD)[state.heading]
-    r = jnp.asarray(geometry.RIGHT)[state.heading]
-    v = params.beacon[None, :] - (state.pos + 1)
+    return light_of(params, params.beacon[None, :] - (state.pos + 1), state.heading)
+
+
+def light_of(params: WorldParams, v, heading):
+    """(LP, LD) int32[...] of robots whose centre sees the beacon at offset ``v`` int32[..., 2]
+    (beacon − centre, grid units) with ``heading`` int32[...] (SPEC §6.3)."""
+    f = jnp.asarray(geometry.FORWARD)[heading]
+    r = jnp.asarray(geometry.RIGHT)[heading]
     vf, vr = jnp.sum(v * f, -1), jnp.sum(v * r, -1)
     phi = jnp.degrees(jnp.arctan2(vr.astype(jnp.float32), vf.astype(jnp.float32)))
     visible = params.beacon_on & (jnp.abs(phi) <= params.fov_half + ANGLE_TOLERANCE_DEG)
@@ -74,7 +79,7 @@ def light(params: WorldParams, state: WorldState):
     d2 = jnp.sum(v * v, -1)
     diag2 = params.width**2 + params.height**2
     k = jnp.arange(1, LD_LEVELS, dtype=jnp.int32)
-    within = 100 * d2[:, None] <= k[None, :] ** 2 * diag2  # [N, 10]
+    within = 100 * d2[..., None] <= k ** 2 * diag2  # [..., 10]
     level = jnp.where(within.any(-1), jnp.argmax(within, -1) + 1, LD_LEVELS - 1)
     return lp.astype(jnp.int32), jnp.where(visible, level, 0).astype(jnp.int32)
 

@@ -1,0 +1,372 @@
+"""The native CPU engine's numba kernels: whole episodes of the world of SPEC §1 / §6 with the
+ANT (SPEC §2.4, §6.7–6.8) or FC / PC (SPEC §4) control step, in integer arithmetic.
+
+Every numba function of the engine lives in this one file on purpose: numba's on-disk cache
+(``cache=True``) is invalidated only by changes to the file of the cached function itself, so a
+kernel split over several files could load stale machine code after an edit of a helper file.
+
+World state: one flat int32 buffer per world (see ``layout``) — packed cells (units << 8 |
+last dropper + 1, as ``antjax.world.state.pack_cells``), an occupancy grid (robot + 1 under
+each block, 0 free), per-robot x, y, heading, carried, memory (4-bit mask), and the counters.
+A controller input is a uint64 mask of the 41 input bits (bit i = input i, SPEC §6.4); its
+output a uint32 mask of the K behaviour bits.
+
+Controllers are deterministic functions of the input mask, so each work unit (one individual,
+a group of its scenarios) memoises them in a small open-addressing table; a miss runs the full
+integer control step (``ant_bits`` / ``fixed_bits``). The kernels take no random numbers:
+scenarios (start states, per-step robot orders) come from JAX, so results are deterministic.
+
+Performance notes (docs/performance.md): a world step is two calls (``sense``, ``act``) on the
+flat buffer, so few array arguments are reference-counted per call; geometry tables are passed
+as one int32 array per heading.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+# -- layout of the world buffer and the tables ------------------------------------------------
+
+HANDOFFS, DELIVERED, REMOVED, ATTEMPTED, BLOCKED = range(5)
+N_COUNTERS = 5
+# columns of the geometry table geo[h, :]: forward, right, row ahead (4 cells), front row
+# (2 cells), sonar cells (2 · range) — each an (dx, dy) pair from the block's north-west cell.
+G_FORWARD, G_RIGHT, G_AHEAD, G_FRONT, G_SONAR = 0, 2, 4, 12, 16
+# columns of the world constants wc[:]
+W_WIDTH, W_HEIGHT, W_ROBOTS, W_CAPACITY, W_SONAR, W_X0, W_Y0, W_X1, W_Y1 = range(9)
+# columns of a motion row: behaviour index, lateral, forward, turn, pickup
+ORANGE = 3
+BIAS_BIT, MEMORY_BIT, SONAR_BIT, COLOUR_BIT = 40, 36, 20, 4
+TABLE_PROBES = 16
+BIG = 1 << 30  # stands for ±∞ thresholds of the activation encoding (|net| < 2**20)
+
+
+@nb.njit(cache=True)
+def layout(hw, n):
+    """Offsets (occ, x, y, heading, carried, memory, counters, length) of the world buffer."""
+    occ = hw
+    rx = 2 * hw
+    return occ, rx, rx + n, rx + 2 * n, rx + 3 * n, rx + 4 * n, rx + 5 * n, rx + 5 * n + N_COUNTERS
+
+
+@nb.njit(cache=True)
+def sense(ws, wc, geo, colour, light, bx, by, masks):
+    """Input masks uint64[N] of every robot, read from the state ``ws`` (SPEC §1.4, §6.2–6.4).
+
+    ``colour`` uint8[H, W]; ``light`` uint64[4, 2H + 1, 2W + 1]: the LP / LD bits for heading h
+    and beacon − centre = (vx, vy) at ``[h, vy + H, vx + W]``; (bx, by) the beacon vertex."""
+    w, h, n, sonar = wc[W_WIDTH], wc[W_HEIGHT], wc[W_ROBOTS], wc[W_SONAR]
+    occ, rx, ry, rh, _, rm, _, _ = layout(w * h, n)
+    for i in range(n):
+        x, y, hd = ws[rx + i], ws[ry + i], ws[rh + i]
+        m = np.uint64(1) << np.uint64(BIAS_BIT)
+        m |= np.uint64(ws[rm + i]) << np.uint64(MEMORY_BIT)
+        for k in range(4):
+            cx, cy = x + geo[hd, G_AHEAD + 2 * k], y + geo[hd, G_AHEAD + 2 * k + 1]
+            c = ORANGE
+            if cx >= 0 and cx < w and cy >= 0 and cy < h:
+                c = colour[cy, cx]
+                if ws[cy * w + cx] >> 8 > 0:
+                    m |= np.uint64(1) << np.uint64(k)
+            m |= np.uint64(1) << np.uint64(COLOUR_BIT + 4 * k + c)
+        for k in range(2 * sonar):
+            cx, cy = x + geo[hd, G_SONAR + 2 * k], y + geo[hd, G_SONAR + 2 * k + 1]
+            hit = True
+            if cx >= 0 and cx < w and cy >= 0 and cy < h:
+                o = ws[occ + cy * w + cx]
+                hit = o != 0 and o != i + 1
+            if hit:
+                m |= np.uint64(1) << np.uint64(SONAR_BIT + k // sonar)
+        m |= light[hd, by - y - 1 + h, bx - x - 1 + w]
+        masks[i] = m
+
+
+@nb.njit(cache=True)
+def _in_dump(wc, x, y):
+    return x >= wc[W_X0] and x < wc[W_X1] and y >= wc[W_Y0] and y < wc[W_Y1]
+
+
+@nb.njit(cache=True)
+def _block_free(ws, occ, w, h, me, x, y):
+    """The 2 × 2 block at (x, y) is inside the grid and holds no robot but ``me`` (+1)."""
+    if x < 0 or y < 0 or x > w - 2 or y > h - 2:
+        return False
+    for dy in range(2):
+        for dx in range(2):
+            o = ws[occ + (y + dy) * w + x + dx]
+            if o != 0 and o != me:
+                return False
+    return True
+
+
+@nb.njit(cache=True)
+def _occupy(ws, occ, w, x, y, value):
+    for dy in range(2):
+        for dx in range(2):
+            ws[occ + (y + dy) * w + x + dx] = value
+
+
+@nb.njit(cache=True)
+def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
+    """One timestep's actuation (SPEC §1.6, §6.5): robots ``order`` int[N] act one after
+    another, each running its triggered behaviours (``bits`` uint32[N]) in the execution order
+    of ``rows`` int32[M, 5] (behaviour, lateral, forward, turn, pickup; the first ``n_rows``
+    are used); then memory bits are written, the later in execution order winning where a bit
+    is both set and cleared (``set_last`` bool[4]: set runs after clear)."""
+    w, h, n, cap = wc[W_WIDTH], wc[W_HEIGHT], wc[W_ROBOTS], wc[W_CAPACITY]
+    occ, rx, ry, rh, rc, rm, cnt, _ = layout(w * h, n)
+    for j in range(n):
+        i = order[j]
+        b = bits[i]
+        x, y, hd, load = ws[rx + i], ws[ry + i], ws[rh + i], ws[rc + i]
+        for q in range(n_rows):
+            beh = rows[q, 0]
+            if (b >> np.uint32(beh)) & np.uint32(1) == 0:
+                continue
+            lateral, forward, turn, pickup = rows[q, 1], rows[q, 2], rows[q, 3], rows[q, 4]
+            if beh == 0 and load > 0:  # Dump: alternate front-left, front-right
+                for c in range(2):
+                    amount = (load + 1 - c) // 2
+                    if amount > 0:
+                        cx, cy = x + geo[hd, G_FRONT + 2 * c], y + geo[hd, G_FRONT + 2 * c + 1]
+                        k = cy * w + cx
+                        ws[k] = (((ws[k] >> 8) + amount) << 8) | (i + 1)
+                        if _in_dump(wc, cx, cy):
+                            ws[cnt + DELIVERED] += amount
+                load = 0
+            moved = False
+            translates = lateral != 0 or forward != 0
+            if translates:
+                nx = x + lateral * geo[hd, G_RIGHT] + forward * geo[hd, G_FORWARD]
+                ny = y + lateral * geo[hd, G_RIGHT + 1] + forward * geo[hd, G_FORWARD + 1]
+                ws[cnt + ATTEMPTED] += 1
+                if _block_free(ws, occ, w, h, i + 1, nx, ny):
+                    _occupy(ws, occ, w, x, y, 0)
+                    _occupy(ws, occ, w, nx, ny, i + 1)
+                    x, y, moved = nx, ny, True
+                else:
+                    ws[cnt + BLOCKED] += 1
+            if turn != 0 and (moved or not translates or beh == 0):
+                hd = (hd + turn) & 3
+            if moved and pickup != 0:
+                for c in range(2):
+                    room = cap - load
+                    if room <= 0:
+                        break
+                    cx, cy = x + geo[hd, G_FRONT + 2 * c], y + geo[hd, G_FRONT + 2 * c + 1]
+                    k = cy * w + cx
+                    take = min(ws[k] >> 8, room)
+                    if take > 0:
+                        ws[k] -= take << 8
+                        load += take
+                        if _in_dump(wc, cx, cy):
+                            ws[cnt + REMOVED] += take
+                        else:
+                            last = (ws[k] & 255) - 1
+                            if last >= 0 and last != i:
+                                ws[cnt + HANDOFFS] += take
+        ws[rx + i], ws[ry + i], ws[rh + i], ws[rc + i] = x, y, hd, load
+    for i in range(n):
+        mem = ws[rm + i]
+        for bit in range(4):
+            s_on = (bits[i] >> np.uint32(4 + 2 * bit)) & np.uint32(1)
+            c_on = (bits[i] >> np.uint32(5 + 2 * bit)) & np.uint32(1)
+            if s_on and (not c_on or set_last[bit]):
+                mem |= 1 << bit
+            elif c_on:
+                mem &= ~(1 << bit)
+        ws[rm + i] = mem
+
+
+@nb.njit(cache=True)
+def _fires(cmp, num, n):
+    """The encoded activation (sign, lo, hi, invert) of net input num / n, exactly:
+    (lo ≤ sign·num/n < hi) XOR invert, as integer comparisons (n ≥ 1)."""
+    y = cmp[0] * num
+    return (cmp[1] * n <= y and y < cmp[2] * n) != (cmp[3] != 0)
+
+
+@nb.njit(cache=True)
+def ant_bits(ant, p, mask, on_bits, conc, state, n_act, n_on):
+    """Behaviour mask uint32 of individual ``p``'s tissue for input ``mask`` (SPEC §2.4).
+
+    ``ant`` = (dec_n int32[P], dec_u int32[P, D, 41], dec_cmp int32[P, D, 4], mot_n int32[P],
+    mot_site int32[P, S], field int32[P, S, D], mot_cmp int32[P, S, 4], w int32[P, S, 9],
+    tag int32[P, S], dims int32[4] = X, Y, Z, K): gene values in units of 1/128, motor arrays of
+    ``field`` indexed by position in the site-ordered list of alive motor neurons, the others
+    by site. ``on_bits``, ``conc``, ``state``, ``n_act``, ``n_on``: scratch arrays."""
+    dec_n, dec_u, dec_cmp, mot_n, mot_site, field, mot_cmp, wts, tag, dims = ant
+    n_in = 0
+    for i in range(41):
+        if (mask >> np.uint64(i)) & np.uint64(1):
+            on_bits[n_in] = i
+            n_in += 1
+    fired = 0
+    for d in range(dec_n[p]):
+        num = 0
+        for k in range(n_in):
+            num += dec_u[p, d, on_bits[k]]
+        if _fires(dec_cmp[p, d], num, max(1, n_in)):
+            fired |= 1 << d
+    if fired == 0:
+        return np.uint32(0)
+    c_max = 0
+    for q in range(mot_n[p]):
+        c = 0
+        for d in range(dec_n[p]):
+            if (fired >> d) & 1:
+                c += field[p, q, d]
+        conc[q] = c
+        c_max = max(c_max, c)
+    if c_max == 0:
+        return np.uint32(0)
+    nx, ny, n_beh = dims[0], dims[1], dims[3]
+    xy = nx * ny
+    state[:] = 0
+    n_act[:n_beh] = 0
+    n_on[:n_beh] = 0
+    for q in range(mot_n[p]):
+        if conc[q] != c_max:
+            continue
+        site = mot_site[p, q]
+        z, rest = site // xy, site % xy
+        y, x = rest // nx, rest % nx
+        num, cnt = 0, 0
+        for j in range(9):
+            xx, yy = x + j % 3 - 1, y + j // 3 - 1
+            if xx < 0 or xx >= nx or yy < 0 or yy >= ny:
+                continue
+            pos = yy * nx + xx
+            if z == 0:
+                v = pos < 41 and (mask >> np.uint64(pos)) & np.uint64(1) != 0
+            else:
+                v = state[(z - 1) * xy + pos] != 0
+            if v:
+                num += wts[p, site, j]
+                cnt += 1
+        out = _fires(mot_cmp[p, site], num, max(1, cnt))
+        state[site] = out
+        k = tag[p, site]
+        if k >= 0:
+            n_act[k] += 1
+            n_on[k] += out
+    bits = np.uint32(0)
+    for k in range(n_beh):
+        if n_act[k] > 0 and 2 * n_on[k] >= n_act[k]:
+            bits |= np.uint32(1) << np.uint32(k)
+    return bits
+
+
+@nb.njit(cache=True)
+def fixed_bits(fixed, p, mask, on_bits, hidden):
+    """Behaviour mask uint32 of FC / PC network ``p`` for input ``mask`` (SPEC §4).
+
+    ``fixed`` = (w_in int32[P, 41, H], th_hidden int32[P, H], w_out int32[P, H, K],
+    th_out int32[P, K]) in units of 2**-14; dead hidden slots have threshold ``BIG``."""
+    w_in, th_hidden, w_out, th_out = fixed
+    n_in = 0
+    for i in range(41):
+        if (mask >> np.uint64(i)) & np.uint64(1):
+            on_bits[n_in] = i
+            n_in += 1
+    n_hidden = th_hidden.shape[1]
+    for u in range(n_hidden):
+        num = 0
+        for k in range(n_in):
+            num += w_in[p, on_bits[k], u]
+        hidden[u] = num >= th_hidden[p, u]
+    bits = np.uint32(0)
+    for k in range(th_out.shape[1]):
+        num = 0
+        for u in range(n_hidden):
+            if hidden[u]:
+                num += w_out[p, u, k]
+        if num >= th_out[p, k]:
+            bits |= np.uint32(1) << np.uint32(k)
+    return bits
+
+
+ANT, FIXED, GIVEN = 0, 1, 2  # controller kinds; GIVEN: behaviour bits given per step
+
+
+@nb.njit(cache=True)
+def controller_bits(kind, ant, fixed, p, mask, scratch):
+    """Behaviour mask of individual ``p`` of the controller ``kind`` (ANT or FIXED; the other
+    kind's tuple holds empty arrays). ``scratch`` int32[5, L] work space."""
+    if kind == ANT:
+        return ant_bits(ant, p, mask, scratch[0], scratch[1], scratch[2], scratch[3],
+                        scratch[4])
+    return fixed_bits(fixed, p, mask, scratch[0], scratch[1])
+
+
+@nb.njit(cache=True)
+def memo_slot(keys, shift, mask):
+    """The memo table slot of ``mask`` (its own or the first empty one on its probe path),
+    or −1 when the path is full. keys uint64[2**(64 − shift)], 0 = empty; the probe path
+    starts at a multiplicative hash of the mask and is linear."""
+    size = keys.shape[0]
+    slot = int((mask * np.uint64(0x9E3779B97F4A7C15)) >> np.uint64(shift))
+    for k in range(TABLE_PROBES):
+        s = (slot + k) & (size - 1)
+        if keys[s] == mask or keys[s] == 0:
+            return s
+    return -1
+
+
+@nb.njit(cache=True, parallel=True)
+def episodes(kind, ant, fixed, given, wc, geo, colour, light, beacon, start, orders, rows,
+             n_rows, set_last, groups, table_bits, scratch_len, counts, final):
+    """Every episode of P individuals × S scenarios, written to ``counts`` int32[P, S, 6]
+    (units on the dumping area at the end, then the counters HANDOFFS..BLOCKED) and, when
+    ``final`` has P rows, the final world buffers to ``final`` int32[P, S, L].
+
+    ``kind``: ANT or FIXED (the controller tuple ``ant`` / ``fixed``; the other holds empty
+    arrays) or GIVEN (behaviour bits ``given`` uint32[S, T, N], the same for every individual).
+    ``colour`` uint8[Pw, H, W] and ``beacon`` int32[Pw, 2] with Pw = 1 (shared world) or P
+    (one world per individual); ``start`` int32[S, L] start buffers; ``orders`` int32[S, T, N]
+    robot orders per step; ``rows`` int32[P, M, 5] and ``n_rows`` motion rows in execution
+    order; ``set_last`` bool[P, 4]. Work is split into P × ``groups`` units (an individual and
+    a contiguous group of its scenarios), each with its own memo table of 2**``table_bits``."""
+    n_p, n_s = rows.shape[0], start.shape[0]
+    n_t, n = orders.shape[1], orders.shape[2]
+    w = wc[W_WIDTH]
+    length = start.shape[1]
+    shift = 64 - table_bits
+    for unit in nb.prange(n_p * groups):
+        p, g = unit // groups, unit % groups
+        pw = p if colour.shape[0] > 1 else 0
+        keys = np.zeros(1 << table_bits, np.uint64)
+        vals = np.zeros(1 << table_bits, np.uint32)
+        scratch = np.zeros((5, scratch_len), np.int32)
+        ws = np.empty(length, np.int32)
+        masks = np.empty(n, np.uint64)
+        bits = np.empty(n, np.uint32)
+        floor, bx, by = colour[pw], beacon[pw, 0], beacon[pw, 1]
+        rows_p, set_last_p = rows[p], set_last[p]
+        for s in range(g * n_s // groups, (g + 1) * n_s // groups):
+            ws[:] = start[s]
+            orders_s = orders[s]
+            for t in range(n_t):
+                if kind == GIVEN:
+                    act(ws, wc, geo, given[s, t], orders_s[t], rows_p, n_rows, set_last_p)
+                    continue
+                sense(ws, wc, geo, floor, light, bx, by, masks)
+                for i in range(n):
+                    slot = memo_slot(keys, shift, masks[i])
+                    if slot >= 0 and keys[slot] == masks[i]:
+                        bits[i] = vals[slot]
+                        continue
+                    bits[i] = controller_bits(kind, ant, fixed, p, masks[i], scratch)
+                    if slot >= 0:
+                        keys[slot], vals[slot] = masks[i], bits[i]
+                act(ws, wc, geo, bits, orders_s[t], rows_p, n_rows, set_last_p)
+            inside = 0
+            for y in range(wc[W_Y0], wc[W_Y1]):
+                for x in range(wc[W_X0], wc[W_X1]):
+                    inside += ws[y * w + x] >> 8
+            counts[p, s, 0] = inside
+            for c in range(N_COUNTERS):
+                counts[p, s, 1 + c] = ws[length - N_COUNTERS + c]
+            if final.shape[0] == n_p:
+                final[p, s] = ws

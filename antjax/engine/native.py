@@ -1,0 +1,261 @@
+"""The native CPU engine behind a JAX interface: whole episodes in numba (``kernels``).
+
+``episode_counts(params, worlds, phenotypes, behaviour_orders, start, order_keys)`` has the
+contract of the JAX engine's time loop: the same start states [S] (from ``reset``), the same
+per-step robot orders (from the scenario keys, derived here in JAX exactly as ``step`` derives
+them), the same developed phenotypes [P], and it returns the same integer episode totals
+(``antjax.world.metrics.COUNTS``) as arrays [P, S]. The kernels run inside
+``jax.pure_callback``, so the call jits, and everything above it (the GA, ES, champions,
+studies) is unchanged.
+
+The JAX side packs what the kernels need into integer arrays (``pack_*``): ANT genes on the
+1/128 grid of SPEC §6.8 as integers, FC / PC weights in their 2**-14 units, the light sensor as
+a table of (LP, LD) readings over every beacon offset and heading computed by the world's own
+``light_of``, so both engines read the same sensor bits by construction.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from antjax.controllers.fixed import QUANTUM_BITS, FixedPhenotype
+from antjax.engine import kernels
+from antjax.tissue.develop import Phenotype
+from antjax.world import behaviours, geometry
+from antjax.world.sensors import light_of
+from antjax.world.state import WorldParams, WorldState
+from antjax.world.step import robot_order_from
+
+ANT_SCALE = 128  # SPEC §6.8: tissue genes are multiples of 1/128
+TABLE_BITS = 12  # memo table of 4096 inputs per work unit
+UNITS_PER_THREAD = 4  # work units per thread when individuals are few (load balance)
+COUNTER_NAMES = ("handoffs", "delivered", "removed", "attempted", "blocked")  # kernels' order
+
+
+def _scaled(x, scale: float):
+    """int32 ``x · scale`` (exact for grid values), with ±∞ as ±``kernels.BIG``."""
+    x = jnp.where(jnp.isposinf(x), kernels.BIG, jnp.where(jnp.isneginf(x), -kernels.BIG,
+                                                          jnp.round(x * scale)))
+    return x.astype(jnp.int32)
+
+
+def _comparisons(act, inv, scale: float):
+    """int32[..., 4]: (sign, lo, hi, invert) of an encoded activation (``develop.activation``
+    form: ``act`` float32[3, ...], ``inv`` bool[...]) with thresholds in units of 1/scale."""
+    return jnp.stack([act[0].astype(jnp.int32), _scaled(act[1], scale), _scaled(act[2], scale),
+                      inv.astype(jnp.int32)], axis=-1)
+
+
+def pack_ant(ph: Phenotype, n_behaviours: int) -> tuple:
+    """The ``kernels.ant_bits`` tuple for ANT phenotypes with a leading axis P."""
+    p, n_sites = ph.motor.shape
+    nx, ny, nz = ph.lattice
+    mot_site = jax.vmap(lambda m: jnp.nonzero(m, size=n_sites, fill_value=0)[0])(ph.motor)
+    field = jnp.take_along_axis(ph.field, mot_site[:, :, None], axis=1)  # [P, S, D] by list
+    w = ph.w.transpose(0, 1, 3, 4, 2).reshape(p, n_sites, 9)  # [P, Z, 9, Y, X] -> [P, S, 9]
+    return (jnp.sum(ph.dec_valid, -1, dtype=jnp.int32), _scaled(ph.dec_u, ANT_SCALE),
+            _comparisons(jnp.moveaxis(ph.dec_act, 1, 0), ph.dec_inv, ANT_SCALE),
+            jnp.sum(ph.motor, -1, dtype=jnp.int32), mot_site.astype(jnp.int32),
+            _scaled(field, ANT_SCALE),
+            _comparisons(jnp.moveaxis(ph.mot_act, 1, 0), ph.mot_inv, ANT_SCALE),
+            _scaled(w, ANT_SCALE), ph.tag.astype(jnp.int32),
+            jnp.asarray([nx, ny, nz, n_behaviours], jnp.int32))
+
+
+def pack_fixed(ph: FixedPhenotype) -> tuple:
+    """The ``kernels.fixed_bits`` tuple for FC / PC phenotypes with a leading axis P."""
+    scale = float(2 ** QUANTUM_BITS)
+    return (_scaled(ph.w_in, scale), _scaled(ph.th_hidden, scale), _scaled(ph.w_out, scale),
+            _scaled(ph.th_out, scale))
+
+
+_EMPTY_ANT = (np.zeros(0, np.int32), np.zeros((0, 0, 0), np.int32),
+              np.zeros((0, 0, 4), np.int32), np.zeros(0, np.int32), np.zeros((0, 0), np.int32),
+              np.zeros((0, 0, 0), np.int32), np.zeros((0, 0, 4), np.int32),
+              np.zeros((0, 0, 9), np.int32), np.zeros((0, 0), np.int32), np.zeros(4, np.int32))
+_EMPTY_FIXED = (np.zeros((0, 0, 0), np.int32), np.zeros((0, 0), np.int32),
+                np.zeros((0, 0, 0), np.int32), np.zeros((0, 0), np.int32))
+
+
+def light_table(params: WorldParams):
+    """int32[4, 2H + 1, 2W + 1, 2]: (LP, LD) for heading h and beacon − centre (vx, vy) at
+    ``[h, vy + H, vx + W]``, by ``sensors.light_of`` (jit-compatible)."""
+    h, w = params.height, params.width
+    vy, vx = jnp.mgrid[-h:h + 1, -w:w + 1]
+    v = jnp.stack([vx, vy], -1).astype(jnp.int32)
+    lp, ld = jax.vmap(lambda hd: light_of(params, v, jnp.full(v.shape[:-1], hd)))(jnp.arange(4))
+    return jnp.stack([lp, ld], -1)
+
+
+def geometry_table(sonar_range: int) -> np.ndarray:
+    """int32[4, 16 + 4·range]: per heading the (dx, dy) columns of ``kernels.G_*``."""
+    sonar = geometry.local_cell_offsets(geometry.sonar_cells(sonar_range))
+    parts = [geometry.FORWARD[:, None], geometry.RIGHT[:, None], geometry.ROW_AHEAD_OFFSETS,
+             geometry.FRONT_ROW_OFFSETS, sonar]
+    return np.concatenate([x.reshape(4, -1) for x in parts], axis=1).astype(np.int32)
+
+
+def world_buffer(params: WorldParams, state: WorldState):
+    """int32[L]: the kernels' flat buffer of one state (jit/vmap-compatible)."""
+    h, w = params.height, params.width
+    cells = state.cells.reshape(-1)
+    occ = jnp.zeros((h, w), jnp.int32)
+    for dy in (0, 1):
+        for dx in (0, 1):
+            occ = occ.at[state.pos[:, 1] + dy, state.pos[:, 0] + dx].set(
+                jnp.arange(1, state.n_robots + 1, dtype=jnp.int32))
+    memory = jnp.sum(state.memory.astype(jnp.int32) << jnp.arange(4), axis=-1)
+    counters = jnp.stack([state.handoffs, state.delivered, state.removed, state.attempted,
+                          state.blocked]).astype(jnp.int32)
+    return jnp.concatenate([cells, occ.reshape(-1), state.pos[:, 0], state.pos[:, 1],
+                            state.heading, state.carried, memory, counters]).astype(jnp.int32)
+
+
+def state_from_buffers(params: WorldParams, buffers: np.ndarray, t, total_units) -> WorldState:
+    """The ``WorldState`` [B] of kernel buffers int32[B, L] after ``t`` steps (NumPy leaves)."""
+    h, w = params.height, params.width
+    b = np.asarray(buffers)
+    hw, n = h * w, (b.shape[-1] - 2 * h * w - kernels.N_COUNTERS) // 5
+    robots = b[:, 2 * hw:2 * hw + 5 * n].reshape(-1, 5, n)
+    c = {name: b[:, 2 * hw + 5 * n + k] for k, name in enumerate(COUNTER_NAMES)}
+    return WorldState(
+        cells=b[:, :hw].reshape(-1, h, w), pos=robots[:, :2].transpose(0, 2, 1),
+        heading=robots[:, 2], carried=robots[:, 3],
+        memory=(robots[:, 4, :, None] >> np.arange(4)) & 1 == 1,
+        t=np.broadcast_to(np.asarray(t, np.int32), b.shape[:1]),
+        total_units=np.broadcast_to(np.asarray(total_units, np.int32), b.shape[:1]), **c)
+
+
+def motion_rows(behaviour_orders: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
+    """(rows int32[P, M, 5], M, set_last bool[P, 4]) from behaviour orders int[P, K]: the
+    non-memory behaviours in execution order with their ``MOTION`` rows, and for every memory
+    bit whether its set behaviour runs after its clear behaviour."""
+    orders = np.asarray(behaviour_orders)
+    motion = np.stack([o[~behaviours.IS_MEMORY[o]] for o in orders])  # [P, M]
+    rows = np.concatenate([motion[..., None], behaviours.MOTION[motion]], -1).astype(np.int32)
+    rank = np.argsort(orders, axis=1)  # rank[p, b] = position of behaviour b
+    bit = np.arange(behaviours.N_MEMORY_BITS)
+    set_last = rank[:, 4 + 2 * bit] > rank[:, 5 + 2 * bit]
+    return np.ascontiguousarray(rows), motion.shape[1], np.ascontiguousarray(set_last)
+
+
+def _mask_table(lp_ld: np.ndarray) -> np.ndarray:
+    """uint64 input-mask bits of the LP / LD one-hots (SPEC §6.4) of an (LP, LD) table."""
+    lp, ld = lp_ld[..., 0].astype(np.uint64), lp_ld[..., 1].astype(np.uint64)
+    return (np.uint64(1) << (np.uint64(22) + lp)) | (np.uint64(1) << (np.uint64(25) + ld))
+
+
+def _groups(n_individuals: int, n_scenarios: int) -> int:
+    """Scenario groups per individual so that there are enough work units for every thread."""
+    import numba
+
+    want = UNITS_PER_THREAD * numba.get_num_threads()
+    return max(1, min(n_scenarios, math.ceil(want / n_individuals)))
+
+
+def run_host(kind, ant, fixed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
+             final: bool = False, given=None):
+    """The kernels on NumPy arrays: counts int32[P, S, 6] (and final buffers [P, S, L] when
+    ``final``). ``given``: behaviour bits bool[S, T, N, K] for ``kind`` = GIVEN."""
+    rows, n_rows, set_last = motion_rows(behaviour_orders)
+    arr = lambda a, dt=np.int32: np.require(a, dt, ("C", "W"))  # noqa: E731
+    ant, fixed = tuple(arr(a) for a in ant), tuple(arr(a) for a in fixed)
+    start = arr(start)
+    p, s = rows.shape[0], start.shape[0]
+    counts = np.zeros((p, s, 1 + kernels.N_COUNTERS), np.int32)
+    out = np.zeros((p, s, start.shape[1]) if final else (0, 0, start.shape[1]), np.int32)
+    scratch = max(64, ant[4].shape[-1], fixed[1].shape[-1])
+    wc = arr(wc)
+    if given is None:
+        given = np.zeros((0, 0, 0), np.uint32)
+    else:
+        given = np.asarray(given, bool)
+        weights = np.uint32(1) << np.arange(given.shape[-1], dtype=np.uint32)
+        given = np.ascontiguousarray((given * weights).sum(-1, dtype=np.uint32))
+    kernels.episodes(int(kind), ant, fixed, given, wc, geometry_table(int(wc[kernels.W_SONAR])),
+                     arr(colour, np.uint8), _mask_table(np.asarray(lp_ld)), arr(beacon),
+                     start, arr(orders), rows, n_rows, set_last, _groups(p, s), TABLE_BITS,
+                     scratch, counts, out)
+    return (counts, out) if final else counts
+
+
+def _packed(phenotypes, n_behaviours: int):
+    """(kind, ant tuple, fixed tuple) for the kernels; the unused kind gets empty arrays."""
+    if isinstance(phenotypes, FixedPhenotype):
+        return kernels.FIXED, _EMPTY_ANT, pack_fixed(phenotypes)
+    return kernels.ANT, pack_ant(phenotypes, n_behaviours), _EMPTY_FIXED
+
+
+def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behaviour_orders,
+                   start: WorldState, order_keys, n_behaviours: int) -> dict:
+    """Integer episode totals (``COUNTS``, each int32[P, S]) of phenotypes [P] on start
+    states [S] with per-step robot-order keys [S, T] — the native equal of the JAX engine's
+    time loop. ``worlds`` is ``params`` or, for per-individual worlds, params with a P axis
+    (only their colours and beacons differ). jit-compatible (``jax.pure_callback``)."""
+    kind, ant, fixed = _packed(phenotypes, n_behaviours)
+    n = params.n_robots
+    orders = jax.vmap(jax.vmap(lambda k: robot_order_from(k, n)))(order_keys)
+    buffers = jax.vmap(lambda st: world_buffer(params, st))(start)
+    colour, beacon = worlds.colour, worlds.beacon
+    if colour.ndim == 2:
+        colour, beacon = colour[None], beacon[None]
+    p, s = behaviour_orders.shape[0], buffers.shape[0]
+    shape = jax.ShapeDtypeStruct((p, s, 1 + kernels.N_COUNTERS), jnp.int32)
+    constants = jnp.concatenate([jnp.asarray([params.width, params.height, n, params.capacity,
+                                              params.sonar_range], jnp.int32), params.dump_box])
+    counts = jax.pure_callback(
+        lambda *a: run_host(kind, *a), shape, ant, fixed, constants, light_table(params), colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers,
+        orders.astype(jnp.int32), behaviour_orders.astype(jnp.int32), vmap_method="sequential")
+    total = jnp.broadcast_to(start.total_units[None, :], (p, s))
+    counters = {name: counts[..., 1 + c] for c, name in enumerate(COUNTER_NAMES)}
+    return {"inside": counts[..., 0], "total_units": total, **counters}
+
+
+def _world_arrays(params: WorldParams) -> tuple:
+    """(world constants, (LP, LD) table, colour [1, H, W], beacon [1, 2]) as NumPy arrays."""
+    wc = np.array([params.width, params.height, params.n_robots, params.capacity,
+                   params.sonar_range, *np.asarray(params.dump_box)], np.int32)
+    return (wc, np.asarray(light_table(params)), np.asarray(params.colour)[None],
+            np.asarray(params.beacon)[None])
+
+
+def rollout_given(params: WorldParams, start: WorldState, bits, orders,
+                  behaviour_order=None) -> WorldState:
+    """Final states [S] of start states [S] run for T steps with explicit behaviour bits
+    bool[S, T, N, K] and robot orders int[S, T, N] (``behaviour_order`` int[K], default
+    0..K−1): the native world alone, for parity checks and benchmarks."""
+    bits = np.asarray(bits, bool)
+    s, t = bits.shape[:2]
+    k = bits.shape[-1]
+    order = np.arange(k) if behaviour_order is None else np.asarray(behaviour_order)
+    buffers = np.asarray(jax.vmap(lambda st: world_buffer(params, st))(start))
+    _, final = run_host(kernels.GIVEN, _EMPTY_ANT, _EMPTY_FIXED, *_world_arrays(params),
+                        buffers, np.asarray(orders, np.int32), order[None], final=True,
+                        given=bits)
+    return state_from_buffers(params, final[0], np.asarray(start.t) + t,
+                              np.asarray(start.total_units))
+
+
+def observe_host(params: WorldParams, state: WorldState) -> np.ndarray:
+    """uint8[N, 41]: the native engine's input bits of one state (for parity checks)."""
+    wc, lp_ld, colour, beacon = _world_arrays(params)
+    masks = np.zeros(state.n_robots, np.uint64)
+    kernels.sense(np.asarray(world_buffer(params, state)), wc,
+                  geometry_table(params.sonar_range), np.require(colour[0], np.uint8),
+                  _mask_table(lp_ld), int(beacon[0, 0]), int(beacon[0, 1]), masks)
+    return ((masks[:, None] >> np.arange(41, dtype=np.uint64)) & np.uint64(1)).astype(np.uint8)
+
+
+def control_bits_host(phenotypes, n_behaviours: int, masks: np.ndarray) -> np.ndarray:
+    """uint32[P, M] behaviour masks of phenotypes [P] for input masks uint64[P, M]: the
+    native control step alone, for parity checks."""
+    kind, ant, fixed = _packed(phenotypes, n_behaviours)
+    ant = tuple(np.require(np.asarray(a), np.int32, ("C", "W")) for a in ant)
+    fixed = tuple(np.require(np.asarray(a), np.int32, ("C", "W")) for a in fixed)
+    scratch = np.zeros((5, max(64, ant[4].shape[-1], fixed[1].shape[-1])), np.int32)
+    return np.array([[kernels.controller_bits(kind, ant, fixed, p, m, scratch) for m in row]
+                     for p, row in enumerate(np.asarray(masks, np.uint64))], np.uint32)

@@ -1,0 +1,46 @@
+"""Adapter: the native engine's world behind the reference's dict interface (tests/conftest.py).
+
+``step`` is a one-step episode of the native kernels with the given behaviour bits and robot
+order; ``observe`` reads the kernels' input masks; ``sensors`` decodes those bits into the
+reference's readings, so the hand-worked sensor tests check the native bits one by one.
+"""
+
+from __future__ import annotations
+
+import jax
+import numpy as np
+from jax_world import LP_NAMES, jax_state, params_from_world, ref_state
+
+from antjax.engine import native
+from antjax.world.state import WorldState
+
+
+def _batched(state: WorldState) -> WorldState:
+    return jax.tree_util.tree_map(lambda a: np.asarray(a)[None], state)
+
+
+class NativeWorld:
+    """The native world with the reference's ``observe`` / ``sensors`` / ``step`` signatures."""
+
+    @staticmethod
+    def observe(world, state):
+        s = jax_state(state)
+        return native.observe_host(params_from_world(world, s.n_robots), s)
+
+    @staticmethod
+    def sensors(world, state):
+        bits = NativeWorld.observe(world, state)
+        one = lambda row: int(np.argmax(row))  # noqa: E731
+        return [{"V": [int(b) for b in o[0:4]], "C": [one(o[4 + 4 * c:8 + 4 * c])
+                                                       for c in range(4)],
+                 "S": [int(b) for b in o[20:22]], "LP": LP_NAMES[one(o[22:25])],
+                 "LD": one(o[25:36]), "M": [int(b) for b in o[36:40]]} for o in bits]
+
+    @staticmethod
+    def step(world, state, bits, robot_order, behaviour_order):
+        s = jax_state(state)
+        params = params_from_world(world, s.n_robots)
+        final = native.rollout_given(params, _batched(s), np.asarray(bits, bool)[None, None],
+                                     np.asarray(robot_order)[None, None],
+                                     np.asarray(behaviour_order))
+        return ref_state(jax.tree_util.tree_map(lambda a: a[0], final))

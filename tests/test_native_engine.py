@@ -1,0 +1,110 @@
+"""The native engine against the JAX engine: the same per-episode metrics for every controller
+kind, and the same runs — byte-identical metrics logs, and resuming on the other engine
+continues the run exactly.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jax
+import numpy as np
+import pytest
+
+from antjax import engine as engines
+from antjax.config import load_run
+from antjax.evolve import run as runs
+from antjax.evolve.evaluate import _episodes, evaluate
+from antjax.evolve.run import make_controller
+from antjax.world.state import WorldParams
+
+# controller, world and evaluation settings; 5 cases × 16 individuals × 16 scenarios = 1280
+# episodes, busy enough (16 robots, capacity 3, partitions, cues) for every code path
+CASES = {
+    "ant-basis": ["world.n_robots=4"],
+    "ant-primitives": ["world.behaviours=\"primitives\"", "world.n_robots=16",
+                       "world.capacity=3"],
+    "fc": ["controller=\"fc\"", "world.n_robots=8", "world.partitions=16"],
+    "pc": ["controller=\"pc\"", "world.n_robots=2", "world.beacon_on=false"],
+    "cues": ["cues.evolve=true", "world.n_robots=8"],
+}
+SHORT = ["world.timesteps=80", "world.n_resources=40"]
+
+
+def _episode_metrics(case, engine, population=16, scenarios=16):
+    run = load_run(None, SHORT + CASES[case])
+    controller = make_controller(run)
+    params = WorldParams.from_config(run.world)
+    genomes = jax.vmap(controller.init)(jax.random.split(jax.random.key(3), population))
+    keys = jax.random.split(jax.random.key(4), scenarios)
+    out = jax.jit(lambda g, k: _episodes(controller, params, g, k, engine))(genomes, keys)
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_native_episodes_equal_jax_episodes(case):
+    want, got = _episode_metrics(case, "jax"), _episode_metrics(case, "native")
+    assert set(got) == set(want)
+    for name in want:
+        np.testing.assert_array_equal(got[name], want[name], err_msg=name)
+    assert want["attempted"].mean() > 10  # the controllers act
+
+
+def test_hybrid_robot_counts_equal_on_both_engines():
+    run = load_run(None, SHORT + ["evaluation.robot_counts=[1, 6]"])
+    controller = make_controller(run)
+    params = WorldParams.from_config(run.world)
+    genomes = jax.vmap(controller.init)(jax.random.split(jax.random.key(5), 8))
+    keys = jax.random.split(jax.random.key(6), 8)
+    score = {e: jax.jit(lambda g, k, e=e: evaluate(controller, params, g, k, 0, (1, 6), e))
+             for e in ("jax", "native")}
+    want, got = score["jax"](genomes, keys), score["native"](genomes, keys)
+    for name in want:
+        np.testing.assert_array_equal(np.asarray(got[name]), np.asarray(want[name]))
+
+
+def test_engine_choice_is_validated_and_resolved():
+    with pytest.raises(ValueError, match=r"evaluation\.engine = 'gpu' is not allowed"):
+        load_run(None, ["evaluation.engine=\"gpu\""])
+    assert engines.resolve("jax", True) == "jax"
+    assert engines.resolve("auto", True) == "native"  # these tests run on a CPU
+    assert engines.resolve("auto", False) == "jax"  # NEAT: the JAX engine
+    with pytest.raises(ValueError, match="does not cover this controller"):
+        engines.resolve("native", False)
+
+
+TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
+        "ga.checkpoint_every=2", "evaluation.held_out=4", "world.n_resources=20"]
+
+
+def _log(folder: Path) -> list[dict]:
+    rows = [json.loads(line) for line in (folder / "metrics.jsonl").read_text().splitlines()]
+    return [{k: v for k, v in r.items() if k != "seconds"} for r in rows]
+
+
+RUNS = {
+    "ant-hybrid": ["evaluation.robot_counts=[1, 3]"],
+    "primitives-cues": ["world.behaviours=\"primitives\"", "cues.evolve=true"],
+    "fc": ["controller=\"fc\""],
+}
+
+
+@pytest.mark.parametrize("case", sorted(RUNS))
+def test_runs_are_identical_on_both_engines(case, tmp_path):
+    logs = {}
+    for engine in ("jax", "native"):
+        cfg = load_run(None, TINY + RUNS[case] + [f"evaluation.engine=\"{engine}\""])
+        runs.start(cfg, tmp_path / engine, 5, progress=None)
+        logs[engine] = _log(tmp_path / engine)
+    assert len(logs["jax"]) == 6
+    assert logs["native"] == logs["jax"]
+
+
+def test_resume_on_the_other_engine_equals_uninterrupted(tmp_path):
+    cfg = load_run(None, TINY + ["evaluation.engine=\"native\""])
+    runs.start(cfg, tmp_path / "straight", 6, progress=None)
+    runs.start(cfg, tmp_path / "switched", 2, progress=None)
+    runs.resume(tmp_path / "switched", 4, ["evaluation.engine=\"jax\""], progress=None)
+    runs.resume(tmp_path / "switched", 6, ["evaluation.engine=\"native\""], progress=None)
+    assert _log(tmp_path / "switched") == _log(tmp_path / "straight")

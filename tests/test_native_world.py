@@ -1,0 +1,116 @@
+"""The native engine's world and control steps against the JAX engine's, bit for bit.
+
+The hand-worked world tests of tests/test_reference_world.py run against the native world too
+(``native`` in tests/conftest.py). Here: random episodes with explicit behaviour bits and robot
+orders (busy enough for dumps, pickups and hand-offs) must end in the same states as JAX's
+``step``; and the native ANT / FC / PC control steps must give JAX's bits for random genomes
+on random inputs, including genomes built so that exact ties are everywhere (SPEC §6.8).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from antjax.config import FixedConfig, TissueConfig, WorldConfig
+from antjax.controllers.ant import ANTController
+from antjax.controllers.fixed import FCController
+from antjax.engine import native
+from antjax.world.sim import reset
+from antjax.world.state import WorldParams, state_dict
+from antjax.world.step import step
+
+STEPS = 40
+EPISODES = 24  # per configuration: 12 configurations, 288 episodes
+P_TRIGGER = np.array([0.35, 0.7, 0.3, 0.3] + [0.3] * 16)
+
+
+def _jax_final(params, key, bits, orders, behaviour_order):
+    def body(s, x):
+        return step(params, s, x[0], x[1], behaviour_order), None
+
+    return jax.lax.scan(body, reset(params, key), (bits, orders))[0]
+
+
+@pytest.mark.parametrize("n_robots, capacity, behaviours",
+                         itertools.product([1, 4, 16], [1, 3], ["basis", "primitives"]))
+def test_native_world_matches_jax(n_robots, capacity, behaviours):
+    rng = np.random.default_rng([n_robots, capacity, len(behaviours)])
+    cfg = WorldConfig(n_robots=n_robots, capacity=capacity, behaviours=behaviours,
+                      n_resources=60, partitions=int(rng.choice([1, 4, 16])),
+                      beacon_on=bool(rng.random() < 0.5))
+    params = WorldParams.from_config(cfg)
+    k = cfg.n_behaviours
+    bits = rng.random((EPISODES, STEPS, n_robots, k)) < P_TRIGGER[:k]
+    orders = np.stack([[rng.permutation(n_robots) for _ in range(STEPS)]
+                       for _ in range(EPISODES)]).astype(np.int32)
+    order = rng.permutation(k).astype(np.int32) if behaviours == "primitives" else None
+    keys = jax.random.split(jax.random.key(n_robots * 10 + capacity), EPISODES)
+    expected = jax.jit(jax.vmap(_jax_final, in_axes=(None, 0, 0, 0, None)))(
+        params, keys, jnp.asarray(bits), jnp.asarray(orders), order)
+    start = jax.vmap(lambda key: reset(params, key))(keys)
+    got = native.rollout_given(params, start, bits, orders, order)
+    want, have = state_dict(expected), state_dict(got)
+    for name in want:
+        np.testing.assert_array_equal(have[name], want[name], err_msg=name)
+    assert want["delivered"].sum() > 0 and (n_robots == 1 or want["handoffs"].sum() > 0)
+
+
+def _random_masks(rng, n: int) -> np.ndarray:
+    """uint64[n] random input masks with SPEC §6.4's structure (one-hot C, LP, LD; bias)."""
+    bit = lambda i: np.uint64(1) << np.uint64(i)  # noqa: E731
+    out = np.zeros(n, np.uint64)
+    for m in range(n):
+        v = bit(40)
+        for i in np.flatnonzero(rng.random(4) < 0.3):
+            v |= bit(i)
+        for c in range(4):
+            v |= bit(4 + 4 * c + rng.integers(4))
+        for i in np.flatnonzero(rng.random(2) < 0.3):
+            v |= bit(20 + i)
+        v |= bit(22 + rng.integers(3)) | bit(25 + rng.integers(11))
+        for i in np.flatnonzero(rng.random(4) < 0.5):
+            v |= bit(36 + i)
+        out[m] = v
+    return out
+
+
+def _bits_of(masks: np.ndarray) -> np.ndarray:
+    return ((masks[..., None] >> np.arange(41, dtype=np.uint64)) & np.uint64(1)).astype(bool)
+
+
+def _coarse(genome, step: float):
+    """An ANT genome with every float gene on the coarse grid ``step`` (a multiple of 1/128):
+    many net inputs then equal thresholds exactly, and many concentrations tie."""
+    q = lambda x: jnp.round(x / step) * step  # noqa: E731
+    return genome.replace(theta=q(genome.theta), w=q(genome.w), u=q(genome.u),
+                          conc=jnp.maximum(q(genome.conc), step))
+
+
+CONTROLLERS = {
+    "ant": lambda: ANTController(TissueConfig(), 12),
+    "ant-primitives": lambda: ANTController(TissueConfig(), 20, evolve_order=True),
+    "ant-ties": lambda: ANTController(TissueConfig(max_decision=16), 12),
+    "fc": lambda: FCController(FixedConfig(), 12),
+    "pc": lambda: FCController(FixedConfig(), 12, partial=True),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+def test_native_control_step_matches_jax(name):
+    controller = CONTROLLERS[name]()
+    rng = np.random.default_rng(len(name))
+    population = jax.vmap(controller.init)(jax.random.split(jax.random.key(7), 24))
+    if name == "ant-ties":
+        population = _coarse(population, 0.25)
+    masks = np.stack([_random_masks(rng, 64) for _ in range(24)])  # [P, M]
+    phenotypes = jax.vmap(controller.develop)(population)
+    want = jax.jit(jax.vmap(controller.act))(phenotypes, jnp.asarray(_bits_of(masks)))
+    got = native.control_bits_host(phenotypes, controller.n_behaviours, masks)
+    np.testing.assert_array_equal(_bits_of(got)[..., :controller.n_behaviours],
+                                  np.asarray(want))
+    assert 0.05 < np.asarray(want).mean() < 0.95  # neither silent nor saturated
