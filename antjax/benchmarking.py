@@ -3,15 +3,25 @@
 from __future__ import annotations
 
 import json
+import os
 import platform
 
 import jax
 
+from antjax import engine
+
 
 def machine() -> dict:
-    """Where a benchmark ran: platform, processor, JAX devices and version."""
-    return {"platform": platform.platform(), "processor": platform.processor(),
-            "devices": [str(d) for d in jax.devices()], "jax": jax.__version__}
+    """Where a benchmark ran: platform, processor, CPU count, JAX devices and version, and
+    numba's version and threads (the native engine) when it imports."""
+    out = {"platform": platform.platform(), "processor": platform.processor(),
+           "cpus": os.cpu_count(), "devices": [str(d) for d in jax.devices()],
+           "jax": jax.__version__}
+    if engine.native_available() is None:
+        import numba
+
+        out |= {"numba": numba.__version__, "numba_threads": numba.get_num_threads()}
+    return out
 
 
 def emit(results: dict, out: str | None) -> None:

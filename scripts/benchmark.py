@@ -1,8 +1,12 @@
 """Benchmark a GA generation: seconds per generation, robot-steps/s, compile time, memory.
 
 For ``configs/paper.toml`` (P = 100, 100 scenarios, 4 robots, 300 steps) and a small table of
-variations in P, S, robots and timesteps; versus the NumPy reference path (reference world +
-reference tissue) timed on a slice and scaled up. JSON on stdout and, with ``--out``, a file.
+variations in P, S, robots and timesteps, on both engines side by side (``--engines``, default
+native and jax) with the native / JAX speed ratio per row; versus the NumPy reference path
+(reference world + reference tissue) timed on a slice and scaled up. JSON on stdout and, with
+``--out``, a file. ``compile_s`` is everything before the first timed generation: XLA
+compilation, and for the native engine loading numba's cache (or compiling it, the first time
+in a fresh environment).
 
     python scripts/benchmark.py --out results/benchmark.json
 """
@@ -22,6 +26,7 @@ from antjax.evolve.run import make_ga
 from antjax.reference import tissue as ref_tissue
 from antjax.reference import world as ref_world
 
+ENGINES = ("native", "jax")
 VARIATIONS = [  # (label, overrides) on top of the paper config
     ("paper", []),
     ("P=50", ["ga.population=50"]),
@@ -33,6 +38,7 @@ VARIATIONS = [  # (label, overrides) on top of the paper config
 
 def bench_generation(config: str, overrides: list[str], generations: int) -> dict:
     run = load_run(config, overrides)
+    engine = run.evaluation.engine
     ga = make_ga(run)
     t0 = time.perf_counter()
     init = jax.jit(ga.init).lower(jax.random.key(run.seed)).compile()
@@ -48,7 +54,8 @@ def bench_generation(config: str, overrides: list[str], generations: int) -> dic
         times.append(time.perf_counter() - t0)
     w = run.world
     robot_steps = run.ga.population * run.evaluation.scenarios * w.n_robots * w.timesteps
-    return {"population": run.ga.population, "scenarios": run.evaluation.scenarios,
+    return {"engine": engine, "population": run.ga.population,
+            "scenarios": run.evaluation.scenarios,
             "robots": w.n_robots, "timesteps": w.timesteps, "compile_s": compile_s,
             "s_per_generation": min(times), "s_per_generation_all": times,
             "robot_steps_per_s": robot_steps / min(times)}
@@ -83,19 +90,27 @@ def main() -> None:
     ap.add_argument("--generations", type=int, default=2, help="timed generations per row")
     ap.add_argument("--reference-episodes", type=int, default=1)
     ap.add_argument("--only-paper", action="store_true", help="skip the variations table")
+    ap.add_argument("--engines", nargs="+", default=["native", "jax"], choices=["native", "jax"])
     ap.add_argument("--out")
     args = ap.parse_args()
     rows = VARIATIONS[:1] if args.only_paper else VARIATIONS
-    table = {label: bench_generation(args.config, o, args.generations) for label, o in rows}
-    reference = bench_reference(args.config, args.reference_episodes)
+    table = {}
+    for label, overrides in rows:
+        table[label] = {e: bench_generation(args.config, overrides + [
+            f"evaluation.engine=\"{e}\""], args.generations) for e in args.engines}
+        if len(args.engines) == 2:
+            table[label]["native_over_jax"] = (table[label]["jax"]["s_per_generation"]
+                                               / table[label]["native"]["s_per_generation"])
     results = {
         "benchmark": "generation", "config": args.config,
-        "machine": machine(),
-        "table": table, "reference": reference,
-        "speedup_vs_reference": reference["s_per_generation_scaled"]
-        / table["paper"]["s_per_generation"],
+        "machine": machine(), "table": table,
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
+    if args.reference_episodes > 0:
+        reference = bench_reference(args.config, args.reference_episodes)
+        fastest = min(r["s_per_generation"] for e, r in table["paper"].items() if e in ENGINES)
+        results |= {"reference": reference,
+                    "speedup_vs_reference": reference["s_per_generation_scaled"] / fastest}
     emit(results, args.out)
 
 

@@ -1,8 +1,10 @@
 """Benchmark the world simulator: robot-steps per second with random behaviour bits.
 
-JAX (jit + vmap over worlds) for 1, 100 and 10,000 worlds, against the NumPy reference; compile
-time reported separately; several repeats, best and median. Results as JSON on stdout and, with
-``--out``, in a file.
+Both engines side by side — JAX (jit + vmap over worlds) and native (numba, all cores; random
+bits and robot orders drawn up front, the same for each repeat) — for 1, 100 and 10,000 worlds,
+against the NumPy reference; compile time reported separately; several repeats, best and
+median; the native / JAX ratio per world count. Results as JSON on stdout and, with ``--out``,
+in a file.
 
     python scripts/benchmark_world.py --out results/benchmark_world.json
 """
@@ -18,8 +20,9 @@ import numpy as np
 
 from antjax.benchmarking import emit, machine
 from antjax.config import WorldConfig
+from antjax.engine import native
 from antjax.reference import world as ref
-from antjax.world.sim import random_policy, rollout
+from antjax.world.sim import random_policy, reset, rollout
 from antjax.world.state import WorldParams
 
 
@@ -39,6 +42,29 @@ def bench_jax(cfg: WorldConfig, n_worlds: int, repeats: int) -> dict:
         compiled(k).block_until_ready()
         times.append(time.perf_counter() - t0)
     robot_steps = n_worlds * cfg.n_robots * cfg.timesteps
+    return {"n_worlds": n_worlds, "compile_s": compile_s, "run_s_best": min(times),
+            "run_s_median": statistics.median(times),
+            "robot_steps_per_s": robot_steps / min(times)}
+
+
+def bench_native(cfg: WorldConfig, n_worlds: int, repeats: int) -> dict:
+    params = WorldParams.from_config(cfg)
+    rng = np.random.default_rng(0)
+    n, t = cfg.n_robots, cfg.timesteps
+    bits = rng.integers(0, 1 << cfg.n_behaviours, (n_worlds, t, n), dtype=np.uint32)
+    orders = np.argsort(rng.random((n_worlds, t, n)), axis=-1).astype(np.int32)
+    start = jax.jit(jax.vmap(lambda k: reset(params, k)))(jax.random.split(jax.random.key(0),
+                                                                           n_worlds))
+    t0 = time.perf_counter()
+    native.rollout_given(params, jax.tree_util.tree_map(lambda a: a[:1], start), bits[:1, :1],
+                         orders[:1, :1])  # compile, or load the cache
+    compile_s = time.perf_counter() - t0
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        native.rollout_given(params, start, bits, orders)
+        times.append(time.perf_counter() - t0)
+    robot_steps = n_worlds * n * t
     return {"n_worlds": n_worlds, "compile_s": compile_s, "run_s_best": min(times),
             "run_s_median": statistics.median(times),
             "robot_steps_per_s": robot_steps / min(times)}
@@ -75,10 +101,15 @@ def main() -> None:
                                          "behaviours": args.behaviours},
         "machine": machine(),
         "jax": [bench_jax(cfg, n, args.repeats) for n in args.worlds],
-        "reference": bench_reference(cfg, args.reference_episodes),
+        "native": [bench_native(cfg, n, args.repeats) for n in args.worlds],
     }
-    best = max(r["robot_steps_per_s"] for r in results["jax"])
-    results["speedup_vs_reference"] = best / results["reference"]["robot_steps_per_s"]
+    results["native_over_jax"] = [
+        nat["robot_steps_per_s"] / jx["robot_steps_per_s"]
+        for nat, jx in zip(results["native"], results["jax"], strict=True)]
+    if args.reference_episodes > 0:
+        results["reference"] = bench_reference(cfg, args.reference_episodes)
+        best = max(r["robot_steps_per_s"] for r in results["native"] + results["jax"])
+        results["speedup_vs_reference"] = best / results["reference"]["robot_steps_per_s"]
     emit(results, args.out)
 
 

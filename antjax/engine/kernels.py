@@ -50,7 +50,7 @@ def layout(hw, n):
     return occ, rx, rx + n, rx + 2 * n, rx + 3 * n, rx + 4 * n, rx + 5 * n, rx + 5 * n + N_COUNTERS
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def sense(ws, wc, geo, colour, light, bx, by, masks):
     """Input masks uint64[N] of every robot, read from the state ``ws`` (SPEC §1.4, §6.2–6.4).
 
@@ -82,39 +82,18 @@ def sense(ws, wc, geo, colour, light, bx, by, masks):
         masks[i] = m
 
 
-@nb.njit(cache=True)
-def _in_dump(wc, x, y):
-    return x >= wc[W_X0] and x < wc[W_X1] and y >= wc[W_Y0] and y < wc[W_Y1]
-
-
-@nb.njit(cache=True)
-def _block_free(ws, occ, w, h, me, x, y):
-    """The 2 × 2 block at (x, y) is inside the grid and holds no robot but ``me`` (+1)."""
-    if x < 0 or y < 0 or x > w - 2 or y > h - 2:
-        return False
-    for dy in range(2):
-        for dx in range(2):
-            o = ws[occ + (y + dy) * w + x + dx]
-            if o != 0 and o != me:
-                return False
-    return True
-
-
-@nb.njit(cache=True)
-def _occupy(ws, occ, w, x, y, value):
-    for dy in range(2):
-        for dx in range(2):
-            ws[occ + (y + dy) * w + x + dx] = value
-
-
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
     """One timestep's actuation (SPEC §1.6, §6.5): robots ``order`` int[N] act one after
     another, each running its triggered behaviours (``bits`` uint32[N]) in the execution order
     of ``rows`` int32[M, 5] (behaviour, lateral, forward, turn, pickup; the first ``n_rows``
     are used); then memory bits are written, the later in execution order winning where a bit
-    is both set and cleared (``set_last`` bool[4]: set runs after clear)."""
+    is both set and cleared (``set_last`` bool[4]: set runs after clear).
+
+    One function body on purpose (small helpers taking arrays cost a reference count per call
+    and are not inlined): collisions read the occupancy grid, moves rewrite it."""
     w, h, n, cap = wc[W_WIDTH], wc[W_HEIGHT], wc[W_ROBOTS], wc[W_CAPACITY]
+    x0, y0, x1, y1 = wc[W_X0], wc[W_Y0], wc[W_X1], wc[W_Y1]
     occ, rx, ry, rh, rc, rm, cnt, _ = layout(w * h, n)
     for j in range(n):
         i = order[j]
@@ -132,7 +111,7 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                         cx, cy = x + geo[hd, G_FRONT + 2 * c], y + geo[hd, G_FRONT + 2 * c + 1]
                         k = cy * w + cx
                         ws[k] = (((ws[k] >> 8) + amount) << 8) | (i + 1)
-                        if _in_dump(wc, cx, cy):
+                        if cx >= x0 and cx < x1 and cy >= y0 and cy < y1:
                             ws[cnt + DELIVERED] += amount
                 load = 0
             moved = False
@@ -141,9 +120,16 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                 nx = x + lateral * geo[hd, G_RIGHT] + forward * geo[hd, G_FORWARD]
                 ny = y + lateral * geo[hd, G_RIGHT + 1] + forward * geo[hd, G_FORWARD + 1]
                 ws[cnt + ATTEMPTED] += 1
-                if _block_free(ws, occ, w, h, i + 1, nx, ny):
-                    _occupy(ws, occ, w, x, y, 0)
-                    _occupy(ws, occ, w, nx, ny, i + 1)
+                free = nx >= 0 and ny >= 0 and nx <= w - 2 and ny <= h - 2
+                if free:
+                    top, bottom = occ + ny * w + nx, occ + (ny + 1) * w + nx
+                    for o in (ws[top], ws[top + 1], ws[bottom], ws[bottom + 1]):
+                        free = free and (o == 0 or o == i + 1)
+                if free:
+                    top, bottom = occ + y * w + x, occ + (y + 1) * w + x
+                    ws[top] = ws[top + 1] = ws[bottom] = ws[bottom + 1] = 0
+                    top, bottom = occ + ny * w + nx, occ + (ny + 1) * w + nx
+                    ws[top] = ws[top + 1] = ws[bottom] = ws[bottom + 1] = i + 1
                     x, y, moved = nx, ny, True
                 else:
                     ws[cnt + BLOCKED] += 1
@@ -160,7 +146,7 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                     if take > 0:
                         ws[k] -= take << 8
                         load += take
-                        if _in_dump(wc, cx, cy):
+                        if cx >= x0 and cx < x1 and cy >= y0 and cy < y1:
                             ws[cnt + REMOVED] += take
                         else:
                             last = (ws[k] & 255) - 1
@@ -342,14 +328,18 @@ def episodes(kind, ant, fixed, given, wc, geo, colour, light, beacon, start, ord
         ws = np.empty(length, np.int32)
         masks = np.empty(n, np.uint64)
         bits = np.empty(n, np.uint32)
+        order = np.empty(n, np.int32)
         floor, bx, by = colour[pw], beacon[pw, 0], beacon[pw, 1]
         rows_p, set_last_p = rows[p], set_last[p]
         for s in range(g * n_s // groups, (g + 1) * n_s // groups):
             ws[:] = start[s]
-            orders_s = orders[s]
             for t in range(n_t):
+                for i in range(n):
+                    order[i] = orders[s, t, i]
                 if kind == GIVEN:
-                    act(ws, wc, geo, given[s, t], orders_s[t], rows_p, n_rows, set_last_p)
+                    for i in range(n):
+                        bits[i] = given[s, t, i]
+                    act(ws, wc, geo, bits, order, rows_p, n_rows, set_last_p)
                     continue
                 sense(ws, wc, geo, floor, light, bx, by, masks)
                 for i in range(n):
@@ -360,7 +350,7 @@ def episodes(kind, ant, fixed, given, wc, geo, colour, light, beacon, start, ord
                     bits[i] = controller_bits(kind, ant, fixed, p, masks[i], scratch)
                     if slot >= 0:
                         keys[slot], vals[slot] = masks[i], bits[i]
-                act(ws, wc, geo, bits, orders_s[t], rows_p, n_rows, set_last_p)
+                act(ws, wc, geo, bits, order, rows_p, n_rows, set_last_p)
             inside = 0
             for y in range(wc[W_Y0], wc[W_Y1]):
                 for x in range(wc[W_X0], wc[W_X1]):

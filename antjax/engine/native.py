@@ -157,10 +157,18 @@ def _groups(n_individuals: int, n_scenarios: int) -> int:
     return max(1, min(n_scenarios, math.ceil(want / n_individuals)))
 
 
+def pack_bits(bits) -> np.ndarray:
+    """uint32[...]: bool[..., K] behaviour bits as masks (bit k = behaviour k)."""
+    bits = np.asarray(bits, bool)
+    weights = np.uint32(1) << np.arange(bits.shape[-1], dtype=np.uint32)
+    return np.ascontiguousarray((bits * weights).sum(-1, dtype=np.uint32))
+
+
 def run_host(kind, ant, fixed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
              final: bool = False, given=None):
     """The kernels on NumPy arrays: counts int32[P, S, 6] (and final buffers [P, S, L] when
-    ``final``). ``given``: behaviour bits bool[S, T, N, K] for ``kind`` = GIVEN."""
+    ``final``). ``given``: behaviour bits for ``kind`` = GIVEN, bool[S, T, N, K] or packed
+    (``pack_bits``) uint32[S, T, N]."""
     rows, n_rows, set_last = motion_rows(behaviour_orders)
     arr = lambda a, dt=np.int32: np.require(a, dt, ("C", "W"))  # noqa: E731
     ant, fixed = tuple(arr(a) for a in ant), tuple(arr(a) for a in fixed)
@@ -172,10 +180,8 @@ def run_host(kind, ant, fixed, wc, lp_ld, colour, beacon, start, orders, behavio
     wc = arr(wc)
     if given is None:
         given = np.zeros((0, 0, 0), np.uint32)
-    else:
-        given = np.asarray(given, bool)
-        weights = np.uint32(1) << np.arange(given.shape[-1], dtype=np.uint32)
-        given = np.ascontiguousarray((given * weights).sum(-1, dtype=np.uint32))
+    elif given.dtype != np.uint32:
+        given = pack_bits(given)
     kernels.episodes(int(kind), ant, fixed, given, wc, geometry_table(int(wc[kernels.W_SONAR])),
                      arr(colour, np.uint8), _mask_table(np.asarray(lp_ld)), arr(beacon),
                      start, arr(orders), rows, n_rows, set_last, _groups(p, s), TABLE_BITS,
@@ -226,11 +232,11 @@ def _world_arrays(params: WorldParams) -> tuple:
 def rollout_given(params: WorldParams, start: WorldState, bits, orders,
                   behaviour_order=None) -> WorldState:
     """Final states [S] of start states [S] run for T steps with explicit behaviour bits
-    bool[S, T, N, K] and robot orders int[S, T, N] (``behaviour_order`` int[K], default
-    0..K−1): the native world alone, for parity checks and benchmarks."""
-    bits = np.asarray(bits, bool)
-    s, t = bits.shape[:2]
-    k = bits.shape[-1]
+    bool[S, T, N, K] (or ``pack_bits`` of them) and robot orders int[S, T, N]
+    (``behaviour_order`` int[K], default 0..K−1): the native world alone, for parity checks
+    and benchmarks."""
+    t = np.shape(orders)[1]
+    k = params.n_behaviours
     order = np.arange(k) if behaviour_order is None else np.asarray(behaviour_order)
     buffers = np.asarray(jax.vmap(lambda st: world_buffer(params, st))(start))
     _, final = run_host(kernels.GIVEN, _EMPTY_ANT, _EMPTY_FIXED, *_world_arrays(params),
