@@ -32,7 +32,8 @@ import numpy as np
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.tissue import forward, variation
 from antjax.tissue.develop import develop
-from antjax.tissue.genome import init_genome, n_decision, n_neurons
+from antjax.tissue.genome import n_decision, n_neurons
+from antjax.tissue.init import init_genome
 
 
 def timed(fn, *args, repeats: int) -> dict:

@@ -14,7 +14,8 @@ from antjax.controllers.ant import ANTController
 from antjax.controllers.protocol import Controller, act_population
 from antjax.tissue import forward
 from antjax.tissue.develop import activation, apply_activation, develop
-from antjax.tissue.genome import DECISION, DITCH, DOWN, MOTOR, MOUND, UP, Genome, init_genome
+from antjax.tissue.genome import DECISION, DITCH, DOWN, MOTOR, MOUND, UP, Genome
+from antjax.tissue.init import init_genome
 
 CFG = TissueConfig()
 NX, NY, NZ = CFG.lattice

@@ -9,6 +9,7 @@ import pytest
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.reference import tissue as ref
 from antjax.tissue import develop, forward, genome, variation
+from antjax.tissue.init import init_genome
 
 CFG = TissueConfig()
 N_GENOMES = 1000
@@ -43,7 +44,7 @@ def random_inputs(rng: np.random.Generator, n: int) -> np.ndarray:
 def grown() -> genome.Genome:
     """N_GENOMES pre-grown K = 20 genomes (random behaviour order), batched on a leading axis."""
     keys = jax.random.split(jax.random.key(20), N_GENOMES)
-    init = jax.vmap(lambda k: genome.init_genome(k, CFG, 20, random_order=True))
+    init = jax.vmap(lambda k: init_genome(k, CFG, 20, random_order=True))
     return jax.jit(init)(keys)
 
 

@@ -17,13 +17,13 @@ from antjax.tissue.genome import (
     DECISION,
     MOTOR,
     Genome,
-    init_genome,
     n_decision,
     n_neurons,
     seed_genome,
     seed_mask,
     site_coords,
 )
+from antjax.tissue.init import init_genome
 
 CFG = TissueConfig()
 S = CFG.n_sites

@@ -13,6 +13,7 @@ from antjax.tissue import forward, variation
 from antjax.tissue import genome as _genome
 from antjax.tissue.develop import Phenotype
 from antjax.tissue.genome import Genome
+from antjax.tissue.init import init_genome
 
 
 @dataclass(frozen=True)
@@ -26,8 +27,7 @@ class ANTController:
     evolve_order: bool = False
 
     def init(self, key: jax.Array) -> Genome:
-        return _genome.init_genome(key, self.cfg, self.n_behaviours,
-                                   random_order=self.evolve_order)
+        return init_genome(key, self.cfg, self.n_behaviours, random_order=self.evolve_order)
 
     def develop(self, genome: Genome) -> Phenotype:
         return _develop.develop(genome, self.cfg)

@@ -43,7 +43,7 @@ import numpy as np
 from antjax.config import CueConfig, WorldConfig
 from antjax.controllers.protocol import Controller, Phenotype
 from antjax.controllers.protocol import act_population as _act_population
-from antjax.tissue.genome import randint_u, uniforms
+from antjax.draws import randint_u, uniforms
 from antjax.world import layout
 from antjax.world.state import WorldParams
 

@@ -54,7 +54,7 @@ import jax
 import jax.numpy as jnp
 
 from antjax.config import FIXED_MAX_FAN_IN, N_INPUTS, FixedConfig
-from antjax.tissue.genome import normal_u, randint_u, uniforms
+from antjax.draws import normal_u, randint_u, uniforms
 
 QUANTUM_BITS = 14
 QUANTUM = 2.0 ** -QUANTUM_BITS  # resolution at which weights and thresholds are read

@@ -26,11 +26,10 @@ import math
 
 import numpy as np
 
-from antjax.config import WorldConfig
+from antjax.config import N_INPUTS, WorldConfig
 from antjax.world import layout
 
 NO_DROPPER = -1
-N_INPUTS = 41
 N_MEMORY = 4
 LD_LEVELS = 10
 ANGLE_TOLERANCE = 1e-4  # degrees, in favour of "inside" for |φ| ≤ limit comparisons

@@ -17,18 +17,15 @@ arithmetic with no ``lax.cond``:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import TissueConfig
+from antjax.pytree import static_field
 from antjax.tissue.genome import DECISION, DITCH, DOWN, MOTOR, MOUND, UP, Genome, site_coords
-
-
-def _static(**kw):
-    return field(metadata=dict(static=True), **kw)
 
 
 @jax.tree_util.register_dataclass
@@ -39,8 +36,8 @@ class Phenotype:
     D = max_decision slots, S sites, K behaviours, (X, Y, Z) the lattice.
     """
 
-    lattice: tuple[int, int, int] = _static()
-    tie_tolerance: float = _static()
+    lattice: tuple[int, int, int] = static_field()
+    tie_tolerance: float = static_field()
     dec_valid: jax.Array = None  # bool[D] slot holds an alive decision neuron
     dec_site: jax.Array = None  # int32[D] its site (0 for empty slots)
     dec_u: jax.Array = None  # float32[D, 41] weights (0 for empty slots)

@@ -22,6 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import N_INPUTS, TissueConfig
+from antjax.draws import randint_u, uniforms
 
 MOTOR, DECISION = 0, 1
 DOWN, UP, DITCH, MOUND = 0, 1, 2, 3
@@ -83,43 +84,6 @@ def seed_mask(cfg: TissueConfig) -> np.ndarray:
     return (z == 0) & (x >= x0) & (x < x0 + 3) & (y >= y0) & (y < y0 + 6)
 
 
-def uniforms(key: jax.Array, shapes: dict[str, tuple[int, ...]]) -> dict[str, jax.Array]:
-    """Many independent draws from ONE PRNG call: name -> float32 uniform in (0, 1).
-
-    Every operator draws all its randomness this way (one threefry per call keeps compile
-    times short). Values are ``(m + 0.5) / 2**24`` for 24 random bits m: never 0 or 1.
-    """
-    sizes = {name: int(np.prod(shape, dtype=np.int64)) for name, shape in shapes.items()}
-    bits = jax.random.bits(key, (max(1, sum(sizes.values())),), jnp.uint32)
-    u = ((bits >> 8).astype(jnp.float32) + 0.5) * (1.0 / (1 << 24))
-    out, start = {}, 0
-    for name, shape in shapes.items():
-        out[name] = u[start:start + sizes[name]].reshape(shape)
-        start += sizes[name]
-    return out
-
-
-def prefixed(prefix: str, shapes: dict) -> dict:
-    """``shapes`` (or draws) with every name prefixed."""
-    return {prefix + name: v for name, v in shapes.items()}
-
-
-def unprefixed(prefix: str, draws: dict) -> dict:
-    """The draws whose name starts with ``prefix``, prefix removed."""
-    return {name[len(prefix):]: v for name, v in draws.items() if name.startswith(prefix)}
-
-
-def randint_u(u: jax.Array, lo, hi) -> jax.Array:
-    """int32 uniform in lo..hi−1 from uniforms ``u`` in (0, 1) (``hi`` may be traced)."""
-    span = hi - lo
-    return (lo + jnp.minimum((u * span).astype(jnp.int32), span - 1)).astype(jnp.int32)
-
-
-def normal_u(u: jax.Array) -> jax.Array:
-    """Standard normal from uniforms in (0, 1) (inverse CDF)."""
-    return np.float32(np.sqrt(2.0)) * jax.lax.erf_inv(2.0 * u - 1.0)
-
-
 def gene_draws(n: int) -> dict[str, tuple[int, ...]]:
     """The uniforms ``random_genes_from`` needs for ``n`` sites."""
     return {"fn": (n,), "theta": (n, 2), "w": (n, 9), "u": (n, N_INPUTS), "conc": (n,),
@@ -163,40 +127,6 @@ def seed_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
     if random_order:
         order = jnp.argsort(d["order"]).astype(jnp.int32)
     return Genome(alive=jnp.asarray(seed), order=order, **{**genes, "tag": tag})
-
-
-def init_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
-                random_order: bool = False) -> Genome:
-    """Seed culture + pre-growth (SPEC §2.5): a genome with a uniform target size in
-    ``cfg.init_size``, grown by repeated cell division (or shrunk by deletion below 18).
-
-    Growth runs in a ``lax.while_loop`` bounded by ``8·S`` steps; a division with no empty
-    neighbour is a no-op and is retried, so the target is reached unless the tissue is jammed.
-    jit/vmap-compatible (a vmapped call loops until the slowest genome is done).
-    """
-    from antjax.tissue import variation  # local import: variation depends on this module
-
-    k_seed, k_loop = jax.random.split(key)
-    genome = seed_genome(k_seed, cfg, n_behaviours, random_order)
-    lo, hi = cfg.init_size
-    target = randint_u(uniforms(k_loop, {"t": ()})["t"], lo, hi + 1)
-    max_steps = 8 * cfg.n_sites
-    shapes = {**prefixed("d", variation.divide_draws(cfg)),
-              **prefixed("x", variation.delete_draws(cfg))}
-
-    def cond(carry):
-        g, step = carry
-        return (n_neurons(g) != target) & (step < max_steps)
-
-    def body(carry):
-        g, step = carry
-        d = uniforms(jax.random.fold_in(k_loop, step), shapes)
-        grown = variation.divide_from(unprefixed("d", d), g, cfg)
-        shrunk = variation.delete_from(unprefixed("x", d), g)
-        return select(n_neurons(g) < target, grown, shrunk), step + 1
-
-    genome, _ = jax.lax.while_loop(cond, body, (genome, jnp.int32(0)))
-    return genome
 
 
 def select(pred: jax.Array, a: Genome, b: Genome) -> Genome:

@@ -3,7 +3,7 @@
 Every operator takes an explicit key, is jit/vmap-compatible (no Python control flow on traced
 values), keeps at least one neuron and at most ``max_decision`` decision neurons, and keeps every
 gene in range. A structural change with no room is a no-op. All randomness of one call comes
-from one PRNG draw (``genome.uniforms``); the ``*_from`` forms take those draws (``*_draws``
+from one PRNG draw (``antjax.draws.uniforms``); the ``*_from`` forms take those draws (``*_draws``
 gives their shapes) so composite operators and loops draw once.
 
 Choices where SPEC §2.6 is silent:
@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import TissueConfig
+from antjax.draws import normal_u, prefixed, randint_u, uniforms, unprefixed
 from antjax.tissue.genome import (
     CONC_MAX,
     CONC_MIN,
@@ -38,14 +39,9 @@ from antjax.tissue.genome import (
     gene_draws,
     n_decision,
     n_neurons,
-    normal_u,
-    prefixed,
-    randint_u,
     random_genes_from,
     select,
     site_coords,
-    uniforms,
-    unprefixed,
 )
 
 

@@ -11,13 +11,14 @@ its 2 × 2 block and a heading in {0: N, 1: E, 2: S, 3: W}.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import WorldConfig
+from antjax.pytree import static_field
 from antjax.world import layout
 
 NO_DROPPER = -1
@@ -41,23 +42,19 @@ def cell_dropper(cells):
     return (cells & MAX_ROBOTS) - 1
 
 
-def _static(**kw):
-    return field(metadata=dict(static=True), **kw)
-
-
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class WorldParams:
     """Constants of a world. Static fields fix shapes; array fields may be traced."""
 
-    width: int = _static()
-    height: int = _static()
-    n_robots: int = _static()
-    n_resources: int = _static()
-    capacity: int = _static()
-    n_behaviours: int = _static()
-    sonar_range: int = _static()
-    timesteps: int = _static()
+    width: int = static_field()
+    height: int = static_field()
+    n_robots: int = static_field()
+    n_resources: int = static_field()
+    capacity: int = static_field()
+    n_behaviours: int = static_field()
+    sonar_range: int = static_field()
+    timesteps: int = static_field()
     colour: jax.Array = None  # int8[H, W] floor colour codes (layout.FLOOR..ORANGE)
     dump_box: jax.Array = None  # int32[4] dumping area x0, y0, x1, y1 (end exclusive)
     beacon: jax.Array = None  # int32[2] grid vertex (x, y)
