@@ -92,6 +92,10 @@ def _check_fields(section: str, obj: Any) -> None:
 
 
 N_INPUTS = 41  # SPEC §1.4: the controller input vector, bias included
+# SPEC §6.8: every float gene of the tissue is k / GENE_GRID for an integer k in its range.
+GENE_GRID = 128
+WEIGHT_UNITS = (-128, 128)  # u, w, θ1, θ2: k = −128..128
+CONC_UNITS = (2, 128)  # conc: k = 2..128
 BASIS, PRIMITIVES = "basis", "primitives"
 N_BEHAVIOURS = {BASIS: 12, PRIMITIVES: 20}
 
@@ -191,7 +195,6 @@ class TissueConfig:
     mutation_sigma: float = _spec(0.2, lo=0.0, hi=10.0, doc="Gaussian noise on float genes")
     p_grow: float = _spec(0.05, lo=0.0, hi=1.0, doc="P(cell division) per offspring")
     p_shrink: float = _spec(0.05, lo=0.0, hi=1.0, doc="P(deletion) per offspring")
-    tie_tolerance: float = _spec(1e-6, lo=0.0, hi=1.0, doc="relative tolerance of c == c_max")
 
     def __post_init__(self) -> None:
         _check_fields("tissue", self)
@@ -415,6 +418,10 @@ def to_toml(config: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+# Settings that existed once, with why they went (a config that still sets one is refused).
+REMOVED_KEYS = {("tissue", "tie_tolerance"): "SPEC §6.8 made concentration ties exact"}
+
+
 def build_section(name: str, values: dict[str, Any]) -> Any:
     """Build a section dataclass from a TOML table, rejecting unknown keys by name."""
     if name not in SECTIONS:
@@ -422,6 +429,10 @@ def build_section(name: str, values: dict[str, Any]) -> Any:
     cls = SECTIONS[name]
     known = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(values) - known)
+    for key in unknown:
+        if (name, key) in REMOVED_KEYS:
+            raise ValueError(f"{name}.{key} is no longer a setting: {REMOVED_KEYS[name, key]}; "
+                             "delete it from the config")
     if unknown:
         raise ValueError(f"unknown key {name}.{unknown[0]}: allowed keys are {sorted(known)}")
     return cls(**values)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from antjax.config import TissueConfig, WorldConfig, build_section, load_world
+from antjax.config import TissueConfig, WorldConfig, build_section, load_run, load_world
 
 
 @pytest.mark.parametrize("values, needle", [
@@ -61,6 +61,17 @@ def test_load_world_from_toml(tmp_path):
     path.write_text("[world\n")
     with pytest.raises(ValueError, match="invalid TOML"):
         load_world(path)
+
+
+def test_removed_tie_tolerance_is_refused_by_name(tmp_path):
+    """SPEC §6.8 made concentration ties exact: a config (e.g. an old run folder's) that still
+    sets tissue.tie_tolerance is refused with a message naming the key and the reason."""
+    path = tmp_path / "old.toml"
+    path.write_text("[tissue]\ntie_tolerance = 1e-06\n")
+    for load in (lambda: load_run(path), lambda: load_run(None, ["tissue.tie_tolerance=0"])):
+        with pytest.raises(ValueError, match=r"tissue\.tie_tolerance is no longer a setting: "
+                                             r"SPEC §6\.8"):
+            load()
 
 
 def test_unknown_section():

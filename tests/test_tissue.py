@@ -1,4 +1,4 @@
-"""Hand-built tissues with known answers (SPEC §2.3, §2.4, §6.7) and jit/vmap checks."""
+"""Hand-built tissues with known answers (SPEC §2.3, §2.4, §6.7, §6.8) and jit/vmap checks."""
 
 from __future__ import annotations
 
@@ -8,13 +8,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from tissue_cases import AT_THRESHOLD, COUNTS, OTHER_BITS, WEIGHT, WINDOW_BITS
 
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.controllers.ant import ANTController
 from antjax.controllers.protocol import Controller, act_population
 from antjax.tissue import forward
 from antjax.tissue.develop import activation, apply_activation, develop
-from antjax.tissue.genome import DECISION, DITCH, DOWN, MOTOR, MOUND, UP, Genome
+from antjax.tissue.genome import DECISION, DITCH, DOWN, MOTOR, MOUND, UP, Genome, to_grid
 from antjax.tissue.init import init_genome
 
 CFG = TissueConfig()
@@ -97,14 +98,67 @@ def test_maximum_is_over_motor_sites_only():
     assert active_set(t) == cube((1, 1, 0), 1) - {site(1, 1, 0)}
 
 
-def test_tie_tolerance():
-    a, b = (1, 1, 0), (6, 6, 2)
+def test_concentration_ties_are_exact():
+    """SPEC §6.8: active iff c > 0 and c == c_max, no tolerance."""
+    a, b, b2 = (1, 1, 0), (6, 6, 2), (5, 5, 2)
+    t = run(build(fill_motor({a: dict(FIRE, radius=1, conc=0.5),
+                              b: dict(FIRE, radius=1, conc=0.5)})))
+    assert active_set(t) == (cube(a, 1) | cube(b, 1)) - {site(*a), site(*b)}
+    # one grid step (1/128) more wins alone
+    t = run(build(fill_motor({a: dict(FIRE, radius=1, conc=0.5),
+                              b: dict(FIRE, radius=1, conc=0.5 + 1 / 128)})))
+    assert active_set(t) == cube(b, 1) - {site(*b)}
+    # a sum of two fields, 3/8 + 1/8, ties exactly with a single 1/2
+    t = run(build(fill_motor({a: dict(FIRE, radius=1, conc=0.5),
+                              b: dict(FIRE, radius=1, conc=0.125),
+                              b2: dict(FIRE, radius=1, conc=0.375)})))
+    overlap = cube(b, 1) & cube(b2, 1)
+    assert active_set(t) == (cube(a, 1) | overlap) - {site(*a), site(*b), site(*b2)}
+    # off-grid genes are read on the grid: 0.5·(1 + 5e-7) is 0.5, a tie again
     t = run(build(fill_motor({a: dict(FIRE, radius=1, conc=0.5),
                               b: dict(FIRE, radius=1, conc=0.5 * (1 + 5e-7))})))
     assert active_set(t) == (cube(a, 1) | cube(b, 1)) - {site(*a), site(*b)}
-    t = run(build(fill_motor({a: dict(FIRE, radius=1, conc=0.5),
-                              b: dict(FIRE, radius=1, conc=0.5 * (1 + 1e-5))})))
-    assert active_set(t) == cube(b, 1) - {site(*b)}
+
+
+@pytest.mark.parametrize("n", COUNTS)
+@pytest.mark.parametrize("fn,theta,want", AT_THRESHOLD)
+def test_decision_net_input_exactly_at_threshold(fn, theta, want, n):
+    """n input bits on (bias included), u = −0.75 on every bit: x = −0.75 exactly."""
+    inputs = np.zeros(N_INPUTS, bool)
+    inputs[list(OTHER_BITS[-n:])] = True
+    g = build({(7, 7, 2): dict(kind=DECISION, fn=fn, theta=theta, radius=0,
+                               u=np.full(N_INPUTS, WEIGHT, np.float32))})
+    assert run(g, inputs)["d"][0] == want
+
+
+@pytest.mark.parametrize("n", COUNTS)
+@pytest.mark.parametrize("fn,theta,want", AT_THRESHOLD)
+def test_motor_net_input_exactly_at_threshold(fn, theta, want, n):
+    """n of the 9 window states on, w = −0.75 on every one: x = −0.75 exactly."""
+    inputs = BIAS_ONLY.copy()
+    inputs[list(WINDOW_BITS[:n])] = True
+    g = build({(1, 1, 1): dict(FIRE, radius=1),
+               (1, 1, 0): dict(kind=MOTOR, fn=fn, theta=theta, tag=0,
+                               w=np.full(9, WEIGHT, np.float32))})
+    t = run(g, inputs)
+    assert t["active"][site(1, 1, 0)]
+    assert t["state"][site(1, 1, 0)] == want
+    assert t["bits"][0] == want
+
+
+def test_develop_reads_genes_on_the_grid():
+    """Off-grid genes are clipped to their range and rounded to the nearest k/128, ties to
+    even (SPEC §6.8); on-grid genes are unchanged."""
+    x = jnp.asarray([0.3, 1.7, -3.0, 1.5 / 128, 2.5 / 128, -0.5 / 128, 0.1 / 128, 97 / 128])
+    np.testing.assert_array_equal(to_grid(x, "w") * 128, [38, 128, -128, 2, 2, 0, 0, 97])
+    np.testing.assert_array_equal(to_grid(x, "conc") * 128, [38, 128, 2, 2, 2, 2, 2, 97])
+    u = np.zeros(N_INPUTS, np.float32)
+    u[[0, 1]] = 0.3, 2 / 128
+    g = build({(0, 0, 0): dict(kind=DECISION, fn=UP, theta=(0.1, -0.9), u=u, conc=0.001)})
+    ph = develop(g, CFG)
+    assert float(ph.dec_u[0, 0]) * 128 == 38 and float(ph.dec_u[0, 1]) * 128 == 2
+    assert float(ph.dec_conc[0]) * 128 == 2
+    np.testing.assert_array_equal(ph.dec_theta[0] * 128, [13, -115])
 
 
 @pytest.mark.parametrize("decision", [SILENT, None])
@@ -162,7 +216,7 @@ def expected_fn(fn: int, t1: float, t2: float, x: float) -> bool:
     return lo < x <= hi
 
 
-XS = (-0.5, 0.25, 0.5, 0.75, 1.0, -1.0, 0.0)
+XS = (-0.5, 0.25, 0.5, 0.75, 1.0, -1.0, 0.0, 0.7421875)
 THETAS = ((0.25, 0.75), (0.75, 0.25), (0.5, 0.5))
 CASES = list(itertools.product((DOWN, UP, DITCH, MOUND), THETAS, XS))
 
@@ -172,9 +226,10 @@ def test_activation_encoding_matches_spec():
     theta = jnp.asarray([c[1] for c in CASES], jnp.float32)
     x = jnp.asarray([c[2] for c in CASES], jnp.float32)
     act, inv = activation(fn, theta)
-    got = np.asarray(apply_activation(x, act, inv))
     want = [expected_fn(f, t1, t2, xx) for f, (t1, t2), xx in CASES]
-    assert got.tolist() == want
+    for n in (1.0, 7.0, 41.0):  # x = (n·x) / n, compared without dividing
+        got = np.asarray(apply_activation(n * x, jnp.float32(n), act, inv))
+        assert got.tolist() == want, n
     # spot checks: at, below and above each threshold
     assert expected_fn(DOWN, 0.25, 0, 0.25) is False and expected_fn(DOWN, 0.25, 0, 0.2) is True
     assert expected_fn(UP, 0, 0.75, 0.75) is False and expected_fn(UP, 0, 0.75, 0.8) is True
@@ -207,7 +262,7 @@ def test_window_reads_sensor_bits_and_averages_over_on_states():
     w = np.arange(1, 10, dtype=np.float32) / 16  # w[j] = (j + 1) / 16
     inputs = BIAS_ONLY.copy()
     inputs[[0, 9, 18]] = True  # window positions j = 0, 4, 8 of site (1, 1): net = 15/16 / 3
-    for theta1, want in ((0.3125, False), (0.3126, True)):
+    for theta1, want in ((0.3125, False), (0.3125 + 1 / 128, True)):
         g = build({(2, 2, 1): dict(FIRE, radius=1),
                    (1, 1, 0): dict(kind=MOTOR, fn=DOWN, theta=(theta1, 0.0), w=w)})
         assert run(g, inputs)["state"][site(1, 1, 0)] == want
@@ -216,7 +271,7 @@ def test_window_reads_sensor_bits_and_averages_over_on_states():
 def test_layer_above_reads_motor_states_not_decision_neurons():
     w = np.zeros(9, np.float32)
     w[0], w[8], w[1] = 0.25, 0.5, 1.0  # (0,0,0) output on, (2,2,0) hidden on, (1,0,0) decision
-    for theta1, want in ((0.376, True), (0.375, False)):  # net = 0.75 / 2 = 0.375
+    for theta1, want in ((0.375 + 1 / 128, True), (0.375, False)):  # net = 0.75 / 2
         g = build({(1, 0, 0): dict(FIRE, radius=2), (0, 0, 0): dict(ON, tag=5),
                    (2, 2, 0): dict(ON), (1, 1, 1): dict(kind=MOTOR, fn=DOWN, theta=(theta1, 0),
                                                         w=w, tag=2)})

@@ -1,6 +1,10 @@
 """Parity of the JAX tissue (develop + forward) with the NumPy reference: identical behaviour bits
 and identical active-motor-neuron sets on random pre-grown, mutated and crossed-over genomes
-under random and realistically structured input vectors, for K = 12 and K = 20."""
+under random and realistically structured input vectors, for K = 12 and K = 20; and the exact
+arithmetic of SPEC §6.8: net inputs exactly on thresholds, any summation order, any matmul
+precision."""
+
+import dataclasses
 
 import jax
 import numpy as np
@@ -80,6 +84,24 @@ def edge(grown) -> genome.Genome:
     return genome.Genome(**g)
 
 
+@pytest.fixture(scope="module")
+def ties(grown) -> genome.Genome:
+    """Grown genomes where most neurons sit exactly on a threshold for every input: at 70 % of
+    the sites u and w are one grid value v (so x = v·n / n = v, or 0 for an all-zero motor
+    window, for every count n of on-states) and θ1, θ2 or both are v."""
+    rng = np.random.default_rng(23)
+    g = {k: np.array(v) for k, v in grown.to_dict().items()}
+    shape = g["alive"].shape
+    v = (rng.integers(-128, 129, shape) / 128).astype(np.float32)
+    hit = rng.random(shape) < 0.7
+    g["u"] = np.where(hit[..., None], v[..., None], g["u"])
+    g["w"] = np.where(hit[..., None], v[..., None], g["w"])
+    which = rng.integers(0, 3, shape)  # v is θ1 (0), θ2 (1) or both (2)
+    for i in (0, 1):
+        g["theta"][..., i] = np.where(hit & (which != 1 - i), v, g["theta"][..., i])
+    return genome.Genome(**g)
+
+
 def with_k(genomes: genome.Genome, n_behaviours: int) -> genome.Genome:
     """The K = 20 genomes as K = ``n_behaviours`` ones: output tags taken modulo K, identity
     behaviour order (saves compiling the genome generators once per K)."""
@@ -118,7 +140,7 @@ def mismatches(genomes: genome.Genome, inputs: np.ndarray) -> tuple[list[str], d
 
 
 @pytest.mark.parametrize("n_behaviours", [12, 20])
-@pytest.mark.parametrize("source", ["grown", "varied", "edge"])
+@pytest.mark.parametrize("source", ["grown", "varied", "edge", "ties"])
 def test_jax_tissue_matches_reference(source, n_behaviours, request):
     genomes = with_k(request.getfixturevalue(source), n_behaviours)
     inputs = random_inputs(np.random.default_rng(n_behaviours), N_GENOMES)
@@ -136,3 +158,60 @@ def test_one_genome_under_many_inputs(grown):
     problems, stats = mismatches(many, random_inputs(np.random.default_rng(7), N_GENOMES))
     assert not problems, problems[:5]
     assert stats["active"] > N_GENOMES // 2, stats
+
+
+_develop_all = jax.jit(jax.vmap(lambda g: develop.develop(g, CFG)))
+_trace_all = jax.jit(jax.vmap(forward.trace))
+
+# Phenotype fields with a decision-slot axis, and where that axis is (after the batch axis).
+SLOT_AXIS = {"dec_valid": 0, "dec_site": 0, "dec_u": 0, "dec_fn": 0, "dec_theta": 0,
+             "dec_conc": 0, "dec_act": 1, "dec_inv": 0, "field": 1}
+
+
+def permute_slots(ph: develop.Phenotype, perm: np.ndarray) -> develop.Phenotype:
+    """The batched phenotypes ``ph`` with their decision slots in the order ``perm``."""
+    return dataclasses.replace(ph, **{name: np.take(np.asarray(getattr(ph, name)), perm,
+                                                    axis=1 + axis)
+                                      for name, axis in SLOT_AXIS.items()})
+
+
+@pytest.mark.parametrize("source", ["varied", "ties"])
+def test_summation_order_does_not_matter(source, request):
+    """SPEC §6.8: the sums are exact, so their order cannot change a bit. Sensor bits permuted
+    together with the decision weights give the same decisions and concentrations (the motor
+    layers read the sensor layer, so they are compared only below); decision slots permuted
+    together with the field columns give the same concentrations, active sets, states, bits."""
+    genomes = request.getfixturevalue(source)
+    inputs = random_inputs(np.random.default_rng(5), N_GENOMES)
+    ph = _develop_all(genomes)
+    base = {k: np.asarray(v) for k, v in _trace_all(ph, inputs).items()}
+    rng = np.random.default_rng(6)
+    for bits in (np.arange(N_INPUTS)[::-1], rng.permutation(N_INPUTS)):
+        shuffled = dataclasses.replace(ph, dec_u=np.asarray(ph.dec_u)[..., bits])
+        t = _trace_all(shuffled, inputs[:, bits])
+        for name in ("d", "c", "active"):
+            np.testing.assert_array_equal(t[name], base[name], err_msg=name)
+    d = ph.dec_valid.shape[-1]
+    for slots in (np.arange(d)[::-1], rng.permutation(d)):
+        t = _trace_all(permute_slots(ph, slots), inputs)
+        np.testing.assert_array_equal(t["d"], base["d"][:, slots])
+        for name in ("c", "active", "state", "bits"):
+            np.testing.assert_array_equal(t[name], base[name], err_msg=name)
+    assert base["active"].any(-1).mean() > 0.25 and base["bits"].any(-1).mean() > 0.1
+
+
+@pytest.mark.parametrize("precision", ["bfloat16", "tensorfloat32"])
+def test_matmul_precision_does_not_matter(precision, ties, varied):
+    """SPEC §6.8: the tissue compiled under a lower default matmul precision (bfloat16 or TF32
+    matmul inputs; CPUs may ignore it, accelerators do not) gives the same bits and active sets."""
+    def step(genomes, inputs):
+        ph = jax.vmap(lambda g: develop.develop(g, CFG))(genomes)
+        return jax.vmap(forward.act_with_active)(ph, inputs[:, None])
+
+    inputs = random_inputs(np.random.default_rng(8), N_GENOMES)
+    for genomes in (ties, varied):
+        want = jax.jit(step)(genomes, inputs)
+        with jax.default_matmul_precision(precision):
+            got = jax.jit(lambda g, x: step(g, x))(genomes, inputs)  # traced in the context
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a, b)

@@ -1,10 +1,11 @@
-"""Hand-built tissues checked against the NumPy reference, answers worked out from SPEC §2.3–2.4
-and §6.7. Sites are given as (x, y, z) with z the tissue index 0..2 (lattice layers 1..3)."""
+"""Hand-built tissues checked against the NumPy reference, answers worked out from SPEC §2.3–2.4,
+§6.7 and §6.8. Sites are given as (x, y, z) with z the tissue index 0..2 (lattice layers 1..3)."""
 
 import itertools
 
 import numpy as np
 import pytest
+from tissue_cases import AT_THRESHOLD, COUNTS, OTHER_BITS, WEIGHT, WINDOW_BITS
 
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.reference import tissue as ref
@@ -13,6 +14,11 @@ from antjax.reference.tissue import DECISION, DITCH, DOWN, MOTOR, MOUND, UP
 CFG = TissueConfig()
 NX, NY, NZ = CFG.lattice
 BIAS = N_INPUTS - 1
+
+
+def units(value: float) -> int:
+    """A value in grid units of 1/128 (SPEC §6.8), rounded to the nearest."""
+    return round(value * 128)
 
 
 def site(x: int, y: int, z: int) -> int:
@@ -98,20 +104,44 @@ def active_set(g: dict, inputs: np.ndarray | None = None) -> set:
     (DITCH, (0.1, 0.1), 0.1, 1), (MOUND, (0.1, 0.1), 0.1, 0),
 ])
 def test_activation_at_below_above_thresholds(fn, theta, x, expected):
-    theta1, theta2 = (np.float32(t) for t in theta)
-    assert ref.activation(fn, np.float32(x), theta1, theta2) == expected
+    theta1, theta2 = (units(t) for t in theta)
+    for n in (1, 7):  # x = (n·x) / n
+        assert ref.activation(fn, n * units(x), n, theta1, theta2) == expected
 
 
-def test_activation_compares_in_float32():
-    # 0.1 as a float64 net input is rounded to the float32 threshold's value: a tie, not "below".
-    assert ref.activation(DOWN, 0.1, np.float32(0.1), 0.0) == 0
+@pytest.mark.parametrize("n", COUNTS)
+@pytest.mark.parametrize(("fn", "theta", "expected"), AT_THRESHOLD)
+def test_net_input_exactly_at_threshold(fn, theta, expected, n):
+    """Decision (n input bits on, u = −0.75 on every bit) and motor (n of 9 window states on,
+    w = −0.75): x = −0.75 exactly, compared without division."""
+    g = empty_genome()
+    add_decision(g, (7, 7, 2), conc=1.0, radius=0)
+    s = site(7, 7, 2)
+    g["fn"][s], g["theta"][s], g["u"][s] = fn, theta, WEIGHT
+    inputs = np.zeros(N_INPUTS, dtype=bool)
+    inputs[list(OTHER_BITS[-n:])] = True
+    assert ref.decision_states(g, CFG, inputs)[s] == expected
+    g = empty_genome()
+    add_decision(g, (1, 1, 1), conc=1.0, radius=1)
+    add_motor(g, (1, 1, 0), fn=fn, theta=theta, tag=0)
+    g["w"][site(1, 1, 0)] = WEIGHT
+    inputs = bias_only()
+    inputs[list(WINDOW_BITS[:n])] = True
+    bits, active = ref.control_step(g, CFG, inputs)
+    assert active[site(1, 1, 0)] and bits[0] == expected
 
 
 # ---------------------------------------------------------------------------------- net inputs
 
-def test_net_input_divides_by_the_number_of_on_inputs():
-    assert ref.net_input([0.8, 0.0, -0.5], [1, 1, 0]) == np.float32(0.4)
-    assert ref.net_input([0.8, 0.2, -0.5], [0, 0, 0]) == 0.0
+def test_net_input_is_the_exact_pair_sum_and_count():
+    assert ref.net_input([102, 0, -64], [1, 1, 0]) == (102, 2)  # x = 0.8 / 2 in grid units
+    assert ref.net_input([102, 26, -64], [0, 0, 0]) == (0, 1)  # no state on: x = 0 / 1
+
+
+def test_genes_are_read_on_the_grid():
+    np.testing.assert_array_equal(ref.weight_units([0.3, 1.7, -3.0, 1.5 / 128, 2.5 / 128]),
+                                  [38, 128, -128, 2, 2])  # nearest, clipped, ties to even
+    np.testing.assert_array_equal(ref.units([0.001, 0.5], 2, 128), [2, 64])
 
 
 def test_decision_net_input_includes_the_bias_bit():
@@ -172,11 +202,11 @@ def test_concentration_is_the_clipped_cube_sum():
     g = empty_genome()
     add_decision(g, (0, 0, 0), conc=0.25, radius=1)
     add_decision(g, (1, 1, 0), conc=0.5, radius=0)
-    conc = ref.concentration(g, CFG, bias_only())
-    expected = np.zeros(CFG.n_sites)
-    expected[list(cube((0, 0, 0), (1, 1, 1)))] = 0.25
-    expected[site(1, 1, 0)] += 0.5
-    np.testing.assert_allclose(conc, expected)
+    conc = ref.concentration(g, CFG, bias_only())  # in grid units: 0.25 = 32/128
+    expected = np.zeros(CFG.n_sites, dtype=np.int64)
+    expected[list(cube((0, 0, 0), (1, 1, 1)))] = 32
+    expected[site(1, 1, 0)] += 64
+    np.testing.assert_array_equal(conc, expected)
 
 
 @pytest.mark.parametrize(("conc_a", "conc_b"), [(0.5, 0.5), (0.3, 0.6), (0.9, 0.2)])
@@ -190,14 +220,17 @@ def test_two_overlapping_fields_select_exactly_the_overlap(conc_a, conc_b):
     assert active_set(g) == cube((2, 2, 0), (3, 3, 1)) - {site(2, 2, 0), site(3, 3, 1)}
 
 
-@pytest.mark.parametrize(("relative", "both"), [(0.0, True), (5e-7, True), (2e-6, False)])
-def test_equal_concentration_tie_within_tolerance_selects_both(relative, both):
+@pytest.mark.parametrize(("conc", "winners"), [(0.5, "AB"), (0.5 + 1 / 128, "B"),
+                                                (0.5 - 1 / 128, "A"), (0.5 * (1 + 5e-7), "AB")])
+def test_equal_concentrations_tie_exactly(conc, winners):
+    # The last case is off the grid and read as 0.5 (SPEC §6.8): a tie.
     g = empty_genome()
     add_decision(g, (0, 0, 0), conc=0.5, radius=1)
-    add_decision(g, (7, 7, 2), conc=np.float32(0.5 * (1 + relative)), radius=1)
+    add_decision(g, (7, 7, 2), conc=np.float32(conc), radius=1)
     add_motor(g, (1, 0, 0))  # only in the first field: c = 0.5
     add_motor(g, (6, 7, 2))  # only in the second field
-    expected = {site(1, 0, 0), site(6, 7, 2)} if both else {site(6, 7, 2)}
+    sites = {"A": site(1, 0, 0), "B": site(6, 7, 2)}
+    expected = {sites[w] for w in winners}
     assert active_set(g) == expected
 
 

@@ -61,7 +61,10 @@ def check_invariants(g: Genome, cfg: TissueConfig = CFG, k: int = K) -> None:
     assert ((a["fn"] >= 0) & (a["fn"] <= 3)).all()
     for name in ("theta", "w", "u"):
         assert ((a[name] >= -1) & (a[name] <= 1)).all(), name
-    assert ((a["conc"] >= np.float32(0.01)) & (a["conc"] <= 1)).all()
+    assert ((a["conc"] >= 2 / 128) & (a["conc"] <= 1)).all()
+    for name in ("theta", "w", "u", "conc"):  # SPEC §6.8: multiples of 1/128, every site
+        units = a[name] * 128
+        assert (units == np.round(units)).all(), name
     assert ((a["radius"] >= 0) & (a["radius"] <= cfg.max_radius)).all()
     assert ((a["tag"] >= -1) & (a["tag"] < k)).all()
     assert (np.sort(a["order"], axis=-1) == np.arange(k)).all()
@@ -96,6 +99,12 @@ def test_init_invariants_and_size_range(population):
     assert sizes.min() <= lo + 2 and sizes.max() >= hi - 2
     assert len(np.unique(sizes)) > 80  # the whole range is covered, not a few sizes
     assert (np.asarray(population.order) == np.arange(K)).all()
+    # initial float genes are drawn from every grid value (SPEC §6.8), about equally often (the
+    # ends too; loose bounds: division copies genes, so the samples are not independent)
+    for name, lo, hi in (("u", -128, 128), ("conc", 2, 128)):
+        k, count = np.unique(np.asarray(getattr(population, name)) * 128, return_counts=True)
+        np.testing.assert_array_equal(k, np.arange(lo, hi + 1))
+        assert count.min() > 0.65 * count.mean() and count.max() < 1.35 * count.mean(), name
 
 
 def test_random_order_init():
@@ -224,7 +233,8 @@ def test_heavy_point_mutation_stays_in_range(population):
 
 
 def test_golden_values():
-    """Pinned numbers for one seeded genome and input (update only on purpose)."""
+    """Pinned numbers for one seeded genome and input (update only on purpose; SPEC §6.8's grid
+    changed w_sum −8.008 → −8.086 and conc_sum 35.944 → 36.219, nothing else)."""
     g = jax.jit(lambda key: init_genome(key, CFG, K))(jax.random.key(42))
     inputs = jnp.zeros(N_INPUTS, bool).at[jnp.array([1, 6, 9, 21, 23, 31, 37, 40])].set(True)
     a = as_np(g)
@@ -241,4 +251,4 @@ def test_golden_values():
 
 
 GOLDEN = {"neurons": 83, "decision": 16, "alive_sites": [10, 11, 12, 18, 19, 20, 26, 27],
-          "w_sum": -8.008, "conc_sum": 35.944, "bits": [1, 4], "active": [11, 19, 75]}
+          "w_sum": -8.086, "conc_sum": 36.219, "bits": [1, 4], "active": [11, 19, 75]}

@@ -5,17 +5,19 @@ of NumPy arrays with the field names of the JAX ``Genome``; ``S = X·Y·Z`` site
 at ``x = s mod X``, ``y = (s div X) mod Y`` and tissue index ``z = s div (X·Y)``, which is lattice
 layer ``z + 1`` (the sensor layer 0 is not stored).
 
-Arithmetic: a net input ``Σ w·x / max(1, Σ x)`` is summed in float64, rounded once to float32
-and divided in float32, then compared with the float32 thresholds, so it is the correctly
-rounded float32 value. Concentrations are summed in float64 (the 1e-6 tie tolerance dwarfs any
-float32 summation error).
+Arithmetic (SPEC §6.8), in Python integers so that it is obviously exact: every float gene is
+read in grid units ``k = 128·gene`` (``units``: clipped to its range and rounded to the nearest
+unit, ties to even; the identity on the grid genomes the operators make). A net input
+``x = Σ w·s / n`` with ``n = max(1, Σ s)`` is kept as the pair ``(Σ k_w·s, n)`` and compared
+with a threshold ``θ = k_θ / 128`` as ``x ≥ θ ⟺ Σ k_w·s ≥ k_θ·n``. Concentrations are summed
+in units and ties are exact integer equalities.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from antjax.config import TissueConfig
+from antjax.config import CONC_UNITS, GENE_GRID, WEIGHT_UNITS, TissueConfig
 
 MOTOR, DECISION = 0, 1
 DOWN, UP, DITCH, MOUND = 0, 1, 2, 3
@@ -24,27 +26,48 @@ DOWN, UP, DITCH, MOUND = 0, 1, 2, 3
 WINDOW_OFFSETS = tuple((j % 3 - 1, j // 3 - 1) for j in range(9))
 
 
-def activation(fn: int, x: float, theta1: float, theta2: float) -> int:
-    """The modular activation function ``fn`` at net input ``x`` (SPEC §2.3, §6.7), 0 or 1."""
-    x, theta1, theta2 = np.float32(x), np.float32(theta1), np.float32(theta2)
-    lo, hi = min(theta1, theta2), max(theta1, theta2)
+def units(genes: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """int64: float genes in grid units ``k = 128·gene``, clipped to [lo, hi] and rounded to the
+    nearest integer, ties to even (SPEC §6.8)."""
+    scaled = np.asarray(genes, dtype=np.float64) * GENE_GRID
+    return np.clip(np.rint(scaled), lo, hi).astype(np.int64)
+
+
+def weight_units(genes: np.ndarray) -> np.ndarray:
+    """int64: weights or thresholds in grid units, −128..128."""
+    return units(genes, *WEIGHT_UNITS)
+
+
+def activation(fn: int, num: int, n: int, theta1: int, theta2: int) -> int:
+    """The modular activation function ``fn`` (SPEC §2.3, §6.7), 0 or 1, at the net input
+    ``x = num / n`` (``n ≥ 1``): ``num`` and the thresholds are integers in grid units, and
+    ``x ≥ θ`` is decided exactly as ``num ≥ θ·n``."""
+    num, n = int(num), int(n)
+    t1, t2 = int(theta1) * n, int(theta2) * n
+    lo, hi = min(t1, t2), max(t1, t2)
     if fn == DOWN:
-        return 0 if x >= theta1 else 1
+        return 0 if num >= t1 else 1
     if fn == UP:
-        return 0 if x <= theta2 else 1
+        return 0 if num <= t2 else 1
     if fn == DITCH:
-        return 0 if lo <= x < hi else 1
+        return 0 if lo <= num < hi else 1
     if fn == MOUND:
-        return 0 if x <= lo or x > hi else 1
+        return 0 if num <= lo or num > hi else 1
     raise ValueError(f"unknown activation function code {fn}")
 
 
-def net_input(weights: np.ndarray, states: np.ndarray) -> np.float32:
-    """``Σ w·x / max(1, Σ x)`` for 0/1 states ``x`` as a float32 (sum exact, then rounded)."""
-    states = np.asarray(states, dtype=np.float64)
-    total = np.float32(np.dot(np.asarray(weights, dtype=np.float64), states))
-    count = np.float32(max(1.0, states.sum()))
-    return np.float32(total / count)
+def net_input(weights: np.ndarray, states: np.ndarray) -> tuple[int, int]:
+    """``Σ w·x / max(1, Σ x)`` for integer weights (grid units) and 0/1 states ``x``, as the
+    exact pair ``(Σ w·x, max(1, Σ x))`` of integers (int64 sums of at most 41 terms ≤ 128)."""
+    x = np.asarray(states, dtype=np.int64)
+    return int(np.dot(np.asarray(weights, dtype=np.int64), x)), max(1, int(x.sum()))
+
+
+def fires(genome: dict, site: int, weights: np.ndarray, states: np.ndarray) -> bool:
+    """Whether the neuron at ``site`` outputs 1 on ``states`` read through ``weights``."""
+    num, n = net_input(weight_units(weights), states)
+    theta1, theta2 = weight_units(genome["theta"][site])
+    return activation(genome["fn"][site], num, n, theta1, theta2) == 1
 
 
 def site_coords(site: int, lattice: tuple[int, int, int]) -> tuple[int, int, int]:
@@ -55,41 +78,41 @@ def site_coords(site: int, lattice: tuple[int, int, int]) -> tuple[int, int, int
 
 def decision_states(genome: dict, cfg: TissueConfig, inputs: np.ndarray) -> np.ndarray:
     """bool[S]: the decision neurons that fire, ``fn(Σ u·s / max(1, Σ s))`` (SPEC §2.4 step 2)."""
-    fires = np.zeros(cfg.n_sites, dtype=bool)
+    out = np.zeros(cfg.n_sites, dtype=bool)
     for site in range(cfg.n_sites):
         if genome["alive"][site] and genome["kind"][site] == DECISION:
-            x = net_input(genome["u"][site], inputs)
-            theta1, theta2 = genome["theta"][site]
-            fires[site] = activation(genome["fn"][site], x, theta1, theta2) == 1
-    return fires
+            out[site] = fires(genome, site, genome["u"][site], inputs)
+    return out
 
 
 def concentration(genome: dict, cfg: TissueConfig, inputs: np.ndarray) -> np.ndarray:
-    """float64[S]: the neurotransmitter concentration at every site (SPEC §2.4 step 3, §6.7).
+    """int64[S]: the neurotransmitter concentration at every site in grid units (128·c; SPEC
+    §2.4 step 3, §6.7, §6.8).
 
     Each firing decision neuron adds its ``conc`` over the L∞ cube of half-width ``radius``
     around its own site, clipped by the tissue lattice.
     """
     nx, ny, nz = cfg.lattice
-    field = np.zeros((nz, ny, nx), dtype=np.float64)
+    conc = units(genome["conc"], *CONC_UNITS)
+    field = np.zeros((nz, ny, nx), dtype=np.int64)
     for site in np.flatnonzero(decision_states(genome, cfg, inputs)):
         x, y, z = site_coords(site, cfg.lattice)
         r = int(genome["radius"][site])
         cube = (slice(max(0, z - r), z + r + 1), slice(max(0, y - r), y + r + 1),
                 slice(max(0, x - r), x + r + 1))
-        field[cube] += float(genome["conc"][site])
+        field[cube] += conc[site]
     return field.reshape(-1)
 
 
 def active_motor_neurons(genome: dict, cfg: TissueConfig, inputs: np.ndarray) -> np.ndarray:
     """bool[S]: alive motor neurons at the maximum concentration over alive motor sites,
-    provided that maximum is > 0, ties within ``cfg.tie_tolerance`` relative (SPEC §2.4 step 4)."""
+    provided that maximum is > 0, ties exact (SPEC §2.4 step 4, §6.8)."""
     is_motor = genome["alive"] & (genome["kind"] == MOTOR)
     conc = concentration(genome, cfg, inputs)
-    c_max = conc[is_motor].max(initial=0.0)
-    if c_max <= 0.0:
+    c_max = conc[is_motor].max(initial=0)
+    if c_max <= 0:
         return np.zeros(cfg.n_sites, dtype=bool)
-    return is_motor & (np.abs(conc - c_max) <= cfg.tie_tolerance * c_max)
+    return is_motor & (conc == c_max)
 
 
 def sensor_layer(cfg: TissueConfig, inputs: np.ndarray) -> np.ndarray:
@@ -126,9 +149,7 @@ def motor_states(genome: dict, cfg: TissueConfig, inputs: np.ndarray,
             for x in range(nx):
                 site = z * nx * ny + y * nx + x
                 if active[site]:
-                    net = net_input(genome["w"][site], window(below, x, y))
-                    theta1, theta2 = genome["theta"][site]
-                    states[z, y, x] = activation(genome["fn"][site], net, theta1, theta2) == 1
+                    states[z, y, x] = fires(genome, site, genome["w"][site], window(below, x, y))
         below = states[z]
     return states.reshape(-1)
 

@@ -1,7 +1,10 @@
 """Develop a genome into the constant arrays of its control step (SPEC §2.4 cost note, §6.7).
 
-``develop`` runs once per evaluation, outside the time loop. Everything the per-timestep step
-needs that depends only on the genome is folded in here, so ``forward.act`` is dense masked
+``develop`` runs once per evaluation, outside the time loop. It first puts the genome's float
+genes onto the 1/128 grid of SPEC §6.8 (``genome.snap_to_grid``: the identity for every genome
+the tissue operators make; it makes a genome from elsewhere, e.g. an ES sample, evaluate
+exactly too), so every array below holds grid values. Everything the per-timestep step needs
+that depends only on the genome is folded in here, so ``forward.act`` is dense masked
 arithmetic with no ``lax.cond``:
 
 - the alive decision neurons gathered into ``max_decision`` slots (lowest site index first);
@@ -11,7 +14,9 @@ arithmetic with no ``lax.cond``:
   and at sites that hold no motor neuron, so the 3 × 3 window is a zero-padded shifted slice
   (``window_indices`` gives the same window as explicit gather indices + mask);
 - every activation function encoded as ``(sign, lo, hi, invert)`` so that
-  ``out = (lo ≤ sign·x < hi) XOR invert`` equals SPEC §2.3 exactly (``activation``);
+  ``out = (lo ≤ sign·x < hi) XOR invert`` equals SPEC §2.3 exactly (``activation``); at a net
+  input ``x = num / n`` it is evaluated without division as ``lo·n ≤ sign·num < hi·n``
+  (``apply_activation``), exact in float32 on the grid (SPEC §6.8);
 - the vote matrix ``vote[k, s] = 1`` for alive motor output neurons tagged ``k``.
 """
 
@@ -25,7 +30,17 @@ import numpy as np
 
 from antjax.config import TissueConfig
 from antjax.pytree import static_field
-from antjax.tissue.genome import DECISION, DITCH, DOWN, MOTOR, MOUND, UP, Genome, site_coords
+from antjax.tissue.genome import (
+    DECISION,
+    DITCH,
+    DOWN,
+    MOTOR,
+    MOUND,
+    UP,
+    Genome,
+    site_coords,
+    snap_to_grid,
+)
 
 
 @jax.tree_util.register_dataclass
@@ -37,7 +52,6 @@ class Phenotype:
     """
 
     lattice: tuple[int, int, int] = static_field()
-    tie_tolerance: float = static_field()
     dec_valid: jax.Array = None  # bool[D] slot holds an alive decision neuron
     dec_site: jax.Array = None  # int32[D] its site (0 for empty slots)
     dec_u: jax.Array = None  # float32[D, 41] weights (0 for empty slots)
@@ -71,10 +85,18 @@ def activation(fn: jax.Array, theta: jax.Array) -> tuple[jax.Array, jax.Array]:
     return jnp.stack([sign, a, b]), fn == DITCH
 
 
-def apply_activation(x: jax.Array, act: jax.Array, inv: jax.Array) -> jax.Array:
-    """bool: the encoded activation (``act`` float32[3, ...], ``inv``) at net input ``x``."""
-    y = act[0] * x
-    return ((y >= act[1]) & (y < act[2])) != inv
+def apply_activation(num: jax.Array, n: jax.Array, act: jax.Array, inv: jax.Array) -> jax.Array:
+    """bool: the encoded activation (``act`` float32[3, ...], ``inv``) at net input
+    ``x = num / n`` for ``n ≥ 1``, without a division: ``(lo·n ≤ sign·num < hi·n) XOR inv``
+    (``lo = −∞`` gives ``−∞``). Arrays broadcast.
+
+    Exact on the grid of SPEC §6.8: ``num`` (a sum of at most 41 grid values times 0/1) and
+    ``lo·n``, ``hi·n`` (a grid value times an integer n ≤ 41) are multiples of 1/128 of
+    magnitude ≤ 41, i.e. k/128 with |k| ≤ 5248 < 2**24, which float32 holds exactly whatever the
+    summation order; so each comparison is the exact comparison of the rationals.
+    """
+    y = act[0] * num
+    return ((y >= act[1] * n) & (y < act[2] * n)) != inv
 
 
 def field_matrix(g: Genome, cfg: TissueConfig, slots: jax.Array,
@@ -101,8 +123,10 @@ def window_indices(cfg: TissueConfig) -> tuple[np.ndarray, np.ndarray]:
 
 
 def develop(g: Genome, cfg: TissueConfig) -> Phenotype:
-    """Phenotype of one genome (vmap for a population). Pure; jit/vmap-compatible."""
+    """Phenotype of one genome (vmap for a population), its float genes put onto the grid
+    first. Pure; jit/vmap-compatible."""
     nx, ny, nz = cfg.lattice
+    g = snap_to_grid(g)
     is_dec = g.alive & (g.kind == DECISION)
     motor = g.alive & (g.kind == MOTOR)
     (slots,) = jnp.nonzero(is_dec, size=cfg.max_decision, fill_value=0)
@@ -116,7 +140,7 @@ def develop(g: Genome, cfg: TissueConfig) -> Phenotype:
     tag = jnp.where(motor, g.tag, -1)
     vote = (tag[None, :] == jnp.arange(g.n_behaviours)[:, None]).astype(jnp.float32)
     return Phenotype(
-        lattice=cfg.lattice, tie_tolerance=cfg.tie_tolerance,
+        lattice=cfg.lattice,
         dec_valid=valid, dec_site=jnp.where(valid, slots, 0).astype(jnp.int32),
         dec_u=jnp.where(valid[:, None], g.u[slots], 0.0),
         dec_fn=dec_fn, dec_theta=dec_theta,

@@ -15,10 +15,21 @@ sites and the case ``c_max = 0``.
 
 Step (per robot): decision ``d = f(Σ u·s / max(1, Σ s))`` (bias bit included); concentration
 ``c = field @ d``; ``c_max`` over alive motor sites; active motor sites are those with
-``c_max > 0`` and ``c_max − c ≤ tol·c_max``; motor layers z = 1..Z read the zero-padded 3 × 3
+``c > 0`` and ``c == c_max`` (exact equality); motor layers z = 1..Z read the zero-padded 3 × 3
 window below (sensor image for z = 1), ``m = f(Σ w·x / max(1, Σ x))`` and inhibited → 0; vote
-``v_k = Σ_active-tagged-k (1 + 2(S+1)(2m − 1)) = n_act + 2(S+1)(2 n_on − n_act)``, exact in
-float32, and behaviour k fires iff ``v_k > 0`` ⟺ ``n_act > 0`` and ``2 n_on ≥ n_act``.
+``v_k = Σ_active-tagged-k (1 + 2(S+1)(2m − 1)) = n_act + 2(S+1)(2 n_on − n_act)``, and
+behaviour k fires iff ``v_k > 0`` ⟺ ``n_act > 0`` and ``2 n_on ≥ n_act``.
+
+Exact arithmetic (SPEC §6.8): the genes are multiples of 1/128 (develop puts them on the grid),
+so every sum is exact in float32 in any order: ``Σ u·s`` and ``Σ w·x`` (≤ 41 grid values),
+``c`` (≤ D concentrations k/128, k ≤ 128), the counts ``Σ s`` and the vote. No division is
+made: ``f(num / n)`` is evaluated as the comparisons ``lo·n ≤ sign·num < hi·n``
+(``develop.apply_activation``), which give the bits of the exact quotient; a compiler's
+``num · (1/n)`` with a rounded reciprocal could put a net input lying exactly on a threshold on
+the wrong side. The matmul inputs of the decision and field stages are 0/1 or grid values,
+which bfloat16 and TF32 hold exactly (≤ 8 significant bits), so a lower default matmul
+precision changes nothing; the one-matmul vote's entries ``±(2S + 3)`` do not fit 8 bits, so
+that matmul is pinned to HIGHEST precision.
 """
 
 from __future__ import annotations
@@ -45,11 +56,11 @@ def _trace(ph: Phenotype, inputs: jax.Array) -> dict[str, jax.Array]:
     bits_in = (inputs != 0).T.astype(jnp.float32)  # [41, N]
     sensor = jnp.pad(bits_in, ((0, nx * ny - N_INPUTS), (0, 0)))  # [X·Y, N] layer 0, row-major
     u = jnp.pad(ph.dec_u, ((0, 0), (0, nx * ny - N_INPUTS)))  # [D, X·Y]
-    net = (u @ sensor) / jnp.maximum(1.0, jnp.sum(sensor, axis=0, keepdims=True))  # [D, N]
-    d = apply_activation(net, ph.dec_act[..., None], ph.dec_inv[:, None]) & ph.dec_valid[:, None]
+    n_bits = jnp.maximum(1.0, jnp.sum(sensor, axis=0, keepdims=True))  # [1, N]
+    d = apply_activation(u @ sensor, n_bits, ph.dec_act[..., None], ph.dec_inv[:, None])
+    d = d & ph.dec_valid[:, None]  # [D, N]
     c = ph.field @ d.astype(jnp.float32)  # [S, N], zero off alive motor sites
-    c_max = jnp.max(c, axis=0, keepdims=True)
-    active = (c > 0.0) & ((c_max - c) <= ph.tie_tolerance * c_max)
+    active = (c > 0.0) & (c == jnp.max(c, axis=0, keepdims=True))
 
     act_z = active.reshape(nz, ny, nx, n)
     mot_act = ph.mot_act.reshape(3, nz, ny, nx, 1)
@@ -64,8 +75,7 @@ def _trace(ph: Phenotype, inputs: jax.Array) -> dict[str, jax.Array]:
         for j in range(1, 9):
             dy, dx = divmod(j, 3)
             num = num + ph.w[z, j, :, :, None] * pad[dy:dy + ny, dx:dx + nx]
-        x = num / jnp.maximum(1.0, count)
-        prev = apply_activation(x, mot_act[:, z], mot_inv[z]) & act_z[z]
+        prev = apply_activation(num, jnp.maximum(1.0, count), mot_act[:, z], mot_inv[z]) & act_z[z]
         states.append(prev)
     state = jnp.stack(states).reshape(n_sites, n)
 
@@ -73,7 +83,7 @@ def _trace(ph: Phenotype, inputs: jax.Array) -> dict[str, jax.Array]:
     if n_sites <= _MAX_S_ONE_MATMUL:
         scale = 2.0 * (n_sites + 1)
         e = act_f * (1.0 + scale * (2.0 * state.astype(jnp.float32) - 1.0))
-        bits = (ph.vote @ e) > 0.0
+        bits = jnp.matmul(ph.vote, e, precision=jax.lax.Precision.HIGHEST) > 0.0
     else:
         n_act = ph.vote @ act_f
         n_on = ph.vote @ state.astype(jnp.float32)

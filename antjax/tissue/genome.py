@@ -7,10 +7,17 @@ layers ``1..Z`` (the sensor layer 0 is not stored). Sensor bit ``i`` sits at lay
 neuron's unused genes (``u`` of a motor neuron, ``w`` of a decision neuron, genes of empty sites)
 are carried but ignored.
 
-Random genes (``random_genes``): weights ``w``, ``u`` and thresholds ``theta`` uniform in
-[−1, 1], ``conc`` uniform in [0.01, 1], ``radius`` uniform in 0..max_radius, ``fn`` uniform over
-the 4 functions, ``tag`` uniform over the K + 1 values −1..K−1 (a fresh neuron is hidden with
-probability 1/(K+1), an output neuron for each behaviour with probability 1/(K+1) each).
+Grid (SPEC §6.8): every float gene is a multiple of 1/128 (``GENE_GRID``): ``u``, ``w`` and
+``theta`` are k/128 with k = −128..128, ``conc`` is k/128 with k = 2..128 (``GRID_UNITS``).
+``to_grid`` puts any float onto it: clip to the range, round to the nearest grid value (ties to
+even, ``jnp.round``). Every operator keeps genomes on the grid; ``snap_to_grid`` (used by
+``develop``) is the identity on them and puts any other genome (e.g. an ES sample) onto it.
+
+Random genes (``random_genes``): weights ``w``, ``u`` and thresholds ``theta`` uniform over
+their 257 grid values, ``conc`` uniform over its 127, ``radius`` uniform in 0..max_radius,
+``fn`` uniform over the 4 functions, ``tag`` uniform over the K + 1 values −1..K−1 (a fresh
+neuron is hidden with probability 1/(K+1), an output neuron for each behaviour with
+probability 1/(K+1) each).
 """
 
 from __future__ import annotations
@@ -21,14 +28,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from antjax.config import N_INPUTS, TissueConfig
+from antjax.config import CONC_UNITS, GENE_GRID, N_INPUTS, WEIGHT_UNITS, TissueConfig
 from antjax.draws import randint_u, uniforms
 
 MOTOR, DECISION = 0, 1
 DOWN, UP, DITCH, MOUND = 0, 1, 2, 3
 N_FN = 4
 HIDDEN = -1
-CONC_MIN, CONC_MAX = 0.01, 1.0
+# Grid units (k of k/GENE_GRID, inclusive range) of every float gene (SPEC §6.8).
+GRID_UNITS = {"theta": WEIGHT_UNITS, "w": WEIGHT_UNITS, "u": WEIGHT_UNITS, "conc": CONC_UNITS}
 
 # Per-site gene fields (leading axis S) in a fixed order; ``order`` is the one global gene.
 SITE_FIELDS = ("alive", "kind", "fn", "theta", "w", "u", "conc", "radius", "tag")
@@ -84,6 +92,24 @@ def seed_mask(cfg: TissueConfig) -> np.ndarray:
     return (z == 0) & (x >= x0) & (x < x0 + 3) & (y >= y0) & (y < y0 + 6)
 
 
+def to_grid(x: jax.Array, name: str) -> jax.Array:
+    """float32: ``x`` clipped to gene ``name``'s range and rounded to the nearest multiple of
+    1/128 (ties to even). Exact: scaling by a power of two and rounding lose nothing else."""
+    lo, hi = GRID_UNITS[name]
+    return jnp.clip(jnp.round(x * GENE_GRID), lo, hi).astype(jnp.float32) / GENE_GRID
+
+
+def grid_uniform(u: jax.Array, name: str) -> jax.Array:
+    """float32: a value uniform over gene ``name``'s grid values, from uniforms ``u``."""
+    lo, hi = GRID_UNITS[name]
+    return randint_u(u, lo, hi + 1).astype(jnp.float32) / GENE_GRID
+
+
+def snap_to_grid(g: Genome) -> Genome:
+    """``g`` with every float gene put onto the grid (``to_grid``); identity on grid genomes."""
+    return g.replace(**{name: to_grid(getattr(g, name), name) for name in GRID_UNITS})
+
+
 def gene_draws(n: int) -> dict[str, tuple[int, ...]]:
     """The uniforms ``random_genes_from`` needs for ``n`` sites."""
     return {"fn": (n,), "theta": (n, 2), "w": (n, 9), "u": (n, N_INPUTS), "conc": (n,),
@@ -97,10 +123,7 @@ def random_genes_from(d: dict[str, jax.Array], cfg: TissueConfig,
     return {
         "kind": jnp.full((n,), MOTOR, jnp.int32),
         "fn": randint_u(d["fn"], 0, N_FN),
-        "theta": 2.0 * d["theta"] - 1.0,
-        "w": 2.0 * d["w"] - 1.0,
-        "u": 2.0 * d["u"] - 1.0,
-        "conc": CONC_MIN + (CONC_MAX - CONC_MIN) * d["conc"],
+        **{name: grid_uniform(d[name], name) for name in GRID_UNITS},
         "radius": randint_u(d["radius"], 0, cfg.max_radius + 1),
         "tag": randint_u(d["tag"], HIDDEN, n_behaviours),
     }

@@ -18,7 +18,7 @@ from matplotlib.patches import Rectangle
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.tissue import forward
 from antjax.tissue.develop import develop, field_matrix
-from antjax.tissue.genome import DECISION, MOTOR, Genome
+from antjax.tissue.genome import DECISION, MOTOR, Genome, snap_to_grid
 
 FN_LETTERS = "DUTM"
 KIND_COLOURS = {"hidden": "#9ecae1", "output": "#3182bd", "decision": "#fdae6b"}
@@ -78,7 +78,7 @@ def tissue_figure(genome: Genome, inputs=None, cfg: TissueConfig | None = None) 
         t = forward.trace(ph, jnp.asarray(inputs))
         is_dec = genome.alive & (genome.kind == DECISION)
         (slots,) = jnp.nonzero(is_dec, size=cfg.max_decision, fill_value=0)
-        full_field = field_matrix(genome, cfg, slots, ph.dec_valid)
+        full_field = field_matrix(snap_to_grid(genome), cfg, slots, ph.dec_valid)
         c = np.asarray(full_field @ t["d"].astype(jnp.float32))
         active, state = np.asarray(t["active"]), np.asarray(t["state"])
         fired = np.zeros(nx * ny * nz, bool)

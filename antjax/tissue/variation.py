@@ -2,9 +2,12 @@
 
 Every operator takes an explicit key, is jit/vmap-compatible (no Python control flow on traced
 values), keeps at least one neuron and at most ``max_decision`` decision neurons, and keeps every
-gene in range. A structural change with no room is a no-op. All randomness of one call comes
-from one PRNG draw (``antjax.draws.uniforms``); the ``*_from`` forms take those draws (``*_draws``
-gives their shapes) so composite operators and loops draw once.
+gene in range and every float gene on the 1/128 grid of SPEC §6.8: a point mutation adds the
+Gaussian noise, clips to the range and rounds to the nearest grid value, ties to even
+(``genome.to_grid``); fresh genes are drawn on the grid; crossover and division copy genes. A
+structural change with no room is a no-op. All randomness of one call comes from one PRNG draw
+(``antjax.draws.uniforms``); the ``*_from`` forms take those draws (``*_draws`` gives their
+shapes) so composite operators and loops draw once.
 
 Choices where SPEC §2.6 is silent:
 - Point mutation touches alive sites only (the genes of empty sites are never read).
@@ -28,9 +31,8 @@ import numpy as np
 from antjax.config import TissueConfig
 from antjax.draws import normal_u, prefixed, randint_u, uniforms, unprefixed
 from antjax.tissue.genome import (
-    CONC_MAX,
-    CONC_MIN,
     DECISION,
+    GRID_UNITS,
     HIDDEN,
     MOTOR,
     N_FN,
@@ -42,6 +44,7 @@ from antjax.tissue.genome import (
     random_genes_from,
     select,
     site_coords,
+    to_grid,
 )
 
 
@@ -82,9 +85,8 @@ def mutate_genes_from(d: dict[str, jax.Array], genes: dict[str, jax.Array], cfg:
     for name in _PER_ELEMENT:
         x, val = genes[name], d["val_" + name]
         hit = (d["hit_" + name] < cfg.p_mutation) & mask.reshape(mask.shape + (1,) * (x.ndim - 1))
-        if name in ("theta", "w", "u", "conc"):
-            lo, hi = (CONC_MIN, CONC_MAX) if name == "conc" else (-1.0, 1.0)
-            new = jnp.clip(x + cfg.mutation_sigma * normal_u(val), lo, hi)
+        if name in GRID_UNITS:
+            new = to_grid(x + cfg.mutation_sigma * normal_u(val), name)
         elif name == "fn":
             new = randint_u(val, 0, N_FN)
         elif name == "tag":
