@@ -144,6 +144,28 @@ def test_corrupted_latest_checkpoint_falls_back(straight, tmp_path):
     assert any(str(steps[-1]) in str(w.message) for w in caught)
 
 
+def test_checkpoint_from_before_exact_tissue_arithmetic_is_refused(straight, tmp_path):
+    """An ANT checkpoint without the SPEC §6.8 mark (as every older one) is refused on resume
+    and when its champion is loaded, with one clear line; the run's own checkpoints carry it."""
+    from antjax.evolve.champion import load_champion
+    from antjax.evolve.checkpoint import CheckpointStore
+
+    folder, state = straight
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / runs.CONFIG_FILE).write_text((folder / runs.CONFIG_FILE).read_text())
+    with CheckpointStore(old / runs.CHECKPOINTS) as store:
+        store.save(6, state, {"generation": 6, "config_hash": runs.config_hash(tiny()),
+                              "saved_at": 0.0})
+        assert store.restore_latest(state)[2]["generation"] == 6  # readable, just old
+    for load in (lambda: runs.resume(old, 8, progress=None), lambda: load_champion(old)):
+        with pytest.raises(ValueError, match=r"predates SPEC §6\.8 exact tissue arithmetic "
+                                             r"\(genes off the 1/128 grid\); start a new run"):
+            load()
+    _, _, meta = runs.open_run(folder).store.restore_latest(state)
+    assert meta["tissue_arithmetic"] == runs.EXACT_TISSUE
+
+
 def test_resume_refuses_other_config_unless_forced(straight, tmp_path):
     import shutil
 

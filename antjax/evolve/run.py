@@ -10,6 +10,11 @@ A run folder holds::
 
 One generation is one compiled call (traced once for the whole run); a resumed run continues
 from the newest readable checkpoint and is bit-for-bit the run that was never interrupted.
+
+Every checkpoint's meta records ``tissue_arithmetic`` (``EXACT_TISSUE``). An ANT checkpoint
+without it was written before SPEC §6.8: its genes are off the 1/128 grid, and continuing it
+(or scoring its champion) with the exact tissue would silently change the run, so it is
+refused (``check_tissue_arithmetic``). FC, PC and NEAT checkpoints are not affected.
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ from antjax.evolve.ga import GA
 from antjax.world.state import WorldParams
 
 CONFIG_FILE, METRICS_FILE, CHECKPOINTS = "config.toml", "metrics.jsonl", "checkpoints"
+EXACT_TISSUE = "SPEC 6.8"  # meta["tissue_arithmetic"] of checkpoints with genes on the grid
 
 
 def make_controller(run: RunConfig):
@@ -120,7 +126,7 @@ class Run:
     def save(self, state) -> None:
         gen = int(state.generation)
         self.store.save(gen, state, {"generation": gen, "config_hash": config_hash(self.config),
-                                     "saved_at": time.time()})
+                                     "saved_at": time.time(), "tissue_arithmetic": EXACT_TISSUE})
 
     def log(self, metrics: dict, seconds: float) -> None:
         with open(self.metrics_path, "a") as fh:
@@ -221,12 +227,21 @@ def evolve_neat(run: RunConfig, folder: Path, progress=sys.stderr):
                        keep_checkpoints=run.ga.keep_checkpoints, progress=progress)
 
 
+def check_tissue_arithmetic(run: RunConfig, meta: dict, folder: Path) -> None:
+    """Refuse an ANT checkpoint written before SPEC §6.8 (no ``tissue_arithmetic`` mark)."""
+    if run.controller == "ant" and meta.get("tissue_arithmetic") != EXACT_TISSUE:
+        raise ValueError(f"checkpoint of {folder} predates SPEC §6.8 exact tissue arithmetic "
+                         "(genes off the 1/128 grid); start a new run")
+
+
 def load_latest(r: Run):
-    """The newest readable checkpoint's state (a clear error when there is none)."""
+    """The newest readable checkpoint's state (a clear error when there is none, or when it
+    predates SPEC §6.8 for the ANT)."""
     try:
         _, state, meta = r.store.restore_latest(r.like())
     except CheckpointError as err:
         raise ValueError(str(err)) from None
+    check_tissue_arithmetic(r.config, meta, r.folder)
     if meta.get("config_hash") != config_hash(r.config):
         print(f"warning: checkpoint of {r.folder} was written with another config", file=sys.stderr)
     return state
