@@ -8,6 +8,10 @@ evaluator as the GA, shapes fitness by centred ranks, and steps θ with an optax
 (Adam) along the estimated gradient. Floats are clipped to the genome's range [lo, hi] after
 each update. ``ES`` has the GA's ``init`` / ``step`` interface, so runs, checkpoints and
 resume work unchanged.
+
+Over the ANT the search distribution stays continuous (SPEC §6.8 does not cover it); the ANT's
+``develop`` reads every sample's float genes on the 1/128 grid (clipped to each gene's range,
+nearest value, ties to even), so each sample is scored exactly as its nearest grid genome.
 """
 
 from __future__ import annotations
