@@ -7,10 +7,17 @@ layers ``1..Z`` (the sensor layer 0 is not stored). Sensor bit ``i`` sits at lay
 neuron's unused genes (``u`` of a motor neuron, ``w`` of a decision neuron, genes of empty sites)
 are carried but ignored.
 
-Random genes (``random_genes``): weights ``w``, ``u`` and thresholds ``theta`` uniform in
-[−1, 1], ``conc`` uniform in [0.01, 1], ``radius`` uniform in 0..max_radius, ``fn`` uniform over
-the 4 functions, ``tag`` uniform over the K + 1 values −1..K−1 (a fresh neuron is hidden with
-probability 1/(K+1), an output neuron for each behaviour with probability 1/(K+1) each).
+Grid (SPEC §6.8): every float gene is a multiple of 1/128 (``GENE_GRID``): ``u``, ``w`` and
+``theta`` are k/128 with k = −128..128, ``conc`` is k/128 with k = 2..128 (``GRID_UNITS``).
+``to_grid`` puts any float onto it: clip to the range, round to the nearest grid value (ties to
+even, ``jnp.round``). Every operator keeps genomes on the grid; ``snap_to_grid`` (used by
+``develop``) is the identity on them and puts any other genome (e.g. an ES sample) onto it.
+
+Random genes (``random_genes``): weights ``w``, ``u`` and thresholds ``theta`` uniform over
+their 257 grid values, ``conc`` uniform over its 127, ``radius`` uniform in 0..max_radius,
+``fn`` uniform over the 4 functions, ``tag`` uniform over the K + 1 values −1..K−1 (a fresh
+neuron is hidden with probability 1/(K+1), an output neuron for each behaviour with
+probability 1/(K+1) each).
 """
 
 from __future__ import annotations
@@ -21,13 +28,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from antjax.config import N_INPUTS, TissueConfig
+from antjax.config import CONC_UNITS, GENE_GRID, N_INPUTS, WEIGHT_UNITS, TissueConfig
+from antjax.draws import randint_u, uniforms
 
 MOTOR, DECISION = 0, 1
 DOWN, UP, DITCH, MOUND = 0, 1, 2, 3
 N_FN = 4
 HIDDEN = -1
-CONC_MIN, CONC_MAX = 0.01, 1.0
+# Grid units (k of k/GENE_GRID, inclusive range) of every float gene (SPEC §6.8).
+GRID_UNITS = {"theta": WEIGHT_UNITS, "w": WEIGHT_UNITS, "u": WEIGHT_UNITS, "conc": CONC_UNITS}
 
 # Per-site gene fields (leading axis S) in a fixed order; ``order`` is the one global gene.
 SITE_FIELDS = ("alive", "kind", "fn", "theta", "w", "u", "conc", "radius", "tag")
@@ -83,41 +92,22 @@ def seed_mask(cfg: TissueConfig) -> np.ndarray:
     return (z == 0) & (x >= x0) & (x < x0 + 3) & (y >= y0) & (y < y0 + 6)
 
 
-def uniforms(key: jax.Array, shapes: dict[str, tuple[int, ...]]) -> dict[str, jax.Array]:
-    """Many independent draws from ONE PRNG call: name -> float32 uniform in (0, 1).
-
-    Every operator draws all its randomness this way (one threefry per call keeps compile
-    times short). Values are ``(m + 0.5) / 2**24`` for 24 random bits m: never 0 or 1.
-    """
-    sizes = {name: int(np.prod(shape, dtype=np.int64)) for name, shape in shapes.items()}
-    bits = jax.random.bits(key, (max(1, sum(sizes.values())),), jnp.uint32)
-    u = ((bits >> 8).astype(jnp.float32) + 0.5) * (1.0 / (1 << 24))
-    out, start = {}, 0
-    for name, shape in shapes.items():
-        out[name] = u[start:start + sizes[name]].reshape(shape)
-        start += sizes[name]
-    return out
+def to_grid(x: jax.Array, name: str) -> jax.Array:
+    """float32: ``x`` clipped to gene ``name``'s range and rounded to the nearest multiple of
+    1/128 (ties to even). Exact: scaling by a power of two and rounding lose nothing else."""
+    lo, hi = GRID_UNITS[name]
+    return jnp.clip(jnp.round(x * GENE_GRID), lo, hi).astype(jnp.float32) / GENE_GRID
 
 
-def prefixed(prefix: str, shapes: dict) -> dict:
-    """``shapes`` (or draws) with every name prefixed."""
-    return {prefix + name: v for name, v in shapes.items()}
+def grid_uniform(u: jax.Array, name: str) -> jax.Array:
+    """float32: a value uniform over gene ``name``'s grid values, from uniforms ``u``."""
+    lo, hi = GRID_UNITS[name]
+    return randint_u(u, lo, hi + 1).astype(jnp.float32) / GENE_GRID
 
 
-def unprefixed(prefix: str, draws: dict) -> dict:
-    """The draws whose name starts with ``prefix``, prefix removed."""
-    return {name[len(prefix):]: v for name, v in draws.items() if name.startswith(prefix)}
-
-
-def randint_u(u: jax.Array, lo, hi) -> jax.Array:
-    """int32 uniform in lo..hi−1 from uniforms ``u`` in (0, 1) (``hi`` may be traced)."""
-    span = hi - lo
-    return (lo + jnp.minimum((u * span).astype(jnp.int32), span - 1)).astype(jnp.int32)
-
-
-def normal_u(u: jax.Array) -> jax.Array:
-    """Standard normal from uniforms in (0, 1) (inverse CDF)."""
-    return np.float32(np.sqrt(2.0)) * jax.lax.erf_inv(2.0 * u - 1.0)
+def snap_to_grid(g: Genome) -> Genome:
+    """``g`` with every float gene put onto the grid (``to_grid``); identity on grid genomes."""
+    return g.replace(**{name: to_grid(getattr(g, name), name) for name in GRID_UNITS})
 
 
 def gene_draws(n: int) -> dict[str, tuple[int, ...]]:
@@ -133,10 +123,7 @@ def random_genes_from(d: dict[str, jax.Array], cfg: TissueConfig,
     return {
         "kind": jnp.full((n,), MOTOR, jnp.int32),
         "fn": randint_u(d["fn"], 0, N_FN),
-        "theta": 2.0 * d["theta"] - 1.0,
-        "w": 2.0 * d["w"] - 1.0,
-        "u": 2.0 * d["u"] - 1.0,
-        "conc": CONC_MIN + (CONC_MAX - CONC_MIN) * d["conc"],
+        **{name: grid_uniform(d[name], name) for name in GRID_UNITS},
         "radius": randint_u(d["radius"], 0, cfg.max_radius + 1),
         "tag": randint_u(d["tag"], HIDDEN, n_behaviours),
     }
@@ -163,40 +150,6 @@ def seed_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
     if random_order:
         order = jnp.argsort(d["order"]).astype(jnp.int32)
     return Genome(alive=jnp.asarray(seed), order=order, **{**genes, "tag": tag})
-
-
-def init_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
-                random_order: bool = False) -> Genome:
-    """Seed culture + pre-growth (SPEC §2.5): a genome with a uniform target size in
-    ``cfg.init_size``, grown by repeated cell division (or shrunk by deletion below 18).
-
-    Growth runs in a ``lax.while_loop`` bounded by ``8·S`` steps; a division with no empty
-    neighbour is a no-op and is retried, so the target is reached unless the tissue is jammed.
-    jit/vmap-compatible (a vmapped call loops until the slowest genome is done).
-    """
-    from antjax.tissue import variation  # local import: variation depends on this module
-
-    k_seed, k_loop = jax.random.split(key)
-    genome = seed_genome(k_seed, cfg, n_behaviours, random_order)
-    lo, hi = cfg.init_size
-    target = randint_u(uniforms(k_loop, {"t": ()})["t"], lo, hi + 1)
-    max_steps = 8 * cfg.n_sites
-    shapes = {**prefixed("d", variation.divide_draws(cfg)),
-              **prefixed("x", variation.delete_draws(cfg))}
-
-    def cond(carry):
-        g, step = carry
-        return (n_neurons(g) != target) & (step < max_steps)
-
-    def body(carry):
-        g, step = carry
-        d = uniforms(jax.random.fold_in(k_loop, step), shapes)
-        grown = variation.divide_from(unprefixed("d", d), g, cfg)
-        shrunk = variation.delete_from(unprefixed("x", d), g)
-        return select(n_neurons(g) < target, grown, shrunk), step + 1
-
-    genome, _ = jax.lax.while_loop(cond, body, (genome, jnp.int32(0)))
-    return genome
 
 
 def select(pred: jax.Array, a: Genome, b: Genome) -> Genome:
