@@ -8,7 +8,7 @@ import platform
 
 import jax
 
-from antjax import engine
+from antjax.engine import choose
 
 
 def machine() -> dict:
@@ -17,7 +17,7 @@ def machine() -> dict:
     out = {"platform": platform.platform(), "processor": platform.processor(),
            "cpus": os.cpu_count(), "devices": [str(d) for d in jax.devices()],
            "jax": jax.__version__}
-    if engine.native_available() is None:
+    if choose.native_available() is None:
         import numba
 
         out |= {"numba": numba.__version__, "numba_threads": numba.get_num_threads()}

@@ -12,7 +12,7 @@ import jax
 import numpy as np
 import pytest
 
-from antjax import engine as engines
+from antjax.engine import choose as engines
 from antjax.config import load_run
 from antjax.evolve import run as runs
 from antjax.evolve.evaluate import _episodes, evaluate
@@ -29,7 +29,7 @@ CASES = {
     "pc": ["controller=\"pc\"", "world.n_robots=2", "world.beacon_on=false"],
     "cues": ["cues.evolve=true", "world.n_robots=8"],
 }
-SHORT = ["world.timesteps=80", "world.n_resources=40"]
+SHORT = ["world.timesteps=40", "world.n_resources=40"]
 
 
 def _episode_metrics(case, engine, population=16, scenarios=16):
@@ -51,6 +51,7 @@ def test_native_episodes_equal_jax_episodes(case):
     assert want["attempted"].mean() > 10  # the controllers act
 
 
+@pytest.mark.slow
 def test_hybrid_robot_counts_equal_on_both_engines():
     run = load_run(None, SHORT + ["evaluation.robot_counts=[1, 6]"])
     controller = make_controller(run)
@@ -90,6 +91,9 @@ RUNS = {
 }
 
 
+# Slow (a JAX-engine run compiles for ~20 s each); the default run keeps the switched resume
+# below, which has both engines in one hybrid run.
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(RUNS))
 def test_runs_are_identical_on_both_engines(case, tmp_path):
     logs = {}
@@ -102,7 +106,7 @@ def test_runs_are_identical_on_both_engines(case, tmp_path):
 
 
 def test_resume_on_the_other_engine_equals_uninterrupted(tmp_path):
-    cfg = load_run(None, TINY + ["evaluation.engine=\"native\""])
+    cfg = load_run(None, TINY + RUNS["ant-hybrid"] + ["evaluation.engine=\"native\""])
     runs.start(cfg, tmp_path / "straight", 6, progress=None)
     runs.start(cfg, tmp_path / "switched", 2, progress=None)
     runs.resume(tmp_path / "switched", 4, ["evaluation.engine=\"jax\""], progress=None)

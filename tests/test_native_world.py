@@ -25,7 +25,7 @@ from antjax.world.state import WorldParams, state_dict
 from antjax.world.step import step
 
 STEPS = 40
-EPISODES = 24  # per configuration: 12 configurations, 288 episodes
+EPISODES = 24  # per configuration
 P_TRIGGER = np.array([0.35, 0.7, 0.3, 0.3] + [0.3] * 16)
 
 
@@ -36,8 +36,13 @@ def _jax_final(params, key, bits, orders, behaviour_order):
     return jax.lax.scan(body, reset(params, key), (bits, orders))[0]
 
 
-@pytest.mark.parametrize("n_robots, capacity, behaviours",
-                         itertools.product([1, 4, 16], [1, 3], ["basis", "primitives"]))
+DEFAULT_CASES = {(1, 3, "primitives"), (4, 1, "basis"), (4, 3, "primitives"), (16, 1, "basis")}
+WORLD_CASES = [pytest.param(*case, marks=[] if case in DEFAULT_CASES else [pytest.mark.slow])
+               for case in itertools.product([1, 4, 16], [1, 3], ["basis", "primitives"])]
+
+
+# Four of the twelve cases run by default (each compiles a JAX rollout); all with -m slow.
+@pytest.mark.parametrize("n_robots, capacity, behaviours", WORLD_CASES)
 def test_native_world_matches_jax(n_robots, capacity, behaviours):
     rng = np.random.default_rng([n_robots, capacity, len(behaviours)])
     cfg = WorldConfig(n_robots=n_robots, capacity=capacity, behaviours=behaviours,

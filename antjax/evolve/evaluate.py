@@ -15,7 +15,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from antjax import engine as engines
+from antjax.engine import choose as engines
 from antjax.controllers.protocol import Controller, act_population, has_own_world, world_of
 from antjax.world.metrics import episode_counts, metrics_from_counts
 from antjax.world.sensors import observe

@@ -1,0 +1,70 @@
+"""Choosing the scoring engine: who runs the episodes of an evaluation (``evaluation.engine``).
+
+- ``"jax"``: the world's ``lax.scan`` over timesteps, vmapped over population × scenarios —
+  the engine for accelerators (GPU, TPU).
+- ``"native"``: numba kernels on the CPU (``antjax.engine.native``), both cores, behind
+  ``jax.pure_callback``; bit-identical results (no RNG of its own; SPEC §6.8 makes the tissue's
+  arithmetic exact). Covers ANT, FC and PC, with or without co-evolved cues.
+- ``"auto"`` (default): native when JAX runs on the CPU and numba imports, JAX otherwise; a
+  controller the native engine does not cover (NEAT) is scored by JAX.
+
+Both take the same inputs (developed genomes, start states, per-step robot-order keys) and
+return the same integer episode totals (``antjax.world.metrics.COUNTS``).
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+
+import jax
+
+ENGINES = ("auto", "jax", "native")
+
+
+@functools.cache
+def native_available() -> str | None:
+    """None when the native engine imports, else why not (one line)."""
+    try:
+        import antjax.engine.native  # noqa: F401
+    except ImportError as err:  # numba missing or broken on this machine
+        return f"{type(err).__name__}: {err}"
+    return None
+
+
+@functools.cache
+def _warn_fallback(reason: str) -> None:
+    print(f"warning: native engine unavailable ({reason}); scoring with the JAX engine",
+          file=sys.stderr)
+
+
+def resolve(engine: str, supported: bool) -> str:
+    """``"jax"`` or ``"native"`` for ``evaluation.engine`` = ``engine``; ``supported``: whether
+    the native engine has the controller's control step."""
+    if engine not in ENGINES:
+        raise ValueError(f"evaluation.engine = {engine!r} is not allowed: must be one of "
+                         f"{ENGINES}")
+    if engine == "jax":
+        return "jax"
+    missing = native_available()
+    if engine == "native":
+        if missing is not None:
+            raise ValueError(f"evaluation.engine = 'native' is not available here: {missing}")
+        if not supported:
+            raise ValueError("evaluation.engine = 'native' does not cover this controller "
+                             "(ANT, FC and PC only); use 'auto' or 'jax'")
+        return "native"
+    if jax.default_backend() != "cpu" or not supported:
+        return "jax"
+    if missing is not None:
+        _warn_fallback(missing)
+        return "jax"
+    return "native"
+
+
+def native_supports(phenotypes) -> bool:
+    """Whether the native engine has the control step of these phenotypes (ANT, FC, PC)."""
+    from antjax.controllers.fixed import FixedPhenotype
+    from antjax.tissue.develop import Phenotype
+
+    return isinstance(phenotypes, Phenotype | FixedPhenotype)
