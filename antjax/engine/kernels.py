@@ -116,25 +116,28 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                 load = 0
             moved = False
             translates = lateral != 0 or forward != 0
-            if translates:
+            if translates:  # branch-free below: whether a move is free is unpredictable
                 nx = x + lateral * geo[hd, G_RIGHT] + forward * geo[hd, G_FORWARD]
                 ny = y + lateral * geo[hd, G_RIGHT + 1] + forward * geo[hd, G_FORWARD + 1]
+                inside = (nx >= 0) & (ny >= 0) & (nx <= w - 2) & (ny <= h - 2)
+                top = occ + inside * (ny * w + nx)  # the grid's first cells when outside
+                moved = inside
+                for o in (ws[top], ws[top + 1], ws[top + w], ws[top + w + 1]):
+                    moved &= (o == 0) | (o == i + 1)
+                old = occ + y * w + x
+                keep = 1 - moved  # clear the old block, then fill the new one (they overlap)
+                ws[old] *= keep
+                ws[old + 1] *= keep
+                ws[old + w] *= keep
+                ws[old + w + 1] *= keep
+                new = moved * (i + 1)
+                for c in (top, top + 1, top + w, top + w + 1):
+                    ws[c] = ws[c] * keep + new
+                x, y = x + moved * (nx - x), y + moved * (ny - y)
                 ws[cnt + ATTEMPTED] += 1
-                free = nx >= 0 and ny >= 0 and nx <= w - 2 and ny <= h - 2
-                if free:
-                    top, bottom = occ + ny * w + nx, occ + (ny + 1) * w + nx
-                    for o in (ws[top], ws[top + 1], ws[bottom], ws[bottom + 1]):
-                        free = free and (o == 0 or o == i + 1)
-                if free:
-                    top, bottom = occ + y * w + x, occ + (y + 1) * w + x
-                    ws[top] = ws[top + 1] = ws[bottom] = ws[bottom + 1] = 0
-                    top, bottom = occ + ny * w + nx, occ + (ny + 1) * w + nx
-                    ws[top] = ws[top + 1] = ws[bottom] = ws[bottom + 1] = i + 1
-                    x, y, moved = nx, ny, True
-                else:
-                    ws[cnt + BLOCKED] += 1
-            if turn != 0 and (moved or not translates or beh == 0):
-                hd = (hd + turn) & 3
+                ws[cnt + BLOCKED] += keep
+            turns = moved | (not translates) | (beh == 0)
+            hd = (hd + turn * turns) & 3
             if moved and pickup != 0:
                 for c in range(2):
                     room = cap - load
@@ -153,16 +156,17 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                             if last >= 0 and last != i:
                                 ws[cnt + HANDOFFS] += take
         ws[rx + i], ws[ry + i], ws[rh + i], ws[rc + i] = x, y, hd, load
-    for i in range(n):
-        mem = ws[rm + i]
+    last = 0  # set_last as a 4-bit mask
+    for bit in range(4):
+        last |= int(set_last[bit]) << bit
+    for i in range(n):  # branch-free: the bits are unpredictable
+        b = int(bits[i])
+        on, off = 0, 0
         for bit in range(4):
-            s_on = (bits[i] >> np.uint32(4 + 2 * bit)) & np.uint32(1)
-            c_on = (bits[i] >> np.uint32(5 + 2 * bit)) & np.uint32(1)
-            if s_on and (not c_on or set_last[bit]):
-                mem |= 1 << bit
-            elif c_on:
-                mem &= ~(1 << bit)
-        ws[rm + i] = mem
+            on |= ((b >> (4 + 2 * bit)) & 1) << bit
+            off |= ((b >> (5 + 2 * bit)) & 1) << bit
+        wins = on & (~off | last)
+        ws[rm + i] = (ws[rm + i] | wins) & ~(off & ~wins)
 
 
 @nb.njit(cache=True)

@@ -1,0 +1,66 @@
+"""Benchmark the native engine's start-up: numba compilation in a fresh environment (empty
+cache) and loading the cache in a later process.
+
+Each measurement is a new Python process that runs the native kernels once on a tiny world
+and reports the seconds of that first call (the kernels' compilation, or loading them from the
+cache), apart from the imports and JAX work before it.
+``NUMBA_CACHE_DIR`` points at a temporary folder, so the first process starts from nothing.
+
+    python scripts/benchmark_startup.py --out docs/benchmarks/startup.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+from antjax.benchmarking import emit, machine
+
+PROBE = r"""
+import json, time
+t0 = time.perf_counter()
+import jax
+import numpy as np
+from antjax.config import WorldConfig
+from antjax.engine import kernels, native
+from antjax.world.sim import reset
+from antjax.world.state import WorldParams
+params = WorldParams.from_config(WorldConfig(timesteps=2))
+start = reset(params, jax.random.key(0))
+buffers = np.asarray(native.world_buffer(params, start))[None]
+arrays = native._world_arrays(params)
+t1 = time.perf_counter()
+native.run_host(kernels.GIVEN, native._EMPTY_ANT, native._EMPTY_FIXED, *arrays, buffers,
+                np.zeros((1, 2, 4), np.int32), np.arange(12)[None],
+                given=np.zeros((1, 2, 4), np.uint32))
+t2 = time.perf_counter()
+print(json.dumps({"imports_and_jax_s": t1 - t0, "first_native_call_s": t2 - t1}))
+"""
+
+
+def probe(cache: str) -> dict:
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+    out = subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True, text=True,
+                         check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3, help="later (cached) processes")
+    ap.add_argument("--out")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as cache:
+        fresh = probe(cache)
+        later = [probe(cache) for _ in range(args.repeats)]
+    emit({"benchmark": "startup", "machine": machine(), "fresh": fresh, "cached": later,
+          "fresh_compile_s": fresh["first_native_call_s"],
+          "cached_load_s": min(r["first_native_call_s"] for r in later)}, args.out)
+
+
+if __name__ == "__main__":
+    main()
