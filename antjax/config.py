@@ -327,8 +327,26 @@ class CueConfig:
 SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig, "ga": GAConfig,
                              "evaluation": EvaluationConfig, "es": ESConfig,
                              "fixed": FixedConfig, "cues": CueConfig}
-CONTROLLERS = ("ant", "fc", "pc", "neat")
-ALGORITHMS = ("ga", "es")
+ALGORITHMS = ("ga", "es")  # values of ``algorithm``
+# Controller kind → {value of ``algorithm``: the search algorithm that trains it}. The kinds
+# with genome operators of their own train with this package's GA or ES; NEAT breeds with
+# neat-python ("neat", a speciated GA, chosen by the default algorithm = "ga"). The factories
+# behind these names are the registries of antjax/evolve/registry.py.
+TRAINERS: dict[str, dict[str, str]] = {
+    "ant": {"ga": "ga", "es": "es"},
+    "fc": {"ga": "ga", "es": "es"},
+    "pc": {"ga": "ga", "es": "es"},
+    "neat": {"ga": "neat"},
+}
+CONTROLLERS = tuple(TRAINERS)
+# What the search algorithms can do beyond breeding a controller (checked below).
+HYBRID_TRAINERS = ("ga", "es")  # evaluation.robot_counts
+NO_CUE_COEVOLUTION = {  # why cues.evolve is refused, by trainer
+    "neat": "cue co-evolution is available for the ant, fc and pc controllers, not NEAT (it "
+            "breeds with neat-python)",
+    "es": "cue co-evolution needs algorithm = \"ga\": ES only searches float genes and the cue "
+          "genes are integers and bits",
+}
 
 
 @dataclass(frozen=True)
@@ -351,10 +369,12 @@ class RunConfig:
             raise _fail("run", "controller", self.controller, f"must be one of {CONTROLLERS}")
         if self.algorithm not in ALGORITHMS:
             raise _fail("run", "algorithm", self.algorithm, f"must be one of {ALGORITHMS}")
-        if self.controller == "neat" and self.algorithm != "ga":
+        trains = TRAINERS[self.controller]
+        if self.algorithm not in trains:
             raise _fail("run", "algorithm", self.algorithm,
-                        "NEAT breeds with its own speciated GA: use algorithm = \"ga\"")
-        if self.algorithm == "es" and self.ga.population % 2:
+                        f"controller = {self.controller!r} trains with algorithm = "
+                        f"{' or '.join(repr(a) for a in trains)} only")
+        if self.trainer == "es" and self.ga.population % 2:
             raise _fail("ga", "population", self.ga.population,
                         "must be even for ES (antithetic pairs)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
@@ -362,23 +382,23 @@ class RunConfig:
         self._check_robot_counts()
         self._check_cues()
 
+    @property
+    def trainer(self) -> str:
+        """The search algorithm that trains this run's controller (``TRAINERS``)."""
+        return TRAINERS[self.controller][self.algorithm]
+
     def _check_cues(self) -> None:
         """Co-evolved cues need the GA over a controller of this package (ant, fc, pc)."""
-        if not self.cues.evolve:
-            return
-        if self.controller == "neat":
-            raise _fail("cues", "evolve", True, "cue co-evolution is available for the ant, fc "
-                        "and pc controllers, not NEAT (it breeds with neat-python)")
-        if self.algorithm == "es":
-            raise _fail("cues", "evolve", True, "cue co-evolution needs algorithm = \"ga\": ES "
-                        "only searches float genes and the cue genes are integers and bits")
+        if self.cues.evolve and self.trainer in NO_CUE_COEVOLUTION:
+            raise _fail("cues", "evolve", True, NO_CUE_COEVOLUTION[self.trainer])
 
     def _check_robot_counts(self) -> None:
         """Every hybrid-training robot count must be placeable in this world."""
         counts = self.evaluation.robot_counts
-        if counts and self.controller == "neat":
+        if counts and self.trainer not in HYBRID_TRAINERS:
             raise _fail("evaluation", "robot_counts", list(counts),
-                        "hybrid training is available for the GA / ES controllers, not NEAT")
+                        "hybrid training is available for the GA / ES controllers, not "
+                        f"{self.trainer.upper()}")
         for n in counts:
             try:
                 dataclasses.replace(self.world, n_robots=n)

@@ -18,7 +18,7 @@ import numpy as np
 
 from antjax.benchmarking import emit, machine
 from antjax.config import load_run
-from antjax.evolve.run import make_ga
+from antjax.evolve.registry import make_algorithm, make_controller
 from antjax.reference import tissue as ref_tissue
 from antjax.reference import world as ref_world
 
@@ -33,7 +33,7 @@ VARIATIONS = [  # (label, overrides) on top of the paper config
 
 def bench_generation(config: str, overrides: list[str], generations: int) -> dict:
     run = load_run(config, overrides)
-    ga = make_ga(run)
+    ga = make_algorithm(run)
     t0 = time.perf_counter()
     init = jax.jit(ga.init).lower(jax.random.key(run.seed)).compile()
     state, _ = init(jax.random.key(run.seed))
@@ -57,8 +57,7 @@ def bench_generation(config: str, overrides: list[str], generations: int) -> dic
 def bench_reference(config: str, episodes: int) -> dict:
     """One individual on ``episodes`` scenarios through the NumPy world and tissue."""
     run = load_run(config)
-    ga = make_ga(run)
-    genome = jax.tree_util.tree_map(np.asarray, ga.controller.init(jax.random.key(1)))
+    genome = jax.tree_util.tree_map(np.asarray, make_controller(run).init(jax.random.key(1)))
     genome = genome.to_dict() if hasattr(genome, "to_dict") else genome
     world = ref_world.world_from_config(run.world)
     rng = np.random.default_rng(0)

@@ -16,7 +16,7 @@ from antjax.config import CueConfig, FixedConfig, WorldConfig, load_run, to_toml
 from antjax.controllers.ant import ANTController
 from antjax.controllers.cued import CuedController, CuedGenome
 from antjax.controllers.fixed import FCController
-from antjax.evolve import champion
+from antjax.evolve import champion, registry
 from antjax.evolve import run as runs
 from antjax.evolve.evaluate import evaluate
 from antjax.world import layout
@@ -168,12 +168,12 @@ def test_cue_config_defaults_and_round_trip(tmp_path):
     run = load_run(None, [])
     assert run.cues == CueConfig() and not run.cues.evolve
     assert (run.cues.beacon_margin, run.cues.max_lines, run.cues.p_mutation) == (3, 3, 0.1)
-    assert isinstance(runs.make_controller(run), ANTController)
+    assert isinstance(registry.make_controller(run), ANTController)
     cued = load_run(None, ["cues.evolve=true", "cues.max_lines=5", "controller=pc"])
     path = tmp_path / "c.toml"
     path.write_text(to_toml(cued.to_dict()))
     assert load_run(path) == cued
-    c = runs.make_controller(cued)
+    c = registry.make_controller(cued)
     assert isinstance(c, CuedController) and c.inner.partial and c.cues.max_lines == 5
     assert c.dump_box == (7, 7, 13, 13)
     with pytest.raises(ValueError, match="unknown key cues.lines"):
@@ -392,7 +392,7 @@ def test_cued_run_resumes_and_its_champion_shows_its_cues(tmp_path, monkeypatch)
     assert rows == again and len(rows) == 3
     assert {"best_lines", "mean_lines", "best_beacon_x", "mean_beacon_y"} <= set(rows[-1])
 
-    cued, best = runs.make_controller(run), straight.best
+    cued, best = registry.make_controller(run), straight.best
     cues = cued.cue_layout(best)
     report = champion.evaluate_champion(tmp_path / "a", 2, beacon_on=False)
     assert report["cues"] == cues and report["world"]["beacon_on"] is False

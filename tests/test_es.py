@@ -10,7 +10,7 @@ import numpy as np
 
 from antjax.config import load_run
 from antjax.evolve.es import ESState, _floats, centred_ranks
-from antjax.evolve.run import make_ga
+from antjax.evolve.registry import make_algorithm
 
 TINY = ["algorithm=es", "ga.population=8", "evaluation.scenarios=2", "world.timesteps=20"]
 
@@ -27,7 +27,7 @@ def _distance(genome, target):
 
 def test_update_climbs_a_quadratic():
     """With fitness −‖θ − 0.3‖² over the float genes, θ moves towards 0.3 every update."""
-    es = make_ga(load_run(None, TINY + ["ga.population=64", "es.learning_rate=0.05"]))
+    es = make_algorithm(load_run(None, TINY + ["ga.population=64", "es.learning_rate=0.05"]))
     mean = es.controller.init(jax.random.key(0))
     state = ESState(mean=mean, opt_state=es.optimizer.init(_floats(mean)),
                     population=es._sample(jax.random.key(1), mean), fitness=None,
@@ -52,7 +52,7 @@ def test_update_climbs_a_quadratic():
 
 
 def test_es_population_is_antithetic_and_keeps_structure():
-    es = make_ga(load_run(None, TINY))
+    es = make_algorithm(load_run(None, TINY))
     state, metrics = jax.jit(es.init)(jax.random.key(1))
     for m, pop in zip(jax.tree_util.tree_leaves(state.mean),
                       jax.tree_util.tree_leaves(state.population), strict=True):
@@ -80,7 +80,7 @@ def test_es_run_resumes_exactly(tmp_path):
 
 def test_es_over_fc_improves_fitness():
     """The ES peer on the FC network, on a tiny world with a fixed seed (loose bound)."""
-    es = make_ga(load_run(None, ["controller=fc", "algorithm=es", "ga.population=32",
+    es = make_algorithm(load_run(None, ["controller=fc", "algorithm=es", "ga.population=32",
                                  "evaluation.scenarios=6", "world.timesteps=150"]))
     state, first = jax.jit(es.init)(jax.random.key(0))
     step = jax.jit(es.step)

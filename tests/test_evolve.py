@@ -18,6 +18,7 @@ import pytest
 
 from antjax import cli
 from antjax.config import load_run, to_toml
+from antjax.evolve import registry
 from antjax.evolve import run as runs
 from antjax.evolve.evaluate import episode_table, evaluate
 from antjax.evolve.ga import tournament
@@ -71,17 +72,20 @@ def test_resume_equals_uninterrupted_run(straight, tmp_path):
 
 
 def test_generation_step_is_traced_once(tmp_path):
-    r = runs.Run(tmp_path, tiny())
-    state, _ = jax.jit(r.ga.init)(jax.random.key(0))
-    count = {"n": 0}
+    r = runs.make_run(tmp_path, tiny())
+    state, _ = jax.jit(r.algorithm.init)(jax.random.key(0))
+    count = {"ask": 0, "score": 0, "tell": 0}
 
-    def counted(s):
-        count["n"] += 1
-        return r.ga.step(s)
+    def counted(name):
+        def call(*args):
+            count[name] += 1
+            return getattr(r.algorithm, name)(*args)
+        return jax.jit(call)
 
-    r._step = jax.jit(counted)
+    # A generation is ask → score → tell, each compiled once for the whole run.
+    r.calls = r.calls._replace(**{name: counted(name) for name in count})
     r.evolve(state, 5, progress=None)
-    assert count["n"] == 1
+    assert count == {"ask": 1, "score": 1, "tell": 1}
 
 
 def test_elite_survives_and_best_is_kept(straight):
@@ -105,7 +109,7 @@ def test_chunked_evaluation_and_rollout_agree():
     # FC: the evaluator is controller-agnostic, and FC compiles in a fraction of ANT's time
     # (ANT's own act_population is checked against vmap(act) in tests/test_tissue.py).
     run = tiny("controller=fc")
-    ga = runs.make_ga(run)
+    ga = registry.make_algorithm(run)
     pop = jax.vmap(ga.controller.init)(jax.random.split(jax.random.key(4), 8))
     keys = jax.random.split(jax.random.key(5), 3)
     full = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys))(pop)
@@ -259,7 +263,7 @@ def test_hybrid_training_scores_each_robot_count_and_averages():
     # same scenario keys; fitness = mean of the two per-count means. Checked against rollouts
     # replayed one episode at a time.
     run = tiny("controller=fc", "world.timesteps=12", "evaluation.robot_counts=[1, 3]")
-    ga = runs.make_ga(run)
+    ga = registry.make_algorithm(run)
     pop = jax.vmap(ga.controller.init)(jax.random.split(jax.random.key(7), 3))
     keys = jax.random.split(jax.random.key(8), 2)
     hybrid = jax.jit(lambda g: ga.score(g, keys))(pop)

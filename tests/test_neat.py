@@ -12,6 +12,8 @@ import pytest
 
 from antjax.config import WorldConfig
 from antjax.controllers import neat as nj
+from antjax.evolve import folder as run_folder
+from antjax.evolve import neat as neat_runs
 from antjax.world.state import WorldParams
 
 GROW = {"initial_connection": "partial_direct 0.3", "node_add_prob": 0.7,
@@ -148,14 +150,14 @@ TINY = WorldParams.from_config(WorldConfig(timesteps=60))
 
 
 def metrics(folder):
-    lines = (folder / nj.METRICS_FILE).read_text().splitlines()
+    lines = (folder / run_folder.METRICS_FILE).read_text().splitlines()
     return [{k: v for k, v in json.loads(line).items() if k != "seconds"} for line in lines]
 
 
 def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
     outer = random.getstate()
     kw = dict(seed=3, pop_size=20, n_scenarios=3, checkpoint_every=2)
-    run = nj.neat_evolve(TINY, tmp_path / "a", generations=4, **kw)
+    run = neat_runs.neat_evolve(TINY, tmp_path / "a", generations=4, **kw)
     assert random.getstate() == outer  # the caller's random state is untouched
     a = metrics(tmp_path / "a")
     assert [m["generation"] for m in a] == [0, 1, 2, 3, 4]
@@ -164,24 +166,24 @@ def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
         assert all(key in m for m in a)
     assert all(m["best_neurons"] >= 12 for m in a)
     assert run.generation == 5 and run.best_fitness == max(m["best_fitness"] for m in a)
-    assert nj.latest_checkpoint(tmp_path / "a").name == "gen-000005.pkl"
+    assert neat_runs.latest_checkpoint(tmp_path / "a").name == "gen-000005.pkl"
     # same seed: same metrics; interrupted after generation 1 and resumed: same metrics
-    nj.neat_evolve(TINY, tmp_path / "b", generations=1, **kw)
+    neat_runs.neat_evolve(TINY, tmp_path / "b", generations=1, **kw)
     assert len(metrics(tmp_path / "b")) == 2
-    with open(tmp_path / "b" / nj.METRICS_FILE, "a") as fh:  # a line past the checkpoint
+    with open(tmp_path / "b" / run_folder.METRICS_FILE, "a") as fh:  # a line past the checkpoint
         fh.write(json.dumps({"generation": 2, "best_fitness": -1.0}) + "\n")
-    nj.neat_evolve(TINY, tmp_path / "b", generations=4, **kw)
+    neat_runs.neat_evolve(TINY, tmp_path / "b", generations=4, **kw)
     assert metrics(tmp_path / "b") == a
     with pytest.raises(ValueError, match="resuming with other settings"):
-        nj.neat_evolve(TINY, tmp_path / "b", generations=5, **(kw | {"seed": 4}))
-    best = nj.load_checkpoint(nj.latest_checkpoint(tmp_path / "b"))["best_genome"]
+        neat_runs.neat_evolve(TINY, tmp_path / "b", generations=5, **(kw | {"seed": 4}))
+    best = neat_runs.load_checkpoint(neat_runs.latest_checkpoint(tmp_path / "b"))["best_genome"]
     assert best.fitness == run.best_fitness
 
 
 def test_neat_improves_fitness(tmp_path):
     """NEAT on a tiny world with a fixed seed: the best and mean fitness rise (loose bound)."""
     params = WorldParams.from_config(WorldConfig(timesteps=150))
-    nj.neat_evolve(params, tmp_path, 12, seed=0, pop_size=32, n_scenarios=6)
+    neat_runs.neat_evolve(params, tmp_path, 12, seed=0, pop_size=32, n_scenarios=6)
     rows = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
     assert rows[-1]["best_fitness"] >= rows[0]["best_fitness"] + 0.05
     assert rows[-1]["mean_fitness"] > rows[0]["mean_fitness"]

@@ -8,6 +8,7 @@ import jax
 import jax.numpy as jnp
 
 from antjax.config import TissueConfig
+from antjax.controllers.protocol import Controller
 from antjax.tissue import develop as _develop
 from antjax.tissue import forward, variation
 from antjax.tissue import genome as _genome
@@ -16,7 +17,7 @@ from antjax.tissue.genome import Genome
 
 
 @dataclass(frozen=True)
-class ANTController:
+class ANTController(Controller):
     """ANT with K behaviours. ``evolve_order``: the genome's behaviour permutation is random at
     initialisation, mutated, and used as the execution order (behaviour primitives, SPEC §1.5);
     when False, ``behaviour_order`` is always ``arange(K)`` and the order is never mutated."""

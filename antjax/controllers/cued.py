@@ -69,7 +69,7 @@ class CuedGenome:
 
 
 @dataclass(frozen=True)
-class CuedController:
+class CuedController(Controller):
     """``inner`` evolved together with a cue layout on a ``width × height`` grid whose dumping
     area is ``dump_box`` (x0, y0, x1, y1, end exclusive). Static and hashable like every
     controller; see the module docstring for the genes and operators."""
@@ -117,6 +117,10 @@ class CuedController:
                           beacon=jnp.stack([g["beacon_x"], g["beacon_y"]]).astype(jnp.int32),
                           cols=g["cols"].astype(jnp.int32), col_on=g["col_on"],
                           rows=g["rows"].astype(jnp.int32), row_on=g["row_on"])
+
+    @property
+    def has_own_world(self) -> bool:
+        return True
 
     def world(self, params: WorldParams, genome: CuedGenome) -> WorldParams:
         """``params`` with the floor colours painted from the cue genes and the beacon moved

@@ -54,6 +54,7 @@ import jax
 import jax.numpy as jnp
 
 from antjax.config import FIXED_MAX_FAN_IN, N_INPUTS, FixedConfig
+from antjax.controllers.protocol import Controller
 from antjax.tissue.genome import normal_u, randint_u, uniforms
 
 QUANTUM_BITS = 14
@@ -128,7 +129,7 @@ def _perturb(hit_u: jax.Array, val_u: jax.Array, x: jax.Array, where: jax.Array,
 
 
 @dataclass(frozen=True)
-class FCController:
+class FCController(Controller):
     """FC (``partial=False``) or PC (``partial=True``) baseline with K behaviours (see the
     module docstring for the architecture). The behaviour order is always ``arange(K)``."""
 

@@ -43,30 +43,21 @@ influence the outputs, so the outputs equal neat-python's ``FeedForwardNetwork``
 
 Capacity policy: :func:`pack` raises a ``ValueError`` when a genome exceeds the given
 ``max_nodes`` / ``max_conns``; with ``None`` it uses the population maximum rounded up to a
-multiple of ``NODE_ROUND`` / ``CONN_ROUND``. :func:`neat_evolve` keeps a capacity that only
-grows (rounded the same way), so a run recompiles the evaluator only a few times.
+multiple of ``NODE_ROUND`` / ``CONN_ROUND``. A NEAT run keeps a capacity that only grows
+(rounded the same way, :func:`capacity_for`), so it recompiles the evaluator only a few times.
 
-NEAT runs use their own loop (:func:`neat_evolve`), not :class:`antjax.evolve.ga.GA`:
-``NEATController.init / mutate / crossover`` raise ``NotImplementedError``.
-A run folder holds ``metrics.jsonl`` (one line per generation, the GA's keys where they apply)
-and ``checkpoints/gen-XXXXXX.pkl`` (pickled population, species, innovation tracker, indexers,
-Python ``random`` state, best genome) from which :func:`neat_evolve` resumes bit-for-bit.
+This module is the controller only (neat-python config, packing, the jittable ``act``). NEAT
+runs breed with neat-python through :class:`antjax.evolve.neat.NEAT` (ask: pack the
+population; tell: neat-python's reproduction) in the same loop as the GA, not through
+:class:`antjax.evolve.ga.GA`: ``NEATController.init / mutate / crossover`` raise
+``NotImplementedError``. Its checkpoints are pickles (``antjax/evolve/neat.py``).
 """
 
 from __future__ import annotations
 
-import contextlib
-import json
-import math
 import os
-import pickle
-import random
 import tempfile
-import time
 from dataclasses import dataclass
-from itertools import count
-from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import jax
@@ -75,15 +66,11 @@ import neat
 import numpy as np
 
 from antjax.config import N_INPUTS
-from antjax.evolve.checkpoint import GracefulExit
-from antjax.evolve.evaluate import evaluate, scenario_keys
-from antjax.evolve.ga import SCENARIO_STREAM, generation_metrics
-from antjax.evolve.run import CHECKPOINTS, METRICS_FILE, truncate_metrics
-from antjax.world.state import WorldParams
+from antjax.controllers.protocol import Controller
 
 ACTIVATIONS = ("step", "sigmoid")  # activation codes understood by ``act``
 AGGREGATIONS = ("sum",)
-NODE_ROUND, CONN_ROUND = 16, 128  # capacity rounding of pack(…, None, None) / neat_evolve
+NODE_ROUND, CONN_ROUND = 16, 128  # capacity rounding of pack(…, None, None) / capacity_for
 _HIGHEST = jax.lax.Precision.HIGHEST
 
 
@@ -201,7 +188,8 @@ class PackedPopulation:
     genome_key: jax.Array  # int32[P] neat-python genome id (−1 for padding individuals)
 
 
-def _round_up(n: int, multiple: int) -> int:
+def round_up(n: int, multiple: int) -> int:
+    """``n`` rounded up to a multiple of ``multiple`` (at least ``multiple``)."""
     return max(multiple, -(-n // multiple) * multiple)
 
 
@@ -214,8 +202,8 @@ def capacity_for(genomes, max_nodes: int = 0, max_conns: int = 0) -> tuple[int, 
     """The smallest rounded capacity holding ``genomes`` and at least the given one."""
     nodes = max([genome_size(g)[0] for g in genomes] + [1])
     conns = max([genome_size(g)[1] for g in genomes] + [1])
-    return (max(max_nodes, _round_up(nodes, NODE_ROUND)),
-            max(max_conns, _round_up(conns, CONN_ROUND)))
+    return (max(max_nodes, round_up(nodes, NODE_ROUND)),
+            max(max_conns, round_up(conns, CONN_ROUND)))
 
 
 def _layers(n_outputs: int, hidden: list[int], edges: list[tuple[int, int]]) -> dict:
@@ -370,25 +358,27 @@ def _activate(code, z):
 
 
 @dataclass(frozen=True)
-class NEATController:
+class NEATController(Controller):
     """The evaluation half of the controller protocol for packed NEAT networks.
 
     Genomes are :class:`PackedPopulation` rows; reproduction is neat-python's
-    (:func:`neat_evolve`), so ``init`` / ``mutate`` / ``crossover`` are not available."""
+    (:class:`antjax.evolve.neat.NEAT`), so ``init`` / ``mutate`` / ``crossover`` are not
+    available."""
 
     n_behaviours: int
 
     def init(self, key):
         raise NotImplementedError("NEAT genomes are created by neat-python; NEAT runs use "
-                                  "antjax.controllers.neat.neat_evolve, not the GA")
+                                  "antjax.evolve.neat (neat_evolve, or controller = \"neat\" "
+                                  "in a run config), not the GA")
 
     def mutate(self, key, genome):
         raise NotImplementedError("NEAT mutation is neat-python's; NEAT runs use "
-                                  "antjax.controllers.neat.neat_evolve, not the GA")
+                                  "antjax.evolve.neat (neat_evolve), not the GA")
 
     def crossover(self, key, a, b):
         raise NotImplementedError("NEAT crossover is neat-python's; NEAT runs use "
-                                  "antjax.controllers.neat.neat_evolve, not the GA")
+                                  "antjax.evolve.neat (neat_evolve), not the GA")
 
     def develop(self, genome: PackedPopulation) -> NEATPhenotype:
         m = genome.node_mask.shape[-1]
@@ -422,197 +412,3 @@ class NEATController:
                 "decision": jnp.zeros((), jnp.int32),
                 "connections": jnp.sum(genome.conn_enabled & genome.conn_mask
                                        ).astype(jnp.int32)}
-
-
-# ---------------------------------------------------------------------------------- runs
-
-@contextlib.contextmanager
-def _neat_random(holder: dict):
-    """Run neat-python (which uses the global ``random``) on the run's own random state,
-    leaving the caller's state untouched."""
-    outer = random.getstate()
-    random.setstate(holder["state"])
-    try:
-        yield
-    finally:
-        holder["state"] = random.getstate()
-        random.setstate(outer)
-
-
-def _peek(counter) -> int:
-    """The next value of an ``itertools.count`` (the caller replaces the counter)."""
-    return next(counter)
-
-
-@dataclass
-class NEATRun:
-    """Result of :func:`neat_evolve`."""
-
-    population: Any  # neat.Population, ready to evaluate ``generation``
-    generation: int  # next generation to evaluate
-    best_genome: Any  # best genome ever evaluated (neat-python DefaultGenome)
-    best_fitness: float
-    capacity: tuple[int, int]  # (max_nodes, max_conns) in use
-    config: Any  # the neat.Config
-
-
-def _checkpoint_path(folder: Path, generation: int) -> Path:
-    return folder / CHECKPOINTS / f"gen-{generation:06d}.pkl"
-
-
-def _save(folder: Path, pop, rng: dict, best, best_fitness, capacity, meta: dict) -> None:
-    gc = pop.config.genome_config
-    node_next = None
-    if gc.node_indexer is not None:
-        node_next = _peek(gc.node_indexer)
-        gc.node_indexer = count(node_next)
-    genome_next = _peek(pop.reproduction.genome_indexer)
-    pop.reproduction.genome_indexer = count(genome_next)
-    species_next = _peek(pop.species.indexer)
-    pop.species.indexer = count(species_next)
-    data = {"generation": pop.generation, "population": pop.population,
-            "species": pop.species.species,
-            "genome_to_species": pop.species.genome_to_species,
-            "species_next": species_next, "genome_next": genome_next, "node_next": node_next,
-            "innovation_tracker": pop.reproduction.innovation_tracker,
-            "random_state": rng["state"], "best_genome": best, "best_fitness": best_fitness,
-            "capacity": capacity, "meta": meta}
-    path = _checkpoint_path(folder, pop.generation)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "wb") as fh:
-        pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
-    os.replace(tmp, path)
-
-
-def latest_checkpoint(folder: str | Path) -> Path | None:
-    """The newest checkpoint file of a NEAT run folder, or None."""
-    files = sorted((Path(folder) / CHECKPOINTS).glob("gen-*.pkl"))
-    return files[-1] if files else None
-
-
-def load_checkpoint(path: str | Path) -> dict:
-    """The raw checkpoint dict (``best_genome``, ``best_fitness``, ``generation``, …)."""
-    with open(path, "rb") as fh:
-        return pickle.load(fh)
-
-
-def _restore(data: dict, config) -> neat.Population:
-    species_set = config.species_set_type(config.species_set_config, neat.reporting.ReporterSet())
-    species_set.species = data["species"]
-    species_set.genome_to_species = data["genome_to_species"]
-    species_set.indexer = count(data["species_next"])
-    pop = neat.Population(config, (data["population"], species_set, data["generation"]))
-    tracker = data["innovation_tracker"]
-    pop.reproduction.innovation_tracker = tracker
-    config.genome_config.innovation_tracker = tracker
-    pop.reproduction.genome_indexer = count(data["genome_next"])
-    node_next = data["node_next"]
-    config.genome_config.node_indexer = None if node_next is None else count(node_next)
-    return pop
-
-
-def neat_evolve(params: WorldParams, folder: str | Path, generations: int, seed: int = 0,
-                pop_size: int = 150, n_scenarios: int = 100, batch_size: int = 0,
-                overrides: dict | None = None, checkpoint_every: int = 10,
-                keep_checkpoints: int = 3, progress=None) -> NEATRun:
-    """Evolve NEAT networks on ``params``'s world and log / checkpoint into ``folder``.
-
-    Generations ``0..generations`` are evaluated (0 = the initial population; like the GA,
-    ``generations`` generations are bred). All individuals are scored on the same
-    ``n_scenarios`` training scenarios, ``split(fold_in(key(seed), 1), n_scenarios)`` as
-    in the GA. neat-python's global ``random`` is seeded from ``seed`` and its state is kept
-    by the run (saved in checkpoints; the caller's ``random`` state is left untouched).
-    A folder with a checkpoint is resumed from its newest one (metrics lines past it are
-    dropped), so an interrupted run continues exactly as the uninterrupted one.
-    ``overrides``: neat-python settings (see :func:`config_text`). ``progress``: a text
-    stream for one line per generation, or None."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    k = params.n_behaviours
-    config = make_config(k, pop_size, overrides)
-    controller = NEATController(k)
-    scenarios = scenario_keys(jax.random.fold_in(jax.random.key(seed), SCENARIO_STREAM),
-                              n_scenarios)
-    metrics_path = folder / METRICS_FILE
-    meta = {"seed": seed, "pop_size": pop_size, "n_scenarios": n_scenarios,
-            "n_behaviours": k, "overrides": dict(overrides or {})}
-    latest = latest_checkpoint(folder)
-    if latest is not None:
-        data = load_checkpoint(latest)
-        if data["meta"] != meta:
-            raise ValueError(f"NEAT run in {folder} was started with {data['meta']}, "
-                             f"not {meta}; resuming with other settings is refused")
-        pop = _restore(data, config)
-        rng = {"state": data["random_state"]}
-        best, best_fitness = data["best_genome"], data["best_fitness"]
-        capacity = tuple(data["capacity"])
-        truncate_metrics(metrics_path, pop.generation - 1)
-    else:
-        outer = random.getstate()
-        random.seed(seed)
-        try:
-            pop = neat.Population(config)
-            rng = {"state": random.getstate()}
-        finally:
-            random.setstate(outer)
-        best, best_fitness, capacity = None, -math.inf, (0, 0)
-        if metrics_path.exists():
-            metrics_path.unlink()
-
-    p_eval = _round_up(pop_size, batch_size) if batch_size > 0 else pop_size
-    score = jax.jit(lambda g, s: evaluate(controller, params, g, s, batch_size))
-
-    with GracefulExit() as stop:
-        while pop.generation <= generations:
-            t0 = time.perf_counter()
-            ids = sorted(pop.population)
-            genomes = [pop.population[i] for i in ids]
-            capacity = capacity_for(genomes, *capacity)
-            packed = pack(genomes, config, *capacity)
-            p = max(p_eval, len(genomes))
-            if batch_size > 0:
-                p = _round_up(p, batch_size)
-            padded = pad_population(packed, p)
-            scores = {k: np.asarray(v)[:len(genomes)]
-                      for k, v in jax.device_get(score(padded, scenarios)).items()}
-            fitness = scores["fitness"]
-            for g, f in zip(genomes, fitness, strict=True):
-                g.fitness = float(f)
-            i = int(np.argmax(fitness))
-            if fitness[i] > best_fitness:
-                best, best_fitness = genomes[i], float(fitness[i])
-            # The GA's per-generation record, for the population as packed.
-            scored = SimpleNamespace(population=packed, fitness=jnp.asarray(fitness),
-                                     generation=pop.generation,
-                                     best_fitness=jnp.float32(best_fitness))
-            record = {k: np.asarray(v).item()
-                      for k, v in generation_metrics(controller, scored, scores).items()}
-            record["species"] = len(pop.species.species)
-            record["max_nodes"], record["max_conns"] = capacity
-
-            with _neat_random(rng):
-                pop.population = pop.reproduction.reproduce(config, pop.species, config.pop_size,
-                                                            pop.generation)
-                if not pop.species.species:
-                    pop.population = pop.reproduction.create_new(
-                        config.genome_type, config.genome_config, config.pop_size)
-                pop.species.speciate(config, pop.population, pop.generation)
-            pop.generation += 1
-            record["seconds"] = time.perf_counter() - t0
-            with open(metrics_path, "a") as fh:
-                fh.write(json.dumps(record) + "\n")
-            if progress is not None:
-                print(f"gen {record['generation']:4d}/{generations}  best "
-                      f"{record['best_fitness']:.3f}  mean {record['mean_fitness']:.3f}  neurons "
-                      f"{record['mean_neurons']:5.1f}  species {record['species']}  "
-                      f"{record['seconds']:5.2f} s/gen", file=progress, flush=True)
-            if (pop.generation % checkpoint_every == 0 or pop.generation > generations
-                    or stop.requested):
-                _save(folder, pop, rng, best, best_fitness, capacity, meta)
-                for old in sorted((folder / CHECKPOINTS).glob("gen-*.pkl"))[:-keep_checkpoints]:
-                    old.unlink()
-            if stop.requested:  # SIGINT / SIGTERM: saved above, stop cleanly
-                break
-    return NEATRun(population=pop, generation=pop.generation, best_genome=best,
-                   best_fitness=best_fitness, capacity=capacity, config=config)

@@ -9,18 +9,21 @@ of fixed-shape arrays, so a population is one pytree with a leading axis.
 Performance note: ``act`` evaluates any number of robots that share one phenotype (leading
 axes of ``inputs``). Call it once per individual with all its robots × scenarios rather than
 vmapping it over robots (a controller may lay its work out with the robot axis innermost), and
-for the whole population use ``act_population(controller, phenotypes, inputs[P, ..., 41])``:
-it takes the controller's own ``act_population`` method when it has one (ANT: one individual
-at a time, faster on CPU) and ``jax.vmap(controller.act)`` otherwise. Both give equal values.
+for the whole population use ``controller.act_population(phenotypes, inputs[P, ..., 41])``:
+``jax.vmap(act)`` by default, overridden where a kind has a faster layout (ANT: one individual
+at a time, faster on CPU). Both give equal values.
 
-A controller may also have ``world(params, genome) -> WorldParams``: the world that genome is
-scored in (co-evolved task cues, ``antjax/controllers/cued.py``). ``has_own_world`` tells, and
-``world_of`` gives that world, or ``params`` for controllers without the method.
+Every member a controller may have is declared here, with its default where it has one:
+``act_population``; ``has_own_world`` / ``world(params, genome)``, the world a genome is scored
+in (co-evolved task cues, ``antjax/controllers/cued.py``; default: every genome is scored in
+``params``); ``cue_layout(genome)``, the cue layout a genome carries in plain Python (default
+None). The functions ``act_population``, ``has_own_world`` and ``world_of`` below call them.
 """
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+import abc
+from typing import Any
 
 import jax
 
@@ -30,59 +33,70 @@ Genome = Any  # a pytree of fixed-shape arrays
 Phenotype = Any  # a pytree of fixed-shape arrays
 
 
-@runtime_checkable
-class Controller(Protocol):
-    """What the GA needs from a controller kind."""
+class Controller(abc.ABC):
+    """What the GA needs from a controller kind (the base class of every kind)."""
 
-    @property
-    def n_behaviours(self) -> int:
-        """K, the number of behaviour bits ``act`` returns."""
-        ...
+    n_behaviours: int  # K, the number of behaviour bits ``act`` returns
 
+    @abc.abstractmethod
     def init(self, key: jax.Array) -> Genome:
         """A random genome of the initial population."""
-        ...
 
+    @abc.abstractmethod
     def develop(self, genome: Genome) -> Phenotype:
         """Everything ``act`` needs, computed once per evaluation (outside the time loop)."""
-        ...
 
+    @abc.abstractmethod
     def act(self, phenotype: Phenotype, inputs: jax.Array) -> jax.Array:
         """bool[..., K] triggered behaviours for inputs bool/uint8[..., 41]."""
-        ...
 
+    @abc.abstractmethod
     def behaviour_order(self, genome: Genome) -> jax.Array:
         """int32[K]: the execution order of the behaviours (a permutation of 0..K−1)."""
-        ...
 
+    @abc.abstractmethod
     def mutate(self, key: jax.Array, genome: Genome) -> Genome:
         """A mutated copy (all mutation operators of the controller kind)."""
-        ...
 
+    @abc.abstractmethod
     def crossover(self, key: jax.Array, a: Genome, b: Genome) -> Genome:
         """One offspring of parents ``a`` and ``b``."""
-        ...
 
+    @abc.abstractmethod
     def describe(self, genome: Genome) -> dict[str, jax.Array]:
         """Size metrics as int32 scalars, at least ``neurons`` (and ``decision`` where the
         controller kind has decision neurons; 0 otherwise)."""
-        ...
+
+    def act_population(self, phenotypes: Phenotype, inputs: jax.Array) -> jax.Array:
+        """bool[P, ..., K] for phenotypes with a leading axis P and inputs
+        bool/uint8[P, ..., 41]; ``jax.vmap(act)`` unless a kind has a faster layout."""
+        return jax.vmap(self.act)(phenotypes, inputs)
+
+    @property
+    def has_own_world(self) -> bool:
+        """Whether each genome brings its own world (``world`` differs from ``params``)."""
+        return False
+
+    def world(self, params: WorldParams, genome: Genome) -> WorldParams:
+        """The world ``genome`` is scored in (default: ``params`` unchanged)."""
+        return params
+
+    def cue_layout(self, genome: Genome) -> dict[str, Any] | None:
+        """The cue layout ``genome`` carries, in plain Python (None: it carries none)."""
+        return None
 
 
 def act_population(controller: Controller, phenotypes: Phenotype, inputs: jax.Array) -> jax.Array:
     """bool[P, ..., K] for phenotypes with a leading axis P and inputs bool/uint8[P, ..., 41]."""
-    own = getattr(controller, "act_population", None)
-    if own is not None:
-        return own(phenotypes, inputs)
-    return jax.vmap(controller.act)(phenotypes, inputs)
+    return controller.act_population(phenotypes, inputs)
 
 
 def has_own_world(controller: Controller) -> bool:
-    """Whether each genome of ``controller`` brings its own world (``world`` method)."""
-    return hasattr(controller, "world")
+    """Whether each genome of ``controller`` brings its own world."""
+    return controller.has_own_world
 
 
 def world_of(controller: Controller, params: WorldParams, genome: Genome) -> WorldParams:
-    """The world ``genome`` is scored in: ``controller.world(params, genome)`` when the
-    controller has one (co-evolved cues), else ``params`` unchanged."""
-    return controller.world(params, genome) if has_own_world(controller) else params
+    """The world ``genome`` is scored in: ``controller.world(params, genome)`` (``params``
+    unchanged for controllers without their own worlds)."""
+    return controller.world(params, genome)

@@ -11,7 +11,7 @@ import numpy as np
 from antjax.config import RunConfig
 from antjax.controllers.protocol import world_of
 from antjax.evolve.evaluate import episode_table, scenario_keys
-from antjax.evolve.run import load_latest, make_controller, open_run, read_config
+from antjax.evolve.run import open_run
 from antjax.stats import mean_ci
 from antjax.world import render
 from antjax.world.sim import rollout
@@ -54,22 +54,10 @@ def _loaded(source: str | Path | Champion) -> Champion:
 
 def load_champion(folder: str | Path) -> Champion:
     """The champion from a run folder's newest readable checkpoint (GA, ES or NEAT)."""
-    run = read_config(folder)
-    if run.controller == "neat":
-        from antjax.controllers import neat
-
-        path = neat.latest_checkpoint(folder)
-        if path is None:
-            raise ValueError(f"no NEAT checkpoint in {Path(folder) / 'checkpoints'}")
-        data = neat.load_checkpoint(path)
-        config = neat.make_config(run.world.n_behaviours, run.ga.population)
-        packed = neat.pack([data["best_genome"]], config)
-        return Champion(Path(folder), run, neat.NEATController(run.world.n_behaviours),
-                        jax.tree_util.tree_map(lambda a: a[0], packed),
-                        data["generation"] - 1, float(data["best_fitness"]))
-    state = load_latest(open_run(folder))
-    return Champion(Path(folder), run, make_controller(run), state.best, int(state.generation),
-                    float(state.best_fitness))
+    r = open_run(folder)
+    state = r.load_latest()
+    return Champion(Path(folder), r.config, r.algorithm.controller, state.best,
+                    int(state.generation), float(state.best_fitness))
 
 
 def _scenario_table(champ: Champion, run: RunConfig, scenarios: int | None) -> dict:
@@ -101,7 +89,8 @@ def evaluate_champion(source: str | Path | Champion, scenarios: int | None = Non
     ev = run.evaluation
     brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
                    and table["handoffs"].mean() >= ev.brigade_handoffs)
-    cues = {"cues": champ.controller.cue_layout(champ.genome)} if run.cues.evolve else {}
+    layout = champ.controller.cue_layout(champ.genome)
+    cues = {} if layout is None else {"cues": layout}
     return {"run": str(champ.folder), "controller": run.controller, "generation": champ.generation,
             "training_fitness": champ.training_fitness, "scenarios": len(table["fitness"]),
             "world": {"n_robots": run.world.n_robots, "beacon_on": run.world.beacon_on,

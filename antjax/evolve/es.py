@@ -6,8 +6,9 @@ activation codes, tags) are fixed to those of the initial genome. Each generatio
 antithetic pairs θ ± σε, scores all P on the common training scenarios with the same
 evaluator as the GA, shapes fitness by centred ranks, and steps θ with an optax optimizer
 (Adam) along the estimated gradient. Floats are clipped to the genome's range [lo, hi] after
-each update. ``ES`` has the GA's ``init`` / ``step`` interface, so runs, checkpoints and
-resume work unchanged.
+each update. ``ES`` is an :class:`antjax.evolve.algorithm.Algorithm` like the GA (``ask``:
+update θ, then sample around it; ``score`` / ``tell`` shared), so runs, checkpoints and resume
+work unchanged.
 """
 
 from __future__ import annotations
@@ -21,15 +22,16 @@ import optax
 
 from antjax.config import ESConfig, EvaluationConfig, GAConfig
 from antjax.controllers.protocol import Controller
-from antjax.evolve.evaluate import evaluate, scenario_keys
-from antjax.evolve.ga import SCENARIO_STREAM, generation_metrics, update_best
+from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm
+from antjax.evolve.evaluate import scenario_keys
 from antjax.world.state import WorldParams
 
 
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class ESState:
-    """The search distribution, its optimizer, and the last scored population."""
+    """The search distribution, its optimizer, and the last scored population (pending,
+    between ``ask`` and ``tell``: ``population`` and ``fitness`` None)."""
 
     mean: Any  # genome: centre θ of the search distribution
     opt_state: Any  # optax state of θ's float leaves
@@ -64,7 +66,7 @@ def centred_ranks(x):
 
 
 @dataclass(frozen=True)
-class ES:
+class ES(Algorithm):
     """OpenAI-ES for one controller kind on one world (all static, hashable)."""
 
     controller: Controller
@@ -92,28 +94,23 @@ class ES:
         return _with_floats(
             jax.tree_util.tree_map(lambda g: jnp.broadcast_to(g, (p,) + g.shape), mean), floats)
 
-    def _scored(self, mean, opt_state, key, scenarios, generation, best, best_fitness):
+    def _pending(self, mean, opt_state, key, scenarios, generation, best, best_fitness):
+        """(population sampled around ``mean``, the pending state that scores it)."""
         k_sample, k_next = jax.random.split(key)
         population = self._sample(k_sample, mean)
-        scores = evaluate(self.controller, self.params, population, scenarios,
-                          self.evaluation.batch_size, self.evaluation.robot_counts)
-        fitness = scores["fitness"]
-        best, best_fitness = update_best(population, fitness, best, best_fitness)
-        state = ESState(mean=mean, opt_state=opt_state, population=population,
-                        fitness=fitness, key=k_next, scenarios=scenarios,
-                        generation=generation, best=best, best_fitness=best_fitness)
-        return state, generation_metrics(self.controller, state, scores)
+        return population, ESState(mean=mean, opt_state=opt_state, population=None,
+                                   fitness=None, key=k_next, scenarios=scenarios,
+                                   generation=generation, best=best, best_fitness=best_fitness)
 
-    def init(self, key):
-        """θ from the controller's ``init``; the first population scored around it."""
+    def ask_init(self, key):
+        """θ from the controller's ``init``; the first population sampled around it."""
         k_mean, k_next = jax.random.split(key)
         mean = self.controller.init(k_mean)
         scenarios = scenario_keys(jax.random.fold_in(key, SCENARIO_STREAM),
                                   self.evaluation.scenarios)
         opt_state = self.optimizer.init(_floats(mean))
-        state, metrics = self._scored(mean, opt_state, k_next, scenarios,
-                                      jnp.zeros((), jnp.int32), None, None)
-        return state, metrics
+        return self._pending(mean, opt_state, k_next, scenarios, jnp.zeros((), jnp.int32),
+                             None, None)
 
     def update(self, state: ESState):
         """(θ', optimizer state') from the last population's scores: the centred-rank
@@ -135,12 +132,13 @@ class ES:
                                             updates)
         return _with_floats(state.mean, new_floats), opt_state
 
-    def step(self, state: ESState):
-        """One update of θ, then a new population sampled around it and scored."""
+    def ask(self, state: ESState):
+        """One update of θ from the scored ``state``, then a new population sampled around
+        it."""
         k_scen, k_next = jax.random.split(state.key)
         mean, opt_state = self.update(state)
         scenarios = state.scenarios
         if self.evaluation.resample:
             scenarios = scenario_keys(k_scen, self.evaluation.scenarios)
-        return self._scored(mean, opt_state, k_next, scenarios, state.generation + 1,
-                            state.best, state.best_fitness)
+        return self._pending(mean, opt_state, k_next, scenarios, state.generation + 1,
+                             state.best, state.best_fitness)

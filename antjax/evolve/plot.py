@@ -2,20 +2,15 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from antjax.evolve.folder import PLOT_FILE, read_metrics
 
-def read_metrics(path: str | Path) -> dict[str, np.ndarray]:
-    """Columns of a metrics.jsonl file as arrays (one entry per generation)."""
-    rows = [json.loads(line) for line in Path(path).read_text().splitlines() if line]
-    if not rows:
-        raise ValueError(f"{path} holds no generations yet")
-    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+__all__ = ["fitness_figure", "plot_run", "read_metrics"]  # read_metrics: the notebook's import
 
 
 def fitness_figure(metrics: dict[str, np.ndarray], title: str = "") -> Figure:
@@ -42,6 +37,6 @@ def fitness_figure(metrics: dict[str, np.ndarray], title: str = "") -> Figure:
 def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
     """Write the run's fitness plot (default ``FOLDER/fitness.png``); returns its path."""
     folder = Path(folder)
-    out = Path(out) if out else folder / "fitness.png"
-    fitness_figure(read_metrics(folder / "metrics.jsonl"), title=folder.name).savefig(out)
+    out = Path(out) if out else folder / PLOT_FILE
+    fitness_figure(read_metrics(folder), title=folder.name).savefig(out)
     return out

@@ -23,12 +23,10 @@ import numpy as np
 
 from antjax.config import RunConfig, load_run
 from antjax.evolve import champion as champions
-from antjax.evolve import run as runs
-from antjax.evolve.plot import read_metrics
-from antjax.experiments.common import Busy, enable_compilation_cache, run_or_resume
+from antjax.evolve import folder as run_folder
+from antjax.evolve.folder import Busy
+from antjax.experiments.common import enable_compilation_cache, run_or_resume
 from antjax.stats import t95
-
-EVALUATIONS_FILE = "evaluations.json"
 
 
 @dataclass(frozen=True)
@@ -145,7 +143,7 @@ class Study:
     @staticmethod
     def curves(folders: list[Path], column: str = "best_ever_fitness") -> np.ndarray:
         """float64[runs, generations + 1]: one metrics column of each run."""
-        return np.stack([read_metrics(f / runs.METRICS_FILE)[column] for f in folders])
+        return np.stack([run_folder.read_metrics(f)[column] for f in folders])
 
     def champion(self, folder: Path, generation: int) -> champions.Champion:
         """The champion of ``folder`` at ``generation``, loaded from its checkpoint once per
@@ -158,15 +156,8 @@ class Study:
     def evaluate(self, folder: Path, **world) -> dict:
         """The champion of ``folder`` on the study's held-out scenarios, optionally in another
         world (``n_robots``, ``beacon_on``, ``timesteps``); cached in the run folder."""
-        generation = int(read_metrics(folder / runs.METRICS_FILE)["generation"].max())
-        key = json.dumps({"scenarios": self.scale.held_out, "generation": generation,
-                          **{k: v for k, v in sorted(world.items()) if v is not None}})
-        path = folder / EVALUATIONS_FILE
-        cache = json.loads(path.read_text()) if path.exists() else {}
-        if key not in cache:
-            cache[key] = champions.evaluate_champion(self.champion(folder, generation),
-                                                     self.scale.held_out, **world)
-            tmp = path.with_suffix(".tmp")
-            tmp.write_text(json.dumps(cache, indent=1) + "\n")
-            tmp.replace(path)  # atomic: an interrupted study never leaves a torn cache
-        return cache[key]
+        generation = run_folder.last_generation(folder)
+        key = {"scenarios": self.scale.held_out, "generation": generation,
+               **{k: v for k, v in sorted(world.items()) if v is not None}}
+        return run_folder.cached_evaluation(folder, key, lambda: champions.evaluate_champion(
+            self.champion(folder, generation), self.scale.held_out, **world))

@@ -1,0 +1,119 @@
+"""The evolution loop, one for every algorithm: ask → score → tell, log, checkpoint, resume.
+
+:class:`Run` drives any :class:`antjax.evolve.algorithm.Algorithm` (GA, ES, NEAT) in a run
+folder (:mod:`antjax.evolve.folder`): generation 0 is drawn, scored, logged and checkpointed;
+every later generation is asked, scored and told, logged as one line of ``metrics.jsonl``,
+reported on one progress line, and checkpointed every ``checkpoint_every`` generations, at the
+end, and on SIGINT / SIGTERM (the current generation finishes first). GA and ES compile each
+of their calls once for the whole run; a resumed run continues from the newest readable
+checkpoint and is bit-for-bit the run that was never interrupted.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import jax
+
+from antjax.config import RunConfig
+from antjax.evolve import folder as run_folder
+from antjax.evolve.checkpoint import CheckpointError, GracefulExit
+
+
+class Run:
+    """An open run folder: its algorithm, checkpoints and metrics log.
+
+    ``seed`` draws generation 0 (``jax.random.key(seed)``); ``config``, when the run has one,
+    is the run's config, whose hash goes into every checkpoint."""
+
+    def __init__(self, folder: str | Path, algorithm, *, seed: int = 0,
+                 checkpoint_every: int = 10, keep_checkpoints: int = 3,
+                 config: RunConfig | None = None):
+        self.folder, self.algorithm, self.config = Path(folder), algorithm, config
+        self.seed, self.checkpoint_every = seed, checkpoint_every
+        self.store = algorithm.checkpoints(self.folder / run_folder.CHECKPOINTS,
+                                           keep_checkpoints)
+        self.calls = algorithm.compiled()
+
+    @property
+    def metrics_path(self) -> Path:
+        return self.folder / run_folder.METRICS_FILE
+
+    def _config_hash(self) -> dict:
+        return {} if self.config is None else {"config_hash": run_folder.config_hash(self.config)}
+
+    def save(self, state) -> None:
+        gen = int(state.generation)
+        self.store.save(gen, state, {"generation": gen, **self._config_hash(),
+                                     "saved_at": time.time()})
+
+    def load_latest(self):
+        """The newest readable checkpoint's state (a clear error when there is none)."""
+        try:
+            _, state, meta = self.store.restore_latest(self.algorithm.like())
+        except CheckpointError as err:
+            raise ValueError(str(err)) from None
+        ours = self._config_hash().get("config_hash")
+        if ours is not None and meta.get("config_hash", ours) != ours:
+            print(f"warning: checkpoint of {self.folder} was written with another config",
+                  file=sys.stderr)
+        return state
+
+    def log(self, metrics: dict, seconds: float) -> None:
+        run_folder.append_metrics(self.metrics_path, metrics, seconds)
+
+    def generation(self, asked):
+        """(scored state, metrics) of an asked ``(population, pending state)``."""
+        population, pending = asked
+        return self.calls.tell(pending, population,
+                               self.calls.score(population, pending.scenarios))
+
+    def start(self, generations: int, progress=sys.stderr):
+        """Score the initial population, checkpoint it as generation 0, then evolve."""
+        run_folder.clear_metrics(self.metrics_path)
+        t0 = time.perf_counter()
+        state, metrics = self.generation(self.calls.ask_init(jax.random.key(self.seed)))
+        jax.block_until_ready(state)
+        self.log(metrics, time.perf_counter() - t0)
+        self.save(state)
+        return self.evolve(state, generations, progress)
+
+    def resume(self, generations: int, progress=sys.stderr):
+        """Continue from the newest readable checkpoint until ``generations`` (metrics lines
+        past it dropped); from generation 0 when there is no checkpoint yet."""
+        if not self.store.steps():  # stopped before its first checkpoint: nothing to lose
+            if progress is not None:
+                print(f"{self.folder} has no checkpoint yet: starting it from generation 0",
+                      file=progress)
+            return self.start(generations, progress)
+        state = self.load_latest()
+        run_folder.truncate_metrics(self.metrics_path, int(state.generation))
+        return self.evolve(state, generations, progress)
+
+    def evolve(self, state, generations: int, progress=sys.stderr):
+        """Run until ``state.generation == generations``; checkpoint every k and at the end.
+        SIGINT / SIGTERM: finish the current generation, save, return."""
+        every = self.checkpoint_every
+        start, t_start = int(state.generation), time.perf_counter()
+        state = self.algorithm.place(state)
+        with GracefulExit() as stop:
+            while int(state.generation) < generations:
+                t0 = time.perf_counter()
+                state, metrics = self.generation(self.calls.ask(state))
+                jax.block_until_ready(state)
+                seconds = time.perf_counter() - t0
+                self.log(metrics, seconds)
+                gen = int(state.generation)
+                if progress is not None:
+                    eta = (time.perf_counter() - t_start) / (gen - start) * (generations - gen)
+                    print(run_folder.progress_line(metrics, generations, seconds, eta),
+                          file=progress, flush=True)
+                if gen % every == 0 or gen == generations or stop.requested:
+                    self.save(state)
+                if stop.requested:
+                    print(f"stopped by signal at generation {gen}; checkpoint saved, resume with "
+                          f"`antjax evolve --resume {self.folder}`", file=progress)
+                    break
+        return state
