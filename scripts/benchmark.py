@@ -80,25 +80,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default="configs/paper.toml")
     ap.add_argument("--generations", type=int, default=2, help="timed generations per row")
-    ap.add_argument("--reference-episodes", type=int, default=1,
-                    help="episodes of the NumPy reference path (0: skip it)")
+    ap.add_argument("--reference-episodes", type=int, default=1)
     ap.add_argument("--only-paper", action="store_true", help="skip the variations table")
     ap.add_argument("--out")
     args = ap.parse_args()
-    if args.generations < 1:
-        ap.error("--generations must be >= 1")
-    if args.reference_episodes < 0:
-        ap.error("--reference-episodes must be >= 0")
     rows = VARIATIONS[:1] if args.only_paper else VARIATIONS
     table = {label: bench_generation(args.config, o, args.generations) for label, o in rows}
-    reference = (bench_reference(args.config, args.reference_episodes)
-                 if args.reference_episodes else None)
+    reference = bench_reference(args.config, args.reference_episodes)
     results = {
         "benchmark": "generation", "config": args.config,
         "machine": machine(),
         "table": table, "reference": reference,
-        "speedup_vs_reference": None if reference is None
-        else reference["s_per_generation_scaled"] / table["paper"]["s_per_generation"],
+        "speedup_vs_reference": reference["s_per_generation_scaled"]
+        / table["paper"]["s_per_generation"],
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
     emit(results, args.out)
