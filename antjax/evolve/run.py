@@ -13,9 +13,20 @@ from pathlib import Path
 
 from antjax.config import RunConfig
 from antjax.evolve.checkpoint import check_directory
-from antjax.evolve.folder import read_config, write_config
+from antjax.evolve.folder import (
+    CHECKPOINTS,
+    CONFIG_FILE,
+    METRICS_FILE,
+    config_hash,
+    read_config,
+    write_config,
+)
 from antjax.evolve.loop import Run
 from antjax.evolve.registry import make_algorithm
+
+# Names whose home is antjax.evolve.folder, still importable from here for existing callers.
+__all__ = ["CHECKPOINTS", "CONFIG_FILE", "METRICS_FILE", "Run", "config_hash", "load_latest",
+           "make_run", "open_run", "read_config", "resume", "start"]
 
 
 def make_run(folder: str | Path, run: RunConfig) -> Run:
