@@ -22,7 +22,7 @@ import numpy as np
 
 from antjax.benchmarking import emit, machine
 from antjax.config import load_run
-from antjax.evolve.run import make_ga
+from antjax.evolve.registry import make_algorithm, make_controller
 from antjax.reference import tissue as ref_tissue
 from antjax.reference import world as ref_world
 
@@ -37,21 +37,28 @@ VARIATIONS = [  # (label, overrides) on top of the paper config
 
 
 def bench_generation(config: str, overrides: list[str], generations: int) -> dict:
+    """Seconds per generation as ``antjax evolve`` runs them: the algorithm's compiled ask,
+    score and tell (``Algorithm.compiled``); ``compile_s``: everything up to the end of
+    generation 1 minus its run time (the best of the timed generations)."""
     run = load_run(config, overrides)
     engine = run.evaluation.engine
-    ga = make_ga(run)
+    calls = make_algorithm(run).compiled()
+
+    def generation(asked):
+        population, pending = asked
+        state, _ = calls.tell(pending, population, calls.score(population, pending.scenarios))
+        return jax.block_until_ready(state)
+
     t0 = time.perf_counter()
-    init = jax.jit(ga.init).lower(jax.random.key(run.seed)).compile()
-    state, _ = init(jax.random.key(run.seed))
-    jax.block_until_ready(state)
-    step = jax.jit(ga.step).lower(state).compile()
-    compile_s = time.perf_counter() - t0
+    state = generation(calls.ask_init(jax.random.key(run.seed)))
+    state = generation(calls.ask(state))
+    first_s = time.perf_counter() - t0
     times = []
     for _ in range(generations):
         t0 = time.perf_counter()
-        state, _ = step(state)
-        jax.block_until_ready(state)
+        state = generation(calls.ask(state))
         times.append(time.perf_counter() - t0)
+    compile_s = first_s - 2 * min(times)
     w = run.world
     robot_steps = run.ga.population * run.evaluation.scenarios * w.n_robots * w.timesteps
     return {"engine": engine, "population": run.ga.population,
@@ -64,8 +71,7 @@ def bench_generation(config: str, overrides: list[str], generations: int) -> dic
 def bench_reference(config: str, episodes: int) -> dict:
     """One individual on ``episodes`` scenarios through the NumPy world and tissue."""
     run = load_run(config)
-    ga = make_ga(run)
-    genome = jax.tree_util.tree_map(np.asarray, ga.controller.init(jax.random.key(1)))
+    genome = jax.tree_util.tree_map(np.asarray, make_controller(run).init(jax.random.key(1)))
     genome = genome.to_dict() if hasattr(genome, "to_dict") else genome
     world = ref_world.world_from_config(run.world)
     rng = np.random.default_rng(0)

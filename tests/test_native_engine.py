@@ -12,11 +12,11 @@ import jax
 import numpy as np
 import pytest
 
-from antjax.engine import choose as engines
 from antjax.config import load_run
+from antjax.engine import choose as engines
 from antjax.evolve import run as runs
 from antjax.evolve.evaluate import _episodes, evaluate
-from antjax.evolve.run import make_controller
+from antjax.evolve.registry import make_controller
 from antjax.world.state import WorldParams
 
 # controller, world and evaluation settings; 5 cases × 16 individuals × 16 scenarios = 1280

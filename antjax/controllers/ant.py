@@ -8,6 +8,7 @@ import jax
 import jax.numpy as jnp
 
 from antjax.config import TissueConfig
+from antjax.controllers.protocol import Controller
 from antjax.tissue import develop as _develop
 from antjax.tissue import forward, variation
 from antjax.tissue import genome as _genome
@@ -17,7 +18,7 @@ from antjax.tissue.init import init_genome
 
 
 @dataclass(frozen=True)
-class ANTController:
+class ANTController(Controller):
     """ANT with K behaviours. ``evolve_order``: the genome's behaviour permutation is random at
     initialisation, mutated, and used as the execution order (behaviour primitives, SPEC §1.5);
     when False, ``behaviour_order`` is always ``arange(K)`` and the order is never mutated."""
@@ -25,6 +26,10 @@ class ANTController:
     cfg: TissueConfig
     n_behaviours: int
     evolve_order: bool = False
+
+    @property
+    def grid_genes(self) -> bool:
+        return True
 
     def init(self, key: jax.Array) -> Genome:
         return init_genome(key, self.cfg, self.n_behaviours, random_order=self.evolve_order)

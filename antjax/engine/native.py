@@ -214,7 +214,8 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
     constants = jnp.concatenate([jnp.asarray([params.width, params.height, n, params.capacity,
                                               params.sonar_range], jnp.int32), params.dump_box])
     counts = jax.pure_callback(
-        lambda *a: run_host(kind, *a), shape, ant, fixed, constants, light_table(params), colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers,
+        lambda *a: run_host(kind, *a), shape, ant, fixed, constants, light_table(params),
+        colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers,
         orders.astype(jnp.int32), behaviour_orders.astype(jnp.int32), vmap_method="sequential")
     total = jnp.broadcast_to(start.total_units[None, :], (p, s))
     counters = {name: counts[..., 1 + c] for c, name in enumerate(COUNTER_NAMES)}

@@ -15,8 +15,8 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from antjax.engine import choose as engines
 from antjax.controllers.protocol import Controller, act_population, has_own_world, world_of
+from antjax.engine import choose as engines
 from antjax.world.metrics import episode_counts, metrics_from_counts
 from antjax.world.sensors import observe
 from antjax.world.sim import reset, step_keys
@@ -89,7 +89,8 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
 
     def mean_metrics(g):
         per_world = [jax.tree_util.tree_map(lambda a: jnp.mean(a.astype(jnp.float32), axis=-1),
-                                            _episodes(controller, w, g, keys, engine)) for w in worlds]
+                                            _episodes(controller, w, g, keys, engine))
+                     for w in worlds]
         return jax.tree_util.tree_map(lambda *m: sum(m) / len(m), *per_world)
 
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
