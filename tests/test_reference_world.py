@@ -19,8 +19,17 @@ import numpy as np
 import pytest
 
 from antjax.config import WorldConfig
-from antjax.reference.world import make_state, metrics, reset, rollout, world_from_config
-from antjax.world.layout import BLUE, FLOOR, ORANGE, RED
+from antjax.reference.world import (
+    BLUE,
+    FLOOR,
+    ORANGE,
+    RED,
+    make_state,
+    metrics,
+    reset,
+    rollout,
+    world_from_config,
+)
 
 N, E, S, W = 0, 1, 2, 3
 DUMP, FORWARD, RIGHT, LEFT = 0, 1, 2, 3

@@ -110,3 +110,53 @@ def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
     assert delivered > 0
     if n_robots > 1:
         assert handoffs > 0
+
+
+LAYOUT_CASES = [(20, 20, (7, 7), 6, p) for p in (1, 4, 16)] + [
+    (17, 23, (3, 9), 4, 4), (23, 17, (12, 2), 8, 16), (9, 11, (1, 5), 4, 16),
+    (32, 20, (2, 1), 6, 4)]
+
+
+@pytest.mark.parametrize("width, height, origin, size, partitions", LAYOUT_CASES)
+def test_floor_layout_matches_reference_painter(width, height, origin, size, partitions):
+    """Two painters (reference cell by cell, JAX side with array slices) agree, and the
+    simulator's params carry that layout."""
+    from antjax.world import layout
+
+    cfg = WorldConfig(width=width, height=height, dump_origin=origin, dump_size=size,
+                      partitions=partitions, n_robots=1, n_resources=0)
+    world = ref.world_from_config(cfg)
+    np.testing.assert_array_equal(
+        layout.paint_colours(width, height, origin, size, partitions), world["colour"])
+    np.testing.assert_array_equal(layout.dump_mask(width, height, origin, size),
+                                  world["in_dump"])
+    np.testing.assert_array_equal(np.asarray(WorldParams.from_config(cfg).colour),
+                                  world["colour"])
+    cols, rows = layout.partition_lines(width, height, partitions)
+    assert (cols, rows) == (ref.line_positions(width, partitions),
+                            ref.line_positions(height, partitions))
+
+
+def test_reference_painter_hand_worked():
+    """SPEC §1.1 / §6.1 on a 12 × 12 grid, dumping area 4 × 4 at (1, 1), 4 partitions: the
+    lines at column and row 6 run inside the perimeter, cross, and the dump covers them."""
+    rows = ["OOOOOOOOOOOO",
+            "OBBBBFBFFFFO",
+            "OBRRBFBFFFFO",
+            "OBRRBFBFFFFO",
+            "OBBBBFBFFFFO",
+            "OFFFFFBFFFFO",
+            "OBBBBBBBBBBO",
+            "OFFFFFBFFFFO",
+            "OFFFFFBFFFFO",
+            "OFFFFFBFFFFO",
+            "OFFFFFBFFFFO",
+            "OOOOOOOOOOOO"]
+    code = {"F": ref.FLOOR, "B": ref.BLUE, "R": ref.RED, "O": ref.ORANGE}
+    want = np.array([[code[c] for c in row] for row in rows], np.int8)
+    np.testing.assert_array_equal(ref.paint_floor(12, 12, (1, 1), 4, 4), want)
+    # A 6 × 6 dumping area has a FLOOR interior (ring index ≥ 2).
+    dump = ref.paint_floor(20, 20, (7, 7), 6, 1)[7:13, 7:13]
+    b, r, f = ref.BLUE, ref.RED, ref.FLOOR
+    assert dump[0].tolist() == [b] * 6 and dump[1].tolist() == [b, r, r, r, r, b]
+    assert dump[2].tolist() == [b, r, f, f, r, b]

@@ -3,7 +3,8 @@
 This module is the *reference* against which the JAX simulator is checked cell by cell. It is
 written for clarity, not speed: one robot and one behaviour at a time, with every rule of the
 SPEC spelled out once in a small function that names it. It shares no code with the JAX
-simulator beyond the floor layout (``antjax.world.layout``) and the configuration.
+simulator: it imports only the configuration (``antjax.config``) of antjax, and paints its own
+floor (:func:`paint_floor`), so comparing layouts compares two painters.
 
 Conventions (SPEC §1.3, §6.1):
 
@@ -27,8 +28,8 @@ import math
 import numpy as np
 
 from antjax.config import WorldConfig
-from antjax.world import layout
 
+FLOOR, BLUE, RED, ORANGE = 0, 1, 2, 3  # floor colour codes, SPEC §1.1
 NO_DROPPER = -1
 N_INPUTS = 41
 N_MEMORY = 4
@@ -66,14 +67,63 @@ COUNTERS = ("handoffs", "delivered", "removed", "attempted", "blocked")
 # World and state construction
 # --------------------------------------------------------------------------------------------
 
+def in_dumping_area(x: int, y: int, origin: tuple[int, int], size: int) -> bool:
+    """Whether cell (x, y) is one of the ``size × size`` dumping-area cells, rings included."""
+    ox, oy = origin
+    return ox <= x < ox + size and oy <= y < oy + size
+
+
+def on_perimeter(x: int, y: int, width: int, height: int) -> bool:
+    """Whether cell (x, y) lies on the outermost ring of the grid."""
+    return x in (0, width - 1) or y in (0, height - 1)
+
+
+def line_positions(length: int, partitions: int) -> list[int]:
+    """Indices ``floor(k·length/n)``, k = 1..n−1, of the template lines along one axis, with
+    n × n = ``partitions`` (SPEC §1.1, §6.1)."""
+    n = math.isqrt(partitions)
+    if n * n != partitions:
+        raise ValueError(f"partitions = {partitions} is not a square number")
+    return [k * length // n for k in range(1, n)]
+
+
+def cell_colour(x: int, y: int, width: int, height: int, origin: tuple[int, int], size: int,
+                partitions: int) -> int:
+    """Floor colour of one cell. SPEC §6.1 paints lines, then the perimeter, then the dumping
+    area, each over the previous, so the last layer that covers the cell decides."""
+    if in_dumping_area(x, y, origin, size):
+        ox, oy = origin
+        ring = min(x - ox, y - oy, ox + size - 1 - x, oy + size - 1 - y)  # distance to edge
+        return BLUE if ring == 0 else RED if ring == 1 else FLOOR
+    if on_perimeter(x, y, width, height):
+        return ORANGE
+    if x in line_positions(width, partitions) or y in line_positions(height, partitions):
+        return BLUE
+    return FLOOR
+
+
+def paint_floor(width: int, height: int, origin: tuple[int, int], size: int,
+                partitions: int) -> np.ndarray:
+    """int8[height, width] floor colours of SPEC §1.1 / §6.1, one cell at a time."""
+    return np.array([[cell_colour(x, y, width, height, origin, size, partitions)
+                      for x in range(width)] for y in range(height)], np.int8)
+
+
+def dumping_area(width: int, height: int, origin: tuple[int, int], size: int) -> np.ndarray:
+    """bool[height, width]: the dumping-area cells (painting, fitness, hand-offs, delivered
+    and antagonism all use this one set, SPEC §6.1)."""
+    return np.array([[in_dumping_area(x, y, origin, size) for x in range(width)]
+                     for y in range(height)], bool)
+
+
 def world_from_config(cfg: WorldConfig) -> dict:
     """The constants of a world (floor layout, beacon, sensor and scoop parameters)."""
     return {
         "width": cfg.width,
         "height": cfg.height,
-        "colour": layout.paint_colours(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size,
-                                       cfg.partitions).astype(np.int8),
-        "in_dump": layout.dump_mask(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size),
+        "colour": paint_floor(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size,
+                              cfg.partitions),
+        "in_dump": dumping_area(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size),
         "beacon": (int(cfg.beacon_vertex[0]), int(cfg.beacon_vertex[1])),
         "beacon_on": bool(cfg.beacon_on),
         "fov": float(cfg.fov),
@@ -244,7 +294,7 @@ def read_view(world: dict, state: dict, robot: int) -> tuple[list[int], list[int
             c.append(int(world["colour"][cell[1], cell[0]]))
         else:
             v.append(0)
-            c.append(layout.ORANGE)
+            c.append(ORANGE)
     return v, c
 
 
