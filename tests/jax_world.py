@@ -87,5 +87,6 @@ class JaxWorld:
         params = params_from_world(world, s.n_robots)
         order = jnp.asarray(np.asarray(robot_order), jnp.int32)
         behaviour_order = jnp.asarray(np.asarray(behaviour_order), jnp.int32)
-        out = _step(params, s, jnp.asarray(np.asarray(bits), bool), order, behaviour_order)
+        out = _step(params, s, jnp.asarray(np.asarray(bits), bool), order=order,
+                    behaviour_order=behaviour_order)
         return ref_state(out)

@@ -27,7 +27,7 @@ def trajectory(state, *steps):
     """Stack the initial state and the state after each (bits, robot order) step."""
     states = [state]
     for b, order in steps:
-        states.append(step(PARAMS, states[-1], b, np.asarray(order, np.int32)))
+        states.append(step(PARAMS, states[-1], b, order=np.asarray(order, np.int32)))
     return jax.tree_util.tree_map(lambda *a: np.stack(a), *states)
 
 

@@ -115,7 +115,7 @@ def test_step_and_rollout_compile_once():
 
     def counted_step(p, s, b, k):
         traces["step"] += 1
-        return step(p, s, b, k)
+        return step(p, s, b, key=k)
 
     def counted_rollout(p, k):
         traces["rollout"] += 1
@@ -143,7 +143,7 @@ def test_explicit_order_and_key_agree():
     key = jax.random.key(5)
     order = robot_order_from(key, 4)
     assert sorted(np.asarray(order).tolist()) == [0, 1, 2, 3]
-    a, b = step(params, s, bits, key), step(params, s, bits, order)
+    a, b = step(params, s, bits, key=key), step(params, s, bits, order=order)
     for x, y in zip(jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b), strict=True):
         np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
 
@@ -153,7 +153,7 @@ def test_ten_thousand_worlds_step_in_one_call():
     keys = jax.random.split(jax.random.key(0), 10_000)
     states = jax.vmap(lambda k: reset(params, k))(keys)
     bits = jax.random.bernoulli(jax.random.key(1), 0.5, (10_000, 4, 12))
-    out = jax.jit(jax.vmap(lambda s, b, k: step(params, s, b, k)))(states, bits, keys)
+    out = jax.jit(jax.vmap(lambda s, b, k: step(params, s, b, key=k)))(states, bits, keys)
     assert out.pos.shape == (10_000, 4, 2) and int(out.t.min()) == 1
 
 
@@ -170,3 +170,43 @@ def test_step_keys_equal_jax_split(typed):
         policy, order = fn(key, 37)
         np.testing.assert_array_equal(np.asarray(data(policy)), np.asarray(data(expected[:, 0])))
         np.testing.assert_array_equal(np.asarray(data(order)), np.asarray(data(expected[:, 1])))
+
+
+def test_explicit_order_decides_who_moves_first():
+    """Two robots facing each other across one free cell: whoever acts first takes it. An
+    explicit order of any integer dtype (uint32 too) is an order, never a key."""
+    params = _params(n_robots=2)
+    s = state_from_arrays(np.zeros((20, 20), int), [[2, 5], [5, 5]], [1, 3])  # E, W
+    bits = np.zeros((2, 12), bool)
+    bits[:, 1] = True  # both move forward
+    for order, want in (([0, 1], [[3, 5], [5, 5]]), ([1, 0], [[2, 5], [4, 5]])):
+        for dtype in (np.int32, np.uint32, np.int64):
+            out = step(params, s, bits, order=np.array(order, dtype))
+            assert np.asarray(out.pos).tolist() == want, (order, dtype)
+            assert int(out.blocked) == 1
+
+
+def test_step_refuses_ambiguous_robot_orders():
+    params = _params(n_robots=2)
+    s = reset(params, jax.random.key(0))
+    bits = np.zeros((2, 12), bool)
+    key, order = jax.random.key(1), np.array([1, 0], np.int32)
+    with pytest.raises(ValueError, match="exactly one of key= .* got both"):
+        step(params, s, bits, key=key, order=order)
+    with pytest.raises(ValueError, match="exactly one of key= .* got neither"):
+        step(params, s, bits)
+    with pytest.raises(ValueError, match="key must be a PRNG key.*order="):
+        step(params, s, bits, key=order)  # an order given as a key
+    with pytest.raises(ValueError, match="key must be a PRNG key"):
+        step(params, s, bits, key=np.array([1, 0, 2], np.uint32))
+    with pytest.raises(ValueError, match="order must be an integer array.*got a PRNG key"):
+        step(params, s, bits, order=key)  # a key given as an order
+    with pytest.raises(ValueError, match="permutation of 0..1.*key="):
+        step(params, s, bits, order=jax.random.key_data(jax.random.key(5)))  # [0, 5]: data
+    with pytest.raises(ValueError, match=r"shape \[2\]"):
+        step(params, s, bits, order=np.array([0, 1, 2]))
+    with pytest.raises(ValueError, match=r"integer array"):
+        step(params, s, bits, order=np.array([0.0, 1.0]))
+    with pytest.raises(TypeError, match="positional"):
+        step(params, s, bits, key)  # the robot order is keyword-only
+

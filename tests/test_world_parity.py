@@ -42,7 +42,7 @@ def _jax_episode(params, key, bits, orders, behaviour_order):
     s0 = reset(params, key)
 
     def body(s, x):
-        s = step(params, s, x[0], x[1], behaviour_order)
+        s = step(params, s, x[0], order=x[1], behaviour_order=behaviour_order)
         return s, s
 
     _, states = jax.lax.scan(body, s0, (bits, orders))

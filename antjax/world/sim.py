@@ -133,7 +133,7 @@ def rollout_from(params: WorldParams, state: WorldState, policy: Policy, key,
     def body(s, keys):
         k_policy, k_order = keys
         bits = policy(observe(params, s), k_policy)
-        s = step(params, s, bits, k_order, behaviour_order)
+        s = step(params, s, bits, key=k_order, behaviour_order=behaviour_order)
         return s, (s if trajectory else None)
 
     final, states = jax.lax.scan(body, state, step_keys(key, params.timesteps))

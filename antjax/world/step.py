@@ -274,17 +274,50 @@ def _argsort_small(v):
     return jnp.stack([sum(jnp.where(rank[r] == j, r, 0) for r in range(n)) for j in range(n)])
 
 
-def robot_order_from(key_or_order, n_robots: int):
-    """int32[N]: an explicit robot order, or a random permutation drawn from a PRNG key.
+def _is_key(x) -> bool:
+    """Whether ``x`` is a PRNG key of one world: a typed key array of shape [] or a raw
+    ``uint32`` key of the default implementation's key-data shape (``[2]`` for Threefry)."""
+    if jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+        return x.shape == ()
+    raw = jax.eval_shape(lambda: jax.random.key_data(jax.random.key(0))).shape
+    return x.dtype == jnp.uint32 and x.shape == raw
 
-    The permutation is ``argsort`` of ``n_robots`` random 32-bit words (stable).
+
+def _describe(x) -> str:
+    return f"{x.dtype}{list(x.shape)}"
+
+
+def robot_order_from(key, n_robots: int):
+    """int32[N]: the random robot order of one step drawn from a PRNG key.
+
+    The permutation is ``argsort`` of ``n_robots`` random 32-bit words (stable). ``key`` must
+    be a key (typed, or raw ``uint32`` key data); anything else is refused.
     """
-    x = jnp.asarray(key_or_order)
-    if jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key) or x.dtype == jnp.uint32:
-        words = jax.random.bits(x, (n_robots,))
-        if n_robots <= RANK_SORT_MAX:
-            return _argsort_small(words).astype(jnp.int32)
-        return jnp.argsort(words).astype(jnp.int32)
+    x = jnp.asarray(key)
+    if not _is_key(x):
+        raise ValueError(f"key must be a PRNG key (jax.random.key(...)), got an array "
+                         f"{_describe(x)}; pass an explicit robot order as order= instead")
+    words = jax.random.bits(x, (n_robots,))
+    if n_robots <= RANK_SORT_MAX:
+        return _argsort_small(words).astype(jnp.int32)
+    return jnp.argsort(words).astype(jnp.int32)
+
+
+def explicit_order(order, n_robots: int):
+    """int32[N]: an explicit robot order checked for its kind and shape (and, when its values
+    are known here rather than traced, for being a permutation of 0..N−1)."""
+    x = jnp.asarray(order)
+    if jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+        raise ValueError(f"order must be an integer array of shape [{n_robots}], got a PRNG "
+                         "key; pass a key as key= for a random robot order")
+    if not jnp.issubdtype(x.dtype, jnp.integer) or x.shape != (n_robots,):
+        raise ValueError(f"order must be an integer array of shape [{n_robots}] (order[j] = "
+                         f"the j-th robot to act), got {_describe(x)}")
+    if not isinstance(order, jax.core.Tracer):
+        values = sorted(np.asarray(order).tolist())
+        if values != list(range(n_robots)):
+            raise ValueError(f"order must be a permutation of 0..{n_robots - 1}, got "
+                             f"{np.asarray(order).tolist()} (a key? pass it as key=)")
     return x.astype(jnp.int32)
 
 
@@ -314,17 +347,23 @@ def _grid(params: WorldParams, a: _Acting, me: _Robot, events) -> tuple[_Acting,
             dataclasses.replace(me, carried=carried))
 
 
-def step(params: WorldParams, state: WorldState, bits, key_or_order,
+def step(params: WorldParams, state: WorldState, bits, *, key=None, order=None,
          behaviour_order=None) -> WorldState:
     """Advance one timestep.
 
-    ``bits`` bool[N, K] triggered behaviours (from ``observe`` of this state); ``key_or_order``
-    a PRNG key (random robot order) or int[N] with ``order[j]`` the j-th robot to act;
-    ``behaviour_order`` int[K], the execution order (default 0..K−1, the basis order).
+    ``bits`` bool[N, K] triggered behaviours (from ``observe`` of this state). The robot order
+    is given by exactly one of ``key``, a PRNG key (random order, ``robot_order_from``), or
+    ``order``, int[N] with ``order[j]`` the j-th robot to act; both or neither, a key given
+    as ``order`` or an order given as ``key`` raise ``ValueError``. ``behaviour_order`` int[K],
+    the execution order (default 0..K−1, the basis order).
     """
     n, k = state.n_robots, params.n_behaviours
+    if (key is None) == (order is None):
+        raise ValueError("step needs exactly one of key= (a PRNG key: random robot order) and "
+                         "order= (int[N]: explicit robot order), got "
+                         + ("both" if key is not None else "neither"))
     bits = jnp.asarray(bits, bool).reshape(n, k)
-    order = robot_order_from(key_or_order, n)
+    order = robot_order_from(key, n) if order is None else explicit_order(order, n)
     static_order = behaviour_order is None
     if static_order:
         behaviour_order = jnp.arange(k, dtype=jnp.int32)
