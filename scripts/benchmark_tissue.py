@@ -33,6 +33,7 @@ from antjax.config import N_INPUTS, TissueConfig
 from antjax.tissue import forward, variation
 from antjax.tissue.develop import develop
 from antjax.tissue.genome import init_genome, n_decision, n_neurons
+from antjax.world.sensors import INPUT, LD_LEVELS, N_COLOURS, N_VIEW
 
 
 def timed(fn, *args, repeats: int) -> dict:
@@ -55,13 +56,15 @@ def sensor_inputs(key: jax.Array, shape: tuple[int, ...]) -> jax.Array:
     ks = jax.random.split(key, 4)
     bits = jax.random.bernoulli(ks[0], 0.5, shape + (N_INPUTS,))
     idx = jnp.arange(N_INPUTS)
-    free = (idx < 4) | ((idx >= 20) & (idx < 22)) | ((idx >= 36) & (idx < 40))
-    colour = jax.random.randint(ks[1], shape + (4,), 0, 4) + 4 + 4 * jnp.arange(4)
-    lp = jax.random.randint(ks[2], shape + (1,), 0, 3) + 22
-    ld = jax.random.randint(ks[3], shape + (1,), 0, 11) + 25
+    within = lambda sl: (idx >= sl.start) & (idx < sl.stop)  # noqa: E731
+    free = within(INPUT.V) | within(INPUT.S) | within(INPUT.M)
+    colour = (jax.random.randint(ks[1], shape + (N_VIEW,), 0, N_COLOURS) + INPUT.C.start
+              + N_COLOURS * jnp.arange(N_VIEW))
+    lp = jax.random.randint(ks[2], shape + (1,), 0, 3) + INPUT.LP.start
+    ld = jax.random.randint(ks[3], shape + (1,), 0, LD_LEVELS) + INPUT.LD.start
     hot = jnp.concatenate([colour, lp, ld], axis=-1)
     one_hot = jnp.any(hot[..., :, None] == idx, axis=-2)
-    return (bits & free) | one_hot | (idx == N_INPUTS - 1)
+    return (bits & free) | one_hot | (idx == INPUT.BIAS)
 
 
 def throughput(name: str, act, ph, inputs, steps: int, repeats: int) -> dict:
@@ -71,7 +74,7 @@ def throughput(name: str, act, ph, inputs, steps: int, repeats: int) -> dict:
 
     def loop(ph, inputs):
         def body(t, acc):
-            flip = (jnp.arange(N_INPUTS) == (t % 4)) & (t % 2 == 1)  # vary V bits per step
+            flip = (jnp.arange(N_INPUTS) == INPUT.V.start + t % N_VIEW) & (t % 2 == 1)  # vary V
             return acc ^ act(ph, inputs ^ flip)
         init = jnp.zeros(inputs.shape[:-1] + (ph.vote.shape[-2],), bool)
         return jax.lax.fori_loop(0, steps, body, init)

@@ -210,3 +210,27 @@ def test_step_refuses_ambiguous_robot_orders():
     with pytest.raises(TypeError, match="positional"):
         step(params, s, bits, key)  # the robot order is keyword-only
 
+
+def test_input_layout_names_spec_6_4_indices():
+    """``sensors.INPUT`` is SPEC §6.4's table, and ``observe`` puts each reading there."""
+    from antjax.world import sensors
+
+    inp = sensors.INPUT
+    spec = {"V": range(0, 4), "C": range(4, 20), "S": range(20, 22), "LP": range(22, 25),
+            "LD": range(25, 36), "M": range(36, 40), "BIAS": range(40, 41)}
+    assert {n: range(41)[inp.span(n)] for n in inp.names()} == spec
+    assert inp.names() == tuple(spec) and inp.size == 41
+    params = _params(n_robots=4, partitions=4)
+    s = reset(params, jax.random.key(3))
+    s = state_from_arrays(np.asarray(s.resources), s.pos, s.heading,
+                          memory=[[1, 0, 0, 1], [0, 1, 0, 0], [0, 0, 0, 0], [1, 1, 1, 1]])
+    obs = np.asarray(sensors.observe(params, s))
+    v, c = map(np.asarray, sensors.vision(params, s))
+    lp, ld = map(np.asarray, sensors.light(params, s))
+    for i in range(4):
+        o = obs[i]
+        assert o[inp.V].tolist() == v[i].tolist() and o[inp.BIAS]
+        assert np.argmax(o[inp.C].reshape(4, 4), -1).tolist() == c[i].tolist()
+        assert o[inp.C].sum() == 4 and o[inp.LP].sum() == 1 and o[inp.LD].sum() == 1
+        assert np.argmax(o[inp.LP]) == lp[i] and np.argmax(o[inp.LD]) == ld[i]
+        assert o[inp.M].tolist() == np.asarray(s.memory[i]).tolist()
