@@ -254,6 +254,8 @@ class EvaluationConfig:
     held_out: int = _spec(1000, lo=1, doc="held-out scenarios for reported results")
     brigade_ratio: float = _spec(0.1, lo=0.0, doc="bucket-brigade threshold on the ratio")
     brigade_handoffs: float = _spec(1.0, lo=0.0, doc="bucket-brigade threshold on hand-offs")
+    solution_threshold: float = _spec(0.9, lo=0.0, hi=1.0,
+                                      doc="a solution is fitness > this (SPEC §1.7, Fig. 7)")
     robot_counts: tuple[int, ...] = _spec(
         (), lo=1, hi=255, doc="hybrid training: score every individual with each of these robot "
         "counts and average; empty = world.n_robots only")

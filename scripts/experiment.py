@@ -1,6 +1,7 @@
-"""The paper's experiments, one command each (Fig. 7 has scripts/solution_probability.py).
+"""The paper's experiments, one command each.
 
     python scripts/experiment.py fig5 --out results          # density (1..16 robots)
+    python scripts/experiment.py fig7 --out results          # P(solution) per method
     python scripts/experiment.py fig8 --out results          # scalability, hybrid training
     python scripts/experiment.py fig9 --out results          # bucket-brigade probability
     python scripts/experiment.py fig10 --out results         # beacon on / off, long / short
@@ -11,6 +12,7 @@
     python scripts/experiment.py fig5 fig9 --out results     # several, in this order
     python scripts/experiment.py fig5 --scale paper          # the paper's budget (a GPU job)
     python scripts/experiment.py fig8 --set world.behaviours=primitives   # as in the paper
+    python scripts/experiment.py fig7 --scale fig7-cpu       # budget of docs/results.md's Fig. 7
 
 Every experiment is made of ordinary run folders under OUT/runs/<condition>/seed-<k>, shared
 between experiments (Fig. 5, 8 and 9 use the same robot-count runs). Interrupt it at any time

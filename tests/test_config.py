@@ -66,3 +66,15 @@ def test_load_world_from_toml(tmp_path):
 def test_unknown_section():
     with pytest.raises(ValueError, match="unknown config section"):
         build_section("wrld", {})
+
+
+def test_solution_threshold_is_a_bounded_evaluation_value():
+    from antjax.config import load_run
+
+    ev = build_section("evaluation", {})
+    assert (ev.solution_threshold, ev.brigade_ratio, ev.brigade_handoffs) == (0.9, 0.1, 1.0)
+    assert load_run(None, ["evaluation.solution_threshold=0.5"]).evaluation.solution_threshold \
+        == 0.5
+    for bad in (1.5, -0.1):
+        with pytest.raises(ValueError, match=f"evaluation.solution_threshold = {bad}"):
+            build_section("evaluation", {"solution_threshold": bad})

@@ -176,3 +176,37 @@ def test_lock_is_exclusive_between_processes(tmp_path):
         other.wait()
     with locked(folder, wait=False):  # released when the holder died
         pass
+
+
+def test_solved_summary_hand_worked():
+    curves = np.array([[0.1, 0.95, 0.5], [0.2, 0.3, 0.4], [0.0, 0.9, 0.9]])
+    r = paper.solved_summary(curves, 0.9)  # 0.9 itself is not a solution (fitness > 0.9)
+    assert (r["runs"], r["solved"], r["solved_fraction"]) == (3, 1, 1 / 3)
+    assert r["solved_ci95"] == list(wilson(1, 3)) and r["final_best"] == [0.95, 0.4, 0.9]
+    assert r["curve_mean"] == pytest.approx([0.3 / 3, 2.15 / 3, 2.25 / 3])  # best so far
+    assert paper.solved_summary(curves, 0.35)["solved"] == 3
+
+
+def test_fig7_cpu_scale_keeps_the_published_budget():
+    # docs/results.md's Fig. 7 numbers: 3 runs x 20 generations, P 32, 6 scenarios, 150 steps.
+    assert study_module.SCALES["fig7-cpu"] == Scale(
+        seeds=3, generations=20, held_out=1,
+        overrides=("ga.population=32", "evaluation.scenarios=6", "world.timesteps=150"))
+
+
+def test_solution_probability_experiment(study, monkeypatch):
+    from PIL import Image
+
+    s, _ = study
+    methods = {"FC": ["controller=fc"], "ES (FC)": ["controller=fc", "algorithm=es"]}
+    monkeypatch.setattr(paper, "METHODS", methods)
+    r = paper.run_experiment("fig7", s)
+    assert list(r["methods"]) == list(methods) and r["solution_threshold"] == 0.9
+    for name, overrides in methods.items():
+        curves = Study.curves(s.runs(overrides), "best_fitness")
+        m = r["methods"][name]
+        assert m["final_best"] == curves.max(1).tolist() and m["runs"] == TINY.seeds
+        assert m["solved"] == int((curves.max(1) > 0.9).sum())
+    assert json.loads((s.out / "fig7.json").read_text())["methods"] == r["methods"]
+    with Image.open(s.out / "fig7.png") as png:
+        assert png.size == (11 * 110, 4 * 110)  # two 5.5 x 4 in panels at 110 dpi

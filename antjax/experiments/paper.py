@@ -1,7 +1,8 @@
 """The paper's experiments (SPEC §5) as functions of a :class:`Study`.
 
 Each experiment evolves (or resumes) the run folders it needs, evaluates their champions on
-held-out scenarios, and returns a JSON-able result; ``FIGURES[name](result)`` draws it. Means
+held-out scenarios, and returns a JSON-able result; ``figures.FIGURES[name](result)`` draws it
+(``antjax.experiments.figures``: all matplotlib lives there). Means
 over seeds come with 95 % Student-t intervals (one value per run: its champion's mean
 held-out fitness), proportions over runs with 95 % Wilson intervals.
 
@@ -9,6 +10,10 @@ Conditions and the paper's reference values:
 
 * ``fig5`` density — 1, 2, 4, 8, 16 robots, resources fixed: best fitness per generation and
   the optimal density (paper Fig. 5).
+* ``fig7`` solutions — the probability that a run finds a solution (best training fitness >
+  ``evaluation.solution_threshold``, SPEC §1.7) per method: ANT with basis behaviours, ANT
+  with primitives and an evolved order, FC, PC, NEAT, OpenAI-ES over FC, all with the study's
+  budget (paper Fig. 7). Its published CPU numbers use the scale ``fig7-cpu``.
 * ``fig8`` scalability — champions evolved with n robots, and by hybrid training on 1 and
   n_max robots together, each evaluated with 1..16 robots (paper Fig. 8).
 * ``fig9`` bucket brigades — the fraction of runs whose champion is a bucket-brigade
@@ -27,12 +32,10 @@ from pathlib import Path
 
 import jax
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
 
 from antjax.evolve import champion as champions
 from antjax.experiments.common import write_json
+from antjax.experiments.figures import FIGURES, HYBRID
 from antjax.experiments.study import Study, curve_summary
 from antjax.stats import mean_ci, wilson
 from antjax.world import render
@@ -40,10 +43,17 @@ from antjax.world.events import handoff_events
 
 ROBOTS = (1, 2, 4, 8, 16)
 TEAM = 4  # robots of the single-count experiments (Table 3, Fig. 6, Fig. 10, cues)
-HYBRID = "hybrid"
 LONG, SHORT = 300, 100
 PARTITIONS = (1, 4, 16)
 PAPER_TABLE3 = {1: (71, 3), 4: (59, 3), 16: (49, 3)}  # fitness %, mean ± spread
+METHODS = {  # Fig. 7: every method on the same world, budget and training scenarios
+    "ANT basis": ["controller=ant", "world.behaviours=basis"],
+    "ANT primitives": ["controller=ant", "world.behaviours=primitives"],
+    "FC": ["controller=fc"],
+    "PC": ["controller=pc"],
+    "NEAT": ["controller=neat"],
+    "ES (FC)": ["controller=fc", "algorithm=es"],
+}
 
 
 def _robots(n: int) -> list[str]:
@@ -85,6 +95,35 @@ def density(study: Study) -> dict:
     by_n = {str(n): _condition(study, _robots(n)) for n in ROBOTS}
     best = max(by_n, key=lambda n: by_n[n]["fitness"]["mean"])
     return {"robots": list(ROBOTS), "conditions": by_n, "optimal_robots": int(best)}
+
+
+def solved_summary(curves: np.ndarray, threshold: float) -> dict:
+    """Fig. 7 per method, from the runs' best-fitness curves [runs, generations + 1]: how many
+    runs reached a solution (best fitness > ``threshold``), with a 95 % Wilson interval, and
+    the best-so-far curve's mean and spread over runs."""
+    finals = np.array([c.max() for c in curves])
+    solved = int((finals > threshold).sum())
+    stacked = np.stack([np.maximum.accumulate(c) for c in curves])
+    return {"runs": len(curves), "solved": solved,
+            "solved_fraction": solved / len(curves),
+            "solved_ci95": list(wilson(solved, len(curves))),
+            "final_best_mean": float(finals.mean()), "final_best": finals.tolist(),
+            "curve_mean": stacked.mean(0).tolist(), "curve_std": stacked.std(0).tolist()}
+
+
+def solutions(study: Study) -> dict:
+    """Fig. 7: probability of a solution per method, every method with the study's budget
+    (population, generations, training scenarios: the same number of episode evaluations)."""
+    threshold = study.base.evaluation.solution_threshold
+    out = {}
+    for name, overrides in METHODS.items():
+        out[name] = solved_summary(study.curves(study.runs(overrides), "best_fitness"),
+                                   threshold)
+        if study.progress is not None:
+            print(f"{name:15s} solved {out[name]['solved']}/{out[name]['runs']}  "
+                  f"final best {out[name]['final_best_mean']:.3f}", file=study.progress,
+                  flush=True)
+    return {"methods": out, "solution_threshold": threshold}
 
 
 def scalability(study: Study) -> dict:
@@ -180,146 +219,8 @@ def cues(study: Study) -> dict:
             "dump": [*w.dump_origin, w.dump_size]}
 
 
-# ----------------------------------------------------------------------------------- figures
-
-
-def _figure(ncols: int, width: float = 5.0) -> tuple[Figure, list]:
-    fig = Figure(figsize=(width * ncols, 4), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(1, ncols)
-    return fig, list(np.atleast_1d(axes))
-
-
-def _curves(ax, conditions: dict, title: str) -> None:
-    for label, c in conditions.items():
-        m, h = np.array(c["curve"]["mean"]), np.array(c["curve"]["ci95_half"])
-        g = np.arange(len(m))
-        ax.plot(g, m, label=label)
-        if np.isfinite(h).all():
-            ax.fill_between(g, m - h, m + h, alpha=0.15)
-    ax.set(xlabel="generation", ylabel="best training fitness (mean over runs)", title=title)
-    ax.legend(fontsize=8)
-
-
-def _mean_err(cis: list[dict]) -> tuple[np.ndarray, np.ndarray]:
-    """Means and matplotlib ``yerr`` [2, n] of ``{"mean", "ci95": [lo, hi]}`` dicts (an
-    undefined interval draws no bar)."""
-    m = np.array([c["mean"] for c in cis], float)
-    lo, hi = np.array([c["ci95"] for c in cis], float).T
-    return m, np.nan_to_num(np.stack([m - lo, hi - m]), nan=0.0)
-
-
-def _robot_axis(ax, robots, **labels) -> None:
-    """A log-scaled x axis ticked at the robot counts."""
-    ax.set(xscale="log", xticks=robots, xticklabels=robots, **labels)
-
-
-def _errorbars(ax, xs, cis: list[dict], **kw) -> None:
-    m, err = _mean_err(cis)
-    ax.errorbar(xs, m, yerr=err, capsize=4, marker="o", **kw)
-
-
-def _bars(ax, labels, cis: list[dict], ylabel: str, title: str) -> None:
-    m, err = _mean_err(cis)
-    ax.bar(labels, m, yerr=err, capsize=4, color="#3f6fd8")
-    ax.set(ylabel=ylabel, title=title)
-    ax.tick_params(axis="x", rotation=20)
-
-
-def density_figure(r: dict) -> Figure:
-    fig, (a, b, c) = _figure(3)
-    cond = r["conditions"]
-    _curves(a, {f"{n} robots": cond[n] for n in cond}, "Fig. 5: best fitness per generation")
-    _errorbars(b, r["robots"], [cond[n]["fitness"] for n in cond])
-    _robot_axis(b, r["robots"], xlabel="robots", ylabel="champion fitness, held out (95 % CI)",
-                title=f"density: optimum at {r['optimal_robots']} robots")
-    _errorbars(c, r["robots"], [cond[n]["removed"] for n in cond], label="units taken from dump")
-    c2 = c.twinx()
-    _errorbars(c2, r["robots"], [cond[n]["blocked_ratio"] for n in cond], color="#d64541",
-               label="blocked ratio")
-    _robot_axis(c, r["robots"], xlabel="robots", ylabel="units removed from dump / episode",
-                title="antagonism")
-    c2.set_ylabel("blocked motions / attempts", color="#d64541")
-    return fig
-
-
-def scalability_figure(r: dict) -> Figure:
-    fig, (a,) = _figure(1, 7)
-    for label, row in r["trained"].items():
-        hybrid = label.startswith(HYBRID)
-        _errorbars(a, r["robots"], [row[str(m)] for m in r["robots"]],
-                   label=label if hybrid else f"trained with {label}",
-                   linestyle="--" if hybrid else "-")
-    _robot_axis(a, r["robots"], xlabel="robots evaluated",
-                ylabel="champion fitness, held out (95 % CI)", title="Fig. 8: scalability")
-    a.legend(fontsize=8)
-    return fig
-
-
-def brigades_figure(r: dict) -> Figure:
-    fig, (a, b) = _figure(2)
-    cond = r["conditions"]
-    _bars(a, [str(n) for n in cond],
-          [{"mean": c["probability"], "ci95": c["ci95"]} for c in cond.values()],
-          "P(bucket-brigade champion), 95 % Wilson", "Fig. 9: bucket brigades")
-    a.set(ylim=(0, 1), xlabel="robots")
-    a.tick_params(axis="x", rotation=0)
-    _errorbars(b, r["robots"], [cond[n]["brigade_ratio"] for n in cond])
-    _robot_axis(b, r["robots"], xlabel="robots", ylabel="hand-offs / units delivered",
-                title="brigade ratio of the champions")
-    return fig
-
-
-def beacon_figure(r: dict) -> Figure:
-    fig, (a, b) = _figure(2)
-    cond = r["conditions"]
-    _curves(a, cond, "Fig. 10: beacon on / off")
-    _bars(b, list(cond), [c["fitness"] for c in cond.values()],
-          "champion fitness, held out (95 % CI)", "held-out fitness")
-    return fig
-
-
-def templates_figure(r: dict) -> Figure:
-    fig, (a,) = _figure(1, 6)
-    cond = r["conditions"]
-    xs = np.arange(len(cond))
-    m, err = _mean_err([c["fitness_percent"] for c in cond.values()])
-    a.bar(xs - 0.2, m, 0.4, yerr=err, capsize=4, label="this project", color="#3f6fd8")
-    paper = np.array([c["paper_percent"] for c in cond.values()], float)
-    a.bar(xs + 0.2, paper[:, 0], 0.4, yerr=paper[:, 1], capsize=4, label="paper",
-          color="#f39c34")
-    a.set(xticks=xs, xticklabels=[f"{p} partition{'s' * (p != '1')}" for p in cond],
-          ylabel="fitness (%)", title="Table 3: template partitions, 4 robots")
-    a.legend()
-    return fig
-
-
-def cues_figure(r: dict) -> Figure:
-    fig, (a, b) = _figure(2)
-    cond = r["conditions"]
-    _bars(a, list(cond), [c["fitness"] for c in cond.values()],
-          "champion fitness, held out (95 % CI)", "fixed vs co-evolved cues")
-    (w, h), (ox, oy, size) = r["grid"], r["dump"]
-    b.add_patch(Rectangle((ox, oy), size, size, fill=False, edgecolor="#3f6fd8",
-                          label="dumping area"))
-    b.scatter(ox + size / 2, oy + size / 2, marker="*", s=200, color="#ffd700",
-              edgecolors="black", label="fixed beacon", zorder=3)
-    evolved = {k: c["layouts"] for k, c in cond.items() if c["layouts"]}
-    for i, (label, layouts) in enumerate(evolved.items()):
-        xs, ys = zip(*(lay["beacon"] for lay in layouts), strict=True)
-        lines = [len(lay["columns"]) + len(lay["rows"]) for lay in layouts]
-        b.scatter(xs, ys, color=f"C{i + 1}", s=50, alpha=0.8, zorder=4,
-                  label=f"{label} (lines per champion: {', '.join(map(str, lines))})")
-    b.set(xlim=(0, w), ylim=(h, 0), aspect="equal", xlabel="x", ylabel="y",
-          title="champions' beacon vertices")
-    b.legend(fontsize=7, loc="upper center")
-    return fig
-
-
-EXPERIMENTS = {"fig5": density, "fig8": scalability, "fig9": brigades, "fig10": beacon,
-               "table3": templates, "fig6": snapshots, "cues": cues}
-FIGURES = {"fig5": density_figure, "fig8": scalability_figure, "fig9": brigades_figure,
-           "fig10": beacon_figure, "table3": templates_figure, "cues": cues_figure}
+EXPERIMENTS = {"fig5": density, "fig7": solutions, "fig8": scalability, "fig9": brigades,
+               "fig10": beacon, "table3": templates, "fig6": snapshots, "cues": cues}
 
 
 def run_experiment(name: str, study: Study) -> dict:
