@@ -11,6 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from invariants import assert_rollout_invariants, assert_trees_equal
 
 from antjax.config import CueConfig, FixedConfig, WorldConfig, load_run, to_toml
 from antjax.controllers.ant import ANTController
@@ -200,11 +201,6 @@ def test_beacon_box():
         ((7, 13), (7, 13))
 
 
-def assert_trees_equal(a, b):
-    for x, y in zip(jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b), strict=True):
-        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
-
-
 def test_init_draws_uniform_cues(pop):
     in_ranges(TAGGED, pop)
     b = np.asarray(pop.beacon)
@@ -338,15 +334,13 @@ def test_fixed_cue_genes_score_like_the_plain_controller():
     # Lines off and the default beacon: the fixed layout of partitions = 1.
     got = score(CUED, PARAMS, stack([genome(take(PLAIN, i), (10, 10)) for i in range(4)]), KEYS)
     want = score(FC, plain_params(), PLAIN, KEYS)
-    for k in want:
-        np.testing.assert_array_equal(np.asarray(got[k]), np.asarray(want[k]), err_msg=k)
+    assert_trees_equal(got, want, "cued (fixed cues) vs plain scores")
     assert float(np.asarray(got["attempted"]).sum()) > 0
     # The 4 × 4 template's lines: the fixed layout of partitions = 16.
     got = score(CUED, PARAMS, stack([genome(take(PLAIN, i), (10, 10), cols=cols, rows=rows)
                                      for i in range(4)]), KEYS)
     want = score(FC, plain_params(16), PLAIN, KEYS)
-    for k in want:
-        np.testing.assert_array_equal(np.asarray(got[k]), np.asarray(want[k]), err_msg=k)
+    assert_trees_equal(got, want, "cued (16-partition lines) vs plain scores")
 
 
 def test_each_individual_is_scored_in_its_own_world():
@@ -370,22 +364,13 @@ TINY = ["cues.evolve=true", "controller=fc", "fixed.init_size=[4, 12]", "fixed.m
         "evaluation.held_out=2", "world.n_resources=20", "world.n_robots=1"]
 
 
-def leaves_equal(a, b):
-    def data(x):
-        return jax.random.key_data(x) if jax.dtypes.issubdtype(x.dtype,
-                                                               jax.dtypes.prng_key) else x
-    la, lb = jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b)
-    return len(la) == len(lb) and all(np.array_equal(np.asarray(data(x)), np.asarray(data(y)))
-                                      for x, y in zip(la, lb, strict=True))
-
-
 def test_cued_run_resumes_and_its_champion_shows_its_cues(tmp_path, monkeypatch):
     run = load_run(None, TINY)
     straight = runs.start(run, tmp_path / "a", 2, progress=None)
     runs.start(run, tmp_path / "b", 1, progress=None)
     resumed = runs.resume(tmp_path / "b", 2, progress=None)
     assert isinstance(straight.population, CuedGenome)
-    assert leaves_equal(straight, resumed)
+    assert_trees_equal(straight, resumed, "resumed vs straight cued run")
     rows, again = ([{k: v for k, v in json.loads(line).items() if k != "seconds"}
                     for line in (tmp_path / f / "metrics.jsonl").read_text().splitlines()]
                    for f in ("a", "b"))
@@ -402,6 +387,8 @@ def test_cued_run_resumes_and_its_champion_shows_its_cues(tmp_path, monkeypatch)
         original = getattr(champion.render, name)
         monkeypatch.setattr(champion.render, name, lambda params, *a, f=original, **k:
                             drawn.append(params) or f(params, *a, **k))
+    params, traj, m = champion.champion_episode(tmp_path / "a")  # in its own world
+    assert_rollout_invariants(traj, width=20, height=20, n_resources=20, capacity=1, metrics=m)
     out = champion.render_champion(tmp_path / "a", tmp_path / "ep.gif", every=10)
     assert (tmp_path / "ep.gif").stat().st_size > 0 and (tmp_path / "ep.png").stat().st_size > 0
     assert out["scenario"] == 0 and len(drawn) == 2

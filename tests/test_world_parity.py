@@ -15,6 +15,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from invariants import assert_rollout_invariants
 
 from antjax.config import WorldConfig
 from antjax.reference import world as ref
@@ -50,17 +51,6 @@ def _jax_episode(params, key, bits, orders, behaviour_order):
     return traj, jax.vmap(lambda s: observe(params, s))(traj)
 
 
-def _check_invariants(traj: dict, cfg: WorldConfig):
-    total = traj["resources"].sum(axis=(1, 2)) + traj["carried"].sum(axis=1)
-    assert (total == cfg.n_resources).all(), "units are not conserved"
-    x, y = traj["pos"][..., 0], traj["pos"][..., 1]
-    assert ((x >= 0) & (x <= cfg.width - 2) & (y >= 0) & (y <= cfg.height - 2)).all()
-    d = np.abs(traj["pos"][:, :, None, :] - traj["pos"][:, None, :, :]).max(-1)
-    n = traj["pos"].shape[1]
-    assert (d[:, ~np.eye(n, dtype=bool)] >= 2).all(), "robots overlap"
-    assert (traj["carried"] <= cfg.capacity).all() and (traj["resources"] >= 0).all()
-
-
 # Three of the four 16-robot cases (about 9 s each) run with `-m slow`; 16 robots stay covered
 # by the capacity-1 basis case in the default run.
 PARITY_CASES = [pytest.param(*case, marks=[pytest.mark.slow]
@@ -91,7 +81,8 @@ def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
     for e, (cfg, _) in enumerate(episodes):
         world = ref.world_from_config(cfg)
         jax_traj = {name: v[e] for name, v in traj.items()}
-        _check_invariants(jax_traj, cfg)
+        assert_rollout_invariants(jax_traj, width=cfg.width, height=cfg.height,
+                                  n_resources=cfg.n_resources, capacity=cfg.capacity)
         at = lambda t: {name: v[t] for name, v in jax_traj.items()}  # noqa: B023, E731
         state = ref.make_state(**{f: at(0)[f] for f in
                                   ("resources", "pos", "heading", "carried", "memory")})
