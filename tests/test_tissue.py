@@ -8,6 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from invariants import assert_trees_equal
 
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.controllers.ant import ANTController
@@ -240,6 +241,24 @@ _init = jax.jit(jax.vmap(lambda k: init_genome(k, CFG, K)))
 
 def _population(n):
     return _init(jax.random.split(jax.random.key(7), n))
+
+
+def test_disable_jit_agrees_small():
+    """The small jit vs ``jax.disable_jit`` check of every CI run: develop and two control
+    steps of one genome, op by op (~10 s, nearly all of it first-call dispatch of each op);
+    ``test_jit_vmap_and_disable_jit_agree`` (slow) does a population and more inputs."""
+    g = jax.tree_util.tree_map(lambda a: a[1], _population(3))
+    inputs = jax.random.bernoulli(jax.random.key(3), 0.3, (2, N_INPUTS)).at[..., 40].set(True)
+
+    def run(g, inputs):
+        ph = develop(g, CFG)
+        return [forward.control_step(ph, inputs[r]) for r in range(2)]
+
+    fast = jax.jit(run)(g, inputs)
+    with jax.disable_jit():
+        slow = run(g, inputs)
+    assert_trees_equal(fast, slow, "jit vs disable_jit")
+    assert any(bool(a.any()) for _, a in fast)  # some motor neuron is active
 
 
 @pytest.mark.slow  # ~20 s of op-by-op execution; `pytest -m slow`

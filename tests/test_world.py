@@ -6,11 +6,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from invariants import assert_rollout_invariants, assert_trees_equal
 
 from antjax.config import WorldConfig
 from antjax.reference import world as ref
 from antjax.world import layout
 from antjax.world.metrics import episode_metrics
+from antjax.world.sensors import observe as sensors_observe
 from antjax.world.sim import random_policy, reset, rollout
 from antjax.world.state import WorldParams, state_dict, state_from_arrays
 from antjax.world.step import step
@@ -68,12 +70,8 @@ def test_rollout_invariants_and_metrics():
     run = jax.jit(jax.vmap(lambda k: rollout(params, policy, k, order, trajectory=True)))
     final, metrics, traj = run(jax.random.split(jax.random.key(3), 16))
     traj = state_dict(traj)
-    total = traj["resources"].sum(axis=(2, 3)) + traj["carried"].sum(axis=2)
-    assert (total == 30).all()
-    pos = traj["pos"]
-    assert pos.min() >= 0 and pos.max() <= 18
-    d = np.abs(pos[:, :, :, None, :] - pos[:, :, None, :, :]).max(-1)
-    assert (d[:, :, ~np.eye(8, dtype=bool)] >= 2).all()
+    assert_rollout_invariants(traj, width=20, height=20, n_resources=30, capacity=3,
+                              metrics=metrics)
     assert traj["t"][0, -1] == 120 and traj["t"][0, 0] == 0
     world = ref.world_from_config(WorldConfig(n_robots=8, capacity=3))
     for e in range(16):
@@ -103,9 +101,27 @@ def test_jit_equals_no_jit():
     fast = jax.jit(lambda k: rollout(params, policy, k, order, trajectory=True))(key)
     with jax.disable_jit():
         slow = rollout(params, policy, key, order, trajectory=True)
-    for a, b in zip(jax.tree_util.tree_leaves(fast), jax.tree_util.tree_leaves(slow),
-                    strict=True):
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    assert_trees_equal(fast, slow, "jit vs disable_jit")
+
+
+def test_jit_equals_no_jit_one_step():
+    """The small jit vs ``jax.disable_jit`` check of every CI run (seconds): ``observe`` and
+    one ``step`` of two robots with an evolved behaviour order and a key-drawn robot order on
+    a busy 10 × 10 world; the whole-rollout version is ``test_jit_equals_no_jit`` (slow)."""
+    params = _params(n_robots=2, behaviours="primitives", width=10, height=10,
+                     dump_origin=(3, 3), dump_size=4, n_resources=40)
+    s = reset(params, jax.random.key(1))
+    bits = jax.random.bernoulli(jax.random.key(2), 0.6, (2, 20))
+    order = jnp.arange(20, dtype=jnp.int32)[::-1]
+
+    def one(s, bits, key):
+        return sensors_observe(params, s), step(params, s, bits, key=key, behaviour_order=order)
+
+    fast = jax.jit(one)(s, bits, jax.random.key(3))
+    with jax.disable_jit():
+        slow = one(s, bits, jax.random.key(3))
+    assert_trees_equal(fast, slow, "jit vs disable_jit")
+    assert int(fast[1].attempted) > 0
 
 
 def test_step_and_rollout_compile_once():
@@ -144,8 +160,7 @@ def test_explicit_order_and_key_agree():
     order = robot_order_from(key, 4)
     assert sorted(np.asarray(order).tolist()) == [0, 1, 2, 3]
     a, b = step(params, s, bits, key=key), step(params, s, bits, order=order)
-    for x, y in zip(jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b), strict=True):
-        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+    assert_trees_equal(a, b, "key vs its order")
 
 
 def test_ten_thousand_worlds_step_in_one_call():
