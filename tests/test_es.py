@@ -7,6 +7,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from antjax.config import load_run
 from antjax.evolve.es import ESState, _floats, centred_ranks
@@ -79,12 +80,15 @@ def test_es_run_resumes_exactly(tmp_path):
 
 
 def test_es_over_fc_improves_fitness():
-    """The ES peer on the FC network, on a tiny world with a fixed seed (loose bound)."""
+    """The ES peer on the FC network, on a tiny world with a fixed seed: golden values of
+    FC + ES, P 32, 6 scenarios, 150 steps, key 0, 12 generations (measured 2026-12, CPU; they
+    change with the FC arithmetic or the ES / scenario RNG streams: rerun and paste)."""
     es = make_ga(load_run(None, ["controller=fc", "algorithm=es", "ga.population=32",
                                  "evaluation.scenarios=6", "world.timesteps=150"]))
     state, first = jax.jit(es.init)(jax.random.key(0))
     step = jax.jit(es.step)
     for _ in range(12):
         state, last = step(state)
-    assert float(last["mean_fitness"]) > float(first["mean_fitness"]) + 0.01
-    assert float(state.best_fitness) > 0.1
+    got = (float(first["mean_fitness"]), float(last["mean_fitness"]), float(state.best_fitness))
+    assert got == pytest.approx((0.0024305556435137987, 0.03975694999098778,
+                                 0.2388889193534851), abs=1e-7), got

@@ -15,6 +15,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from invariants import assert_trees_equal
 
 from antjax import cli
 from antjax.config import load_run, to_toml
@@ -30,15 +31,6 @@ TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
 
 def tiny(*extra):
     return load_run(None, TINY + list(extra))
-
-
-def leaves_equal(a, b):
-    la, lb = jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b)
-    return len(la) == len(lb) and all(
-        np.array_equal(np.asarray(jax.random.key_data(x) if jax.dtypes.issubdtype(
-            x.dtype, jax.dtypes.prng_key) else x), np.asarray(jax.random.key_data(y)
-            if jax.dtypes.issubdtype(y.dtype, jax.dtypes.prng_key) else y))
-        for x, y in zip(la, lb, strict=True))
 
 
 def metrics_lines(folder):
@@ -65,7 +57,7 @@ def test_resume_equals_uninterrupted_run(straight, tmp_path):
     b_folder = tmp_path / "halves"
     runs.start(tiny(), b_folder, 3, progress=None)
     b = runs.resume(b_folder, 6, progress=None)
-    assert leaves_equal(a, b)
+    assert_trees_equal(a, b, "resumed vs straight run")
     assert metrics_lines(folder) == metrics_lines(b_folder)
     assert [r["generation"] for r in metrics_lines(folder)] == list(range(7))
 
@@ -92,13 +84,22 @@ def test_elite_survives_and_best_is_kept(straight):
     assert float(state.best_fitness) == pytest.approx(max(best))
 
 
+# Golden values of ANT, P 32, 6 scenarios, 150 steps, seed 1, 15 generations (measured
+# 2026-12, CPU). They change whenever the tissue's arithmetic or RNG streams change (e.g. the
+# exact 1/128 genes of SPEC §6.8): rerun this test and paste the new values.
+ANT_GOLDEN = {"first": (0.005555556155741215, 0.00017361112986691296),
+              "last": (0.08888889849185944, 0.01562500186264515)}  # (best, mean) fitness
+
+
 def test_evolution_improves_fitness(tmp_path):
     run = load_run(None, ["ga.population=32", "evaluation.scenarios=6", "world.timesteps=150",
                           "seed=1"])
     runs.start(run, tmp_path / "improve", 15, progress=None)
     rows = metrics_lines(tmp_path / "improve")
-    assert rows[-1]["best_fitness"] >= rows[0]["best_fitness"] + 0.02
-    assert rows[-1]["mean_fitness"] > rows[0]["mean_fitness"]
+    for which, row in (("first", rows[0]), ("last", rows[-1])):
+        got = (row["best_fitness"], row["mean_fitness"])
+        assert got == pytest.approx(ANT_GOLDEN[which], abs=1e-7), (which, got)
+    assert ANT_GOLDEN["last"][0] > 10 * ANT_GOLDEN["first"][0]  # the pinned run does improve
 
 
 def test_chunked_evaluation_and_rollout_agree():
@@ -183,7 +184,7 @@ def test_resume_before_first_checkpoint_starts_over(straight, tmp_path):
     folder.mkdir()
     (folder / "config.toml").write_text(to_toml(tiny().to_dict()))
     state = runs.resume(folder, 6, progress=None)
-    assert leaves_equal(state, straight[1])
+    assert_trees_equal(state, straight[1], "started over vs straight run")
     assert metrics_lines(folder) == metrics_lines(straight[0])
 
 
@@ -198,6 +199,13 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     assert cli.main(["evolve", "configs/quick.toml", "--set", "ga.population=1"]) == 2
 
 
+def _image(path):
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return im.size, getattr(im, "n_frames", 1), im.format
+
+
 def test_cli_evaluate_render_plot(straight, tmp_path, capsys):
     folder = straight[0]
     assert cli.main(["evaluate", str(folder), "--scenarios", "5", "--robots", "2",
@@ -205,43 +213,103 @@ def test_cli_evaluate_render_plot(straight, tmp_path, capsys):
     result = json.loads(capsys.readouterr().out)
     assert result["scenarios"] == 5 and result["world"] == {
         "n_robots": 2, "beacon_on": False, "timesteps": 30}
-    lo, hi = result["fitness"]["ci95"]
-    assert lo <= result["fitness"]["mean"] <= hi
+    # Independently: replay each held-out scenario with ``rollout`` in the changed world, and
+    # the t-interval from its textbook formula (t_{0.975, 4} = 2.776 from the tables).
+    run = runs.read_config(folder)
+    genome = runs.load_latest(runs.open_run(folder)).best
+    c = runs.make_controller(run)
+    world = dataclasses.replace(run.world, n_robots=2, beacon_on=False, timesteps=30)
+    params = WorldParams.from_config(world)
+    keys = jax.random.split(jax.random.fold_in(jax.random.key(run.seed), 2), 5)
+    replay = jax.jit(lambda k: rollout(params, lambda obs, _: c.act(c.develop(genome), obs), k,
+                                       c.behaviour_order(genome))[1])
+    table = [replay(k) for k in keys]
+    for name in ("fitness", "delivered", "blocked_ratio"):
+        x = np.array([float(m[name]) for m in table])
+        half = 2.776 * np.sqrt(((x - x.mean()) ** 2).sum() / 4) / np.sqrt(5)
+        assert result[name]["mean"] == pytest.approx(x.mean(), abs=1e-6), name
+        assert result[name]["ci95"] == pytest.approx([x.mean() - half, x.mean() + half],
+                                                     abs=1e-6), name
+    assert result["solved_fraction"] == np.mean([float(m["fitness"]) > 0.9 for m in table])
+    assert result["fitness"]["n"] == 5
+
     gif = tmp_path / "champ.gif"
     assert cli.main(["render", str(folder), "--out", str(gif), "--every", "10"]) == 0
-    assert gif.stat().st_size > 0 and gif.with_suffix(".png").stat().st_size > 0
+    rendered = json.loads(capsys.readouterr().out)
+    # 40 timesteps: states 0..40, every 10th → frames at t = 0, 10, 20, 30, 40. A 20 × 20
+    # world's panel is 5.5 in square plus margins of 0.5 in across and 0.9 in down; GIFs at
+    # 80 dpi, PNG snapshots at 110 dpi.
+    assert _image(gif) == ((round(6.0 * 80), round(6.4 * 80)), 5, "GIF")
+    assert _image(gif.with_suffix(".png")) == ((round(6.0 * 110), round(6.4 * 110)), 1, "PNG")
+    assert rendered["scenario"] == 0 and rendered["gif"] == str(gif)
     assert cli.main(["plot", str(folder)]) == 0
-    assert (folder / "fitness.png").stat().st_size > 0
+    assert _image(folder / "fitness.png") == ((1000, 400), 1, "PNG")  # 10 × 4 in at 100 dpi
 
 
 SHARDED = """
 import sys, json, numpy as np, jax
 from antjax.config import load_run
 from antjax.evolve import run as runs
-assert len(jax.devices()) == 2, jax.devices()
-state = runs.start(load_run(None, sys.argv[2:]), sys.argv[1], 3, progress=None)
-print(json.dumps({"fitness": np.asarray(state.fitness).tolist(),
-                  "sharded": len(state.population.alive.sharding.device_set)}))
+state = runs.start(load_run(None, sys.argv[3:]), sys.argv[1], int(sys.argv[2]), progress=None)
+leaf = jax.tree_util.tree_leaves(state.population)[0]
+print(json.dumps({"fitness": np.asarray(state.fitness).tolist(), "devices": len(jax.devices()),
+                  "sharded": len(leaf.sharding.device_set)}))
 """
 
 
-@pytest.mark.slow  # a 2-device subprocess compiles everything again (~30 s); `pytest -m slow`
-def test_sharded_run_equals_single_device(tmp_path):
+def _sharded_equals_single_device(tmp_path, overrides, generations):
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=2",
            "JAX_PLATFORMS": "cpu"}
-    proc = subprocess.run([sys.executable, "-c", SHARDED, str(tmp_path / "sharded"), *TINY],
+    proc = subprocess.run([sys.executable, "-c", SHARDED, str(tmp_path / "sharded"),
+                           str(generations), *overrides],
                           capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     sharded = json.loads(proc.stdout.strip().splitlines()[-1])
-    single = runs.start(tiny(), tmp_path / "single", 3, progress=None)
-    assert sharded["sharded"] == 2
+    single = runs.start(load_run(None, overrides), tmp_path / "single", generations,
+                        progress=None)
+    assert sharded["devices"] == 2 and sharded["sharded"] == 2
     np.testing.assert_array_equal(np.asarray(single.fitness), sharded["fitness"])
     assert metrics_lines(tmp_path / "single") == metrics_lines(tmp_path / "sharded")
 
 
+def test_sharded_run_equals_single_device_small(tmp_path):
+    """The promise of docs/scaling.md on every CI run: the population sharded over 2 (host)
+    devices gives the single-device run bit for bit. FC, tiny world: seconds, not minutes.
+    The 2-device flag must be set before JAX starts, hence the subprocess."""
+    _sharded_equals_single_device(tmp_path, [*TINY, "controller=fc", "world.timesteps=12"], 2)
+
+
+@pytest.mark.slow  # a 2-device subprocess compiles the ANT run again (~30 s); `pytest -m slow`
+def test_sharded_run_equals_single_device(tmp_path):
+    _sharded_equals_single_device(tmp_path, TINY, 3)
+
+
 def test_world_params_follow_config():
-    run = tiny("world.n_robots=2")
-    assert WorldParams.from_config(run.world).n_robots == 2
+    """Hand-worked from SPEC §1.1 / §6.1: a 24 × 16 grid, an 8 × 8 dumping area at (5, 4),
+    4 partitions (lines at column 12 and row 8), 90° field of view."""
+    run = load_run(None, ["world.n_robots=2", "world.width=24", "world.height=16",
+                          "world.dump_origin=[5, 4]", "world.dump_size=8", "world.partitions=4",
+                          "world.fov=90", "world.center_halfwidth=10", "world.capacity=3",
+                          "world.sonar_range=3", "world.timesteps=77", "world.n_resources=25",
+                          "world.behaviours=primitives"])
+    p = WorldParams.from_config(run.world)
+    assert (p.width, p.height, p.n_robots, p.n_resources, p.capacity, p.n_behaviours,
+            p.sonar_range, p.timesteps) == (24, 16, 2, 25, 3, 20, 3, 77)
+    assert np.asarray(p.dump_box).tolist() == [5, 4, 13, 12]  # end exclusive
+    assert np.asarray(p.beacon).tolist() == [9, 8]  # (5 + 8/2, 4 + 8/2)
+    assert bool(p.beacon_on) and float(p.fov_half) == 45.0 and float(p.center_half) == 10.0
+    colour = np.asarray(p.colour)
+    floor, blue, red, orange = 0, 1, 2, 3
+    assert colour[0].tolist() == [orange] * 24 and colour[:, 23].tolist() == [orange] * 16
+    assert colour[1:4, 12].tolist() == [blue] * 3 and colour[12:15, 12].tolist() == [blue] * 3
+    assert colour[8, 1:5].tolist() == [blue] * 4 and colour[8, 13:23].tolist() == [blue] * 10
+    assert colour[1, 11] == floor and colour[7, 2] == floor  # beside the lines
+    assert colour[4, 5:13].tolist() == [blue] * 8  # the dumping area's outer ring
+    assert colour[5, 5:13].tolist() == [blue] + [red] * 6 + [blue]
+    assert colour[8, 5:13].tolist() == [blue, red] + [floor] * 4 + [red, blue]  # no line here
+    assert int(np.asarray(p.in_dump).sum()) == 64
+    with_beacon = WorldParams.from_config(dataclasses.replace(run.world, beacon=(3, 14)))
+    assert np.asarray(with_beacon.beacon).tolist() == [3, 14]
 
 
 def test_cli_random_episode(tmp_path, capsys):
@@ -249,9 +317,32 @@ def test_cli_random_episode(tmp_path, capsys):
     assert cli.main(["episode", "--set", "world.timesteps=12", "--set", "world.n_robots=3",
                      "--out", str(out), "--every", "4"]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
-    assert 0.0 <= metrics["fitness"] <= 1.0 and metrics["attempted"] > 0
-    assert (out / "episode.gif").stat().st_size > 0 and (out / "snapshot.png").stat().st_size > 0
     assert json.loads(capsys.readouterr().out) == metrics
+    # The same episode (seed 0) replayed by the NumPy reference from the same start state,
+    # with the same behaviour bits and robot orders (drawn from the episode's step keys).
+    from antjax.reference import world as ref
+    from antjax.world.sim import random_policy, reset, step_keys
+    from antjax.world.state import state_dict
+    from antjax.world.step import robot_order_from
+
+    cfg = load_run(None, ["world.timesteps=12", "world.n_robots=3"]).world
+    params = WorldParams.from_config(cfg)
+    k_reset, k_run = jax.random.split(jax.random.key(0))
+    start = state_dict(reset(params, k_reset))
+    state = ref.make_state(**{k: start[k] for k in ("resources", "pos", "heading")})
+    world, policy = ref.world_from_config(cfg), random_policy(cfg.n_behaviours)
+    for k_policy, k_order in zip(*step_keys(k_run, cfg.timesteps), strict=True):
+        bits = np.asarray(policy(jnp.asarray(ref.observe(world, state), bool), k_policy))
+        order = np.asarray(robot_order_from(k_order, cfg.n_robots))
+        state = ref.step(world, state, bits, order, range(cfg.n_behaviours))
+    want = ref.metrics(state, world)
+    assert set(metrics) == set(want)
+    for name, value in want.items():
+        assert metrics[name] == pytest.approx(value, abs=1e-6), name
+    assert metrics["attempted"] > 0
+    # Frames at t = 0, 4, 8, 12 of a 20 × 20 world (80 dpi); the snapshot at 110 dpi.
+    assert _image(out / "episode.gif") == ((480, 512), 4, "GIF")
+    assert _image(out / "snapshot.png") == ((660, 704), 1, "PNG")
 
 
 def test_hybrid_training_scores_each_robot_count_and_averages():

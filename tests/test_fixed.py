@@ -340,9 +340,10 @@ def test_protocol_and_jit(kind):
 @pytest.mark.parametrize("kind, seed", [
     ("fc", 2), pytest.param("pc", 2, marks=pytest.mark.slow)])
 def test_evolution_improves(kind, seed, tmp_path):
-    """12 generations of the real GA raise the best fitness well above the initial best.
-    Measured (12 generations): FC seed 2 0.033 → 0.272, PC seed 2 0.011 → 0.261; over seeds
-    0–7 FC gained 0.02–0.24 (median ≈ 0.13), so the seed is fixed and the margin loose."""
+    """12 generations of the real GA raise the best fitness well above the initial best:
+    golden values, P 32, 6 scenarios, 150 steps, key 2 (measured 2026-12, CPU; they change
+    with the FC arithmetic or the GA / scenario RNG streams: rerun and paste). Over seeds 0–7
+    FC gained 0.02–0.24 (median ≈ 0.13)."""
     c = KINDS[kind]
     ga = GA(c, WorldParams.from_config(WorldConfig(timesteps=150)), GAConfig(population=32),
             EvaluationConfig(scenarios=6))
@@ -351,7 +352,10 @@ def test_evolution_improves(kind, seed, tmp_path):
     step = jax.jit(ga.step)
     for _ in range(12):
         state, m = step(state)
-    assert float(state.best_fitness) >= first + 0.1
+    golden = {"fc": (0.03333333879709244, 0.27222225069999695),
+              "pc": (0.011, 0.261)}  # PC (slow): measured earlier to 3 decimals only
+    got = (first, float(state.best_fitness))
+    assert got == pytest.approx(golden[kind], abs=1e-7 if kind == "fc" else 1e-3), got
     assert int(m["best_decision"]) == 0 and 22 <= int(m["best_neurons"]) <= 122
     check_invariants(c, state.population)
     with CheckpointStore(tmp_path / "ckpt") as store:  # the GA state of FC/PC checkpoints
