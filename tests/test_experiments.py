@@ -198,7 +198,8 @@ def test_solution_probability_experiment(study, monkeypatch):
     from PIL import Image
 
     s, _ = study
-    methods = {"FC": ["controller=fc"], "ES (FC)": ["controller=fc", "algorithm=es"]}
+    # Two "methods" whose runs Fig. 5 already evolved: the experiment only reads their curves.
+    methods = {"one robot": ["world.n_robots=1"], "two robots": ["world.n_robots=2"]}
     monkeypatch.setattr(paper, "METHODS", methods)
     r = paper.run_experiment("fig7", s)
     assert list(r["methods"]) == list(methods) and r["solution_threshold"] == 0.9
