@@ -260,6 +260,8 @@ class EvaluationConfig:
     engine: str = _spec("auto", choices=("auto", "jax", "native"),
                         doc="who runs the episodes: native = numba on the CPU, jax = XLA (any "
                         "device), auto = native on a CPU, jax on an accelerator")
+    solution_threshold: float = _spec(0.9, lo=0.0, hi=1.0,
+                                      doc="a solution is fitness > this (SPEC §1.7, Fig. 7)")
     robot_counts: tuple[int, ...] = _spec(
         (), lo=1, hi=255, doc="hybrid training: score every individual with each of these robot "
         "counts and average; empty = world.n_robots only")

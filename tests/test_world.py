@@ -6,11 +6,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from invariants import assert_rollout_invariants, assert_trees_equal
 
 from antjax.config import WorldConfig
 from antjax.reference import world as ref
 from antjax.world import layout
 from antjax.world.metrics import episode_metrics
+from antjax.world.sensors import observe as sensors_observe
 from antjax.world.sim import random_policy, reset, rollout
 from antjax.world.state import WorldParams, state_dict, state_from_arrays
 from antjax.world.step import step
@@ -68,12 +70,8 @@ def test_rollout_invariants_and_metrics():
     run = jax.jit(jax.vmap(lambda k: rollout(params, policy, k, order, trajectory=True)))
     final, metrics, traj = run(jax.random.split(jax.random.key(3), 16))
     traj = state_dict(traj)
-    total = traj["resources"].sum(axis=(2, 3)) + traj["carried"].sum(axis=2)
-    assert (total == 30).all()
-    pos = traj["pos"]
-    assert pos.min() >= 0 and pos.max() <= 18
-    d = np.abs(pos[:, :, :, None, :] - pos[:, :, None, :, :]).max(-1)
-    assert (d[:, :, ~np.eye(8, dtype=bool)] >= 2).all()
+    assert_rollout_invariants(traj, width=20, height=20, n_resources=30, capacity=3,
+                              metrics=metrics)
     assert traj["t"][0, -1] == 120 and traj["t"][0, 0] == 0
     world = ref.world_from_config(WorldConfig(n_robots=8, capacity=3))
     for e in range(16):
@@ -103,9 +101,27 @@ def test_jit_equals_no_jit():
     fast = jax.jit(lambda k: rollout(params, policy, k, order, trajectory=True))(key)
     with jax.disable_jit():
         slow = rollout(params, policy, key, order, trajectory=True)
-    for a, b in zip(jax.tree_util.tree_leaves(fast), jax.tree_util.tree_leaves(slow),
-                    strict=True):
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    assert_trees_equal(fast, slow, "jit vs disable_jit")
+
+
+def test_jit_equals_no_jit_one_step():
+    """The small jit vs ``jax.disable_jit`` check of every CI run (seconds): ``observe`` and
+    one ``step`` of two robots with an evolved behaviour order and a key-drawn robot order on
+    a busy 10 × 10 world; the whole-rollout version is ``test_jit_equals_no_jit`` (slow)."""
+    params = _params(n_robots=2, behaviours="primitives", width=10, height=10,
+                     dump_origin=(3, 3), dump_size=4, n_resources=40)
+    s = reset(params, jax.random.key(1))
+    bits = jax.random.bernoulli(jax.random.key(2), 0.6, (2, 20))
+    order = jnp.arange(20, dtype=jnp.int32)[::-1]
+
+    def one(s, bits, key):
+        return sensors_observe(params, s), step(params, s, bits, key=key, behaviour_order=order)
+
+    fast = jax.jit(one)(s, bits, jax.random.key(3))
+    with jax.disable_jit():
+        slow = one(s, bits, jax.random.key(3))
+    assert_trees_equal(fast, slow, "jit vs disable_jit")
+    assert int(fast[1].attempted) > 0
 
 
 def test_step_and_rollout_compile_once():
@@ -115,7 +131,7 @@ def test_step_and_rollout_compile_once():
 
     def counted_step(p, s, b, k):
         traces["step"] += 1
-        return step(p, s, b, k)
+        return step(p, s, b, key=k)
 
     def counted_rollout(p, k):
         traces["rollout"] += 1
@@ -143,9 +159,8 @@ def test_explicit_order_and_key_agree():
     key = jax.random.key(5)
     order = robot_order_from(key, 4)
     assert sorted(np.asarray(order).tolist()) == [0, 1, 2, 3]
-    a, b = step(params, s, bits, key), step(params, s, bits, order)
-    for x, y in zip(jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b), strict=True):
-        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+    a, b = step(params, s, bits, key=key), step(params, s, bits, order=order)
+    assert_trees_equal(a, b, "key vs its order")
 
 
 def test_ten_thousand_worlds_step_in_one_call():
@@ -153,7 +168,7 @@ def test_ten_thousand_worlds_step_in_one_call():
     keys = jax.random.split(jax.random.key(0), 10_000)
     states = jax.vmap(lambda k: reset(params, k))(keys)
     bits = jax.random.bernoulli(jax.random.key(1), 0.5, (10_000, 4, 12))
-    out = jax.jit(jax.vmap(lambda s, b, k: step(params, s, b, k)))(states, bits, keys)
+    out = jax.jit(jax.vmap(lambda s, b, k: step(params, s, b, key=k)))(states, bits, keys)
     assert out.pos.shape == (10_000, 4, 2) and int(out.t.min()) == 1
 
 
@@ -170,3 +185,67 @@ def test_step_keys_equal_jax_split(typed):
         policy, order = fn(key, 37)
         np.testing.assert_array_equal(np.asarray(data(policy)), np.asarray(data(expected[:, 0])))
         np.testing.assert_array_equal(np.asarray(data(order)), np.asarray(data(expected[:, 1])))
+
+
+def test_explicit_order_decides_who_moves_first():
+    """Two robots facing each other across one free cell: whoever acts first takes it. An
+    explicit order of any integer dtype (uint32 too) is an order, never a key."""
+    params = _params(n_robots=2)
+    s = state_from_arrays(np.zeros((20, 20), int), [[2, 5], [5, 5]], [1, 3])  # E, W
+    bits = np.zeros((2, 12), bool)
+    bits[:, 1] = True  # both move forward
+    for order, want in (([0, 1], [[3, 5], [5, 5]]), ([1, 0], [[2, 5], [4, 5]])):
+        for dtype in (np.int32, np.uint32, np.int64):
+            out = step(params, s, bits, order=np.array(order, dtype))
+            assert np.asarray(out.pos).tolist() == want, (order, dtype)
+            assert int(out.blocked) == 1
+
+
+def test_step_refuses_ambiguous_robot_orders():
+    params = _params(n_robots=2)
+    s = reset(params, jax.random.key(0))
+    bits = np.zeros((2, 12), bool)
+    key, order = jax.random.key(1), np.array([1, 0], np.int32)
+    with pytest.raises(ValueError, match="exactly one of key= .* got both"):
+        step(params, s, bits, key=key, order=order)
+    with pytest.raises(ValueError, match="exactly one of key= .* got neither"):
+        step(params, s, bits)
+    with pytest.raises(ValueError, match="key must be a PRNG key.*order="):
+        step(params, s, bits, key=order)  # an order given as a key
+    with pytest.raises(ValueError, match="key must be a PRNG key"):
+        step(params, s, bits, key=np.array([1, 0, 2], np.uint32))
+    with pytest.raises(ValueError, match="order must be an integer array.*got a PRNG key"):
+        step(params, s, bits, order=key)  # a key given as an order
+    with pytest.raises(ValueError, match="permutation of 0..1.*key="):
+        step(params, s, bits, order=jax.random.key_data(jax.random.key(5)))  # [0, 5]: data
+    with pytest.raises(ValueError, match=r"shape \[2\]"):
+        step(params, s, bits, order=np.array([0, 1, 2]))
+    with pytest.raises(ValueError, match=r"integer array"):
+        step(params, s, bits, order=np.array([0.0, 1.0]))
+    with pytest.raises(TypeError, match="positional"):
+        step(params, s, bits, key)  # the robot order is keyword-only
+
+
+def test_input_layout_names_spec_6_4_indices():
+    """``sensors.INPUT`` is SPEC §6.4's table, and ``observe`` puts each reading there."""
+    from antjax.world import sensors
+
+    inp = sensors.INPUT
+    spec = {"V": range(0, 4), "C": range(4, 20), "S": range(20, 22), "LP": range(22, 25),
+            "LD": range(25, 36), "M": range(36, 40), "BIAS": range(40, 41)}
+    assert {n: range(41)[inp.span(n)] for n in inp.names()} == spec
+    assert inp.names() == tuple(spec) and inp.size == 41
+    params = _params(n_robots=4, partitions=4)
+    s = reset(params, jax.random.key(3))
+    s = state_from_arrays(np.asarray(s.resources), s.pos, s.heading,
+                          memory=[[1, 0, 0, 1], [0, 1, 0, 0], [0, 0, 0, 0], [1, 1, 1, 1]])
+    obs = np.asarray(sensors.observe(params, s))
+    v, c = map(np.asarray, sensors.vision(params, s))
+    lp, ld = map(np.asarray, sensors.light(params, s))
+    for i in range(4):
+        o = obs[i]
+        assert o[inp.V].tolist() == v[i].tolist() and o[inp.BIAS]
+        assert np.argmax(o[inp.C].reshape(4, 4), -1).tolist() == c[i].tolist()
+        assert o[inp.C].sum() == 4 and o[inp.LP].sum() == 1 and o[inp.LD].sum() == 1
+        assert np.argmax(o[inp.LP]) == lp[i] and np.argmax(o[inp.LD]) == ld[i]
+        assert o[inp.M].tolist() == np.asarray(s.memory[i]).tolist()

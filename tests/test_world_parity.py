@@ -15,6 +15,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from invariants import assert_rollout_invariants
 
 from antjax.config import WorldConfig
 from antjax.reference import world as ref
@@ -42,23 +43,12 @@ def _jax_episode(params, key, bits, orders, behaviour_order):
     s0 = reset(params, key)
 
     def body(s, x):
-        s = step(params, s, x[0], x[1], behaviour_order)
+        s = step(params, s, x[0], order=x[1], behaviour_order=behaviour_order)
         return s, s
 
     _, states = jax.lax.scan(body, s0, (bits, orders))
     traj = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), s0, states)
     return traj, jax.vmap(lambda s: observe(params, s))(traj)
-
-
-def _check_invariants(traj: dict, cfg: WorldConfig):
-    total = traj["resources"].sum(axis=(1, 2)) + traj["carried"].sum(axis=1)
-    assert (total == cfg.n_resources).all(), "units are not conserved"
-    x, y = traj["pos"][..., 0], traj["pos"][..., 1]
-    assert ((x >= 0) & (x <= cfg.width - 2) & (y >= 0) & (y <= cfg.height - 2)).all()
-    d = np.abs(traj["pos"][:, :, None, :] - traj["pos"][:, None, :, :]).max(-1)
-    n = traj["pos"].shape[1]
-    assert (d[:, ~np.eye(n, dtype=bool)] >= 2).all(), "robots overlap"
-    assert (traj["carried"] <= cfg.capacity).all() and (traj["resources"] >= 0).all()
 
 
 # Three of the four 16-robot cases (about 9 s each) run with `-m slow`; 16 robots stay covered
@@ -91,7 +81,8 @@ def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
     for e, (cfg, _) in enumerate(episodes):
         world = ref.world_from_config(cfg)
         jax_traj = {name: v[e] for name, v in traj.items()}
-        _check_invariants(jax_traj, cfg)
+        assert_rollout_invariants(jax_traj, width=cfg.width, height=cfg.height,
+                                  n_resources=cfg.n_resources, capacity=cfg.capacity)
         at = lambda t: {name: v[t] for name, v in jax_traj.items()}  # noqa: B023, E731
         state = ref.make_state(**{f: at(0)[f] for f in
                                   ("resources", "pos", "heading", "carried", "memory")})
@@ -110,3 +101,53 @@ def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
     assert delivered > 0
     if n_robots > 1:
         assert handoffs > 0
+
+
+LAYOUT_CASES = [(20, 20, (7, 7), 6, p) for p in (1, 4, 16)] + [
+    (17, 23, (3, 9), 4, 4), (23, 17, (12, 2), 8, 16), (9, 11, (1, 5), 4, 16),
+    (32, 20, (2, 1), 6, 4)]
+
+
+@pytest.mark.parametrize("width, height, origin, size, partitions", LAYOUT_CASES)
+def test_floor_layout_matches_reference_painter(width, height, origin, size, partitions):
+    """Two painters (reference cell by cell, JAX side with array slices) agree, and the
+    simulator's params carry that layout."""
+    from antjax.world import layout
+
+    cfg = WorldConfig(width=width, height=height, dump_origin=origin, dump_size=size,
+                      partitions=partitions, n_robots=1, n_resources=0)
+    world = ref.world_from_config(cfg)
+    np.testing.assert_array_equal(
+        layout.paint_colours(width, height, origin, size, partitions), world["colour"])
+    np.testing.assert_array_equal(layout.dump_mask(width, height, origin, size),
+                                  world["in_dump"])
+    np.testing.assert_array_equal(np.asarray(WorldParams.from_config(cfg).colour),
+                                  world["colour"])
+    cols, rows = layout.partition_lines(width, height, partitions)
+    assert (cols, rows) == (ref.line_positions(width, partitions),
+                            ref.line_positions(height, partitions))
+
+
+def test_reference_painter_hand_worked():
+    """SPEC §1.1 / §6.1 on a 12 × 12 grid, dumping area 4 × 4 at (1, 1), 4 partitions: the
+    lines at column and row 6 run inside the perimeter, cross, and the dump covers them."""
+    rows = ["OOOOOOOOOOOO",
+            "OBBBBFBFFFFO",
+            "OBRRBFBFFFFO",
+            "OBRRBFBFFFFO",
+            "OBBBBFBFFFFO",
+            "OFFFFFBFFFFO",
+            "OBBBBBBBBBBO",
+            "OFFFFFBFFFFO",
+            "OFFFFFBFFFFO",
+            "OFFFFFBFFFFO",
+            "OFFFFFBFFFFO",
+            "OOOOOOOOOOOO"]
+    code = {"F": ref.FLOOR, "B": ref.BLUE, "R": ref.RED, "O": ref.ORANGE}
+    want = np.array([[code[c] for c in row] for row in rows], np.int8)
+    np.testing.assert_array_equal(ref.paint_floor(12, 12, (1, 1), 4, 4), want)
+    # A 6 × 6 dumping area has a FLOOR interior (ring index ≥ 2).
+    dump = ref.paint_floor(20, 20, (7, 7), 6, 1)[7:13, 7:13]
+    b, r, f = ref.BLUE, ref.RED, ref.FLOOR
+    assert dump[0].tolist() == [b] * 6 and dump[1].tolist() == [b, r, r, r, r, b]
+    assert dump[2].tolist() == [b, r, f, f, r, b]

@@ -98,7 +98,7 @@ def evaluate_champion(source: str | Path | Champion, scenarios: int | None = Non
                       "timesteps": run.world.timesteps},
             **cues,
             "fitness": mean_ci(table["fitness"]),
-            "solved_fraction": float((table["fitness"] > 0.9).mean()),
+            "solved_fraction": float((table["fitness"] > ev.solution_threshold).mean()),
             **{k: mean_ci(table[k]) for k in ("handoffs", "brigade_ratio", "delivered",
                                                "removed", "blocked_ratio")},
             "bucket_brigade": brigade}

@@ -8,13 +8,15 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from antjax.evolve.folder import PLOT_FILE, read_metrics
+from antjax.evolve.folder import PLOT_FILE, read_config, read_metrics
 
 __all__ = ["fitness_figure", "plot_run", "read_metrics"]  # read_metrics: the notebook's import
 
 
-def fitness_figure(metrics: dict[str, np.ndarray], title: str = "") -> Figure:
-    """Two panels: fitness (best, mean, median) and neurons (best, mean) per generation."""
+def fitness_figure(metrics: dict[str, np.ndarray], title: str = "",
+                   solution_threshold: float = 0.9) -> Figure:
+    """Two panels: fitness (best, mean, median) and neurons (best, mean) per generation; a
+    dotted line at the fitness of a solution (``evaluation.solution_threshold``)."""
     fig = Figure(figsize=(10, 4), layout="constrained")
     FigureCanvasAgg(fig)
     ax, ax2 = fig.subplots(1, 2)
@@ -23,7 +25,7 @@ def fitness_figure(metrics: dict[str, np.ndarray], title: str = "") -> Figure:
     ax.plot(g, metrics["mean_fitness"], label="mean")
     ax.plot(g, metrics["median_fitness"], label="median", ls="--")
     ax.set(xlabel="generation", ylabel="fitness", ylim=(0, 1), title=title or "fitness")
-    ax.axhline(0.9, color="grey", lw=0.8, ls=":")
+    ax.axhline(solution_threshold, color="grey", lw=0.8, ls=":")
     ax.legend()
     ax2.plot(g, metrics["best_neurons"], label="best individual")
     ax2.plot(g, metrics["mean_neurons"], label="population mean")
@@ -38,5 +40,6 @@ def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
     """Write the run's fitness plot (default ``FOLDER/fitness.png``); returns its path."""
     folder = Path(folder)
     out = Path(out) if out else folder / PLOT_FILE
-    fitness_figure(read_metrics(folder), title=folder.name).savefig(out)
+    threshold = read_config(folder).evaluation.solution_threshold
+    fitness_figure(read_metrics(folder), folder.name, threshold).savefig(out)
     return out
