@@ -31,7 +31,7 @@ P_TRIGGER = np.array([0.35, 0.7, 0.3, 0.3] + [0.3] * 16)
 
 def _jax_final(params, key, bits, orders, behaviour_order):
     def body(s, x):
-        return step(params, s, x[0], x[1], behaviour_order), None
+        return step(params, s, x[0], order=x[1], behaviour_order=behaviour_order), None
 
     return jax.lax.scan(body, reset(params, key), (bits, orders))[0]
 
