@@ -4,9 +4,9 @@ For ``configs/paper.toml`` (P = 100, 100 scenarios, 4 robots, 300 steps) and a s
 variations in P, S, robots and timesteps, on both engines side by side (``--engines``, default
 native and jax) with the native / JAX speed ratio per row; versus the NumPy reference path
 (reference world + reference tissue) timed on a slice and scaled up. JSON on stdout and, with
-``--out``, a file. ``compile_s`` is everything before the first timed generation: XLA
-compilation, and for the native engine loading numba's cache (or compiling it, the first time
-in a fresh environment).
+``--out``, a file. ``startup_s`` is everything up to the end of generation 1: XLA compilation,
+for the native engine loading numba's cache (or compiling it, the first time in a fresh
+environment), and generations 0 and 1.
 
     python scripts/benchmark.py --out results/benchmark.json
 """
@@ -38,8 +38,8 @@ VARIATIONS = [  # (label, overrides) on top of the paper config
 
 def bench_generation(config: str, overrides: list[str], generations: int) -> dict:
     """Seconds per generation as ``antjax evolve`` runs them: the algorithm's compiled ask,
-    score and tell (``Algorithm.compiled``); ``compile_s``: everything up to the end of
-    generation 1 minus its run time (the best of the timed generations)."""
+    score and tell (``Algorithm.compiled``); ``startup_s``: from nothing to the end of
+    generation 1 (compilation, numba's cache, generations 0 and 1)."""
     run = load_run(config, overrides)
     engine = run.evaluation.engine
     calls = make_algorithm(run).compiled()
@@ -52,18 +52,17 @@ def bench_generation(config: str, overrides: list[str], generations: int) -> dic
     t0 = time.perf_counter()
     state = generation(calls.ask_init(jax.random.key(run.seed)))
     state = generation(calls.ask(state))
-    first_s = time.perf_counter() - t0
+    startup_s = time.perf_counter() - t0
     times = []
     for _ in range(generations):
         t0 = time.perf_counter()
         state = generation(calls.ask(state))
         times.append(time.perf_counter() - t0)
-    compile_s = first_s - 2 * min(times)
     w = run.world
     robot_steps = run.ga.population * run.evaluation.scenarios * w.n_robots * w.timesteps
     return {"engine": engine, "population": run.ga.population,
             "scenarios": run.evaluation.scenarios,
-            "robots": w.n_robots, "timesteps": w.timesteps, "compile_s": compile_s,
+            "robots": w.n_robots, "timesteps": w.timesteps, "startup_s": startup_s,
             "s_per_generation": min(times), "s_per_generation_all": times,
             "robot_steps_per_s": robot_steps / min(times)}
 

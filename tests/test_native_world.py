@@ -3,8 +3,9 @@
 The hand-worked world tests of tests/test_reference_world.py run against the native world too
 (``native`` in tests/conftest.py). Here: random episodes with explicit behaviour bits and robot
 orders (busy enough for dumps, pickups and hand-offs) must end in the same states as JAX's
-``step``; and the native ANT / FC / PC control steps must give JAX's bits for random genomes
-on random inputs, including genomes built so that exact ties are everywhere (SPEC §6.8).
+``step``; the native ANT / FC / PC control steps must give JAX's bits for random genomes on
+random inputs, including genomes built so that exact ties are everywhere (SPEC §6.8); and the
+hand-worked net inputs exactly at a threshold (tests/tissue_cases.py) must come out as worked.
 """
 
 from __future__ import annotations
@@ -15,11 +16,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from test_tissue import FIRE, ON, build
+from tissue_cases import AT_THRESHOLD, COUNTS, OTHER_BITS, WEIGHT, WINDOW_BITS
 
-from antjax.config import FixedConfig, TissueConfig, WorldConfig
+from antjax.config import N_INPUTS, FixedConfig, TissueConfig, WorldConfig
 from antjax.controllers.ant import ANTController
 from antjax.controllers.fixed import FCController
 from antjax.engine import native
+from antjax.tissue.genome import DECISION, MOTOR
 from antjax.world.sim import reset
 from antjax.world.state import WorldParams, state_dict
 from antjax.world.step import step
@@ -119,3 +123,32 @@ def test_native_control_step_matches_jax(name):
     np.testing.assert_array_equal(_bits_of(got)[..., :controller.n_behaviours],
                                   np.asarray(want))
     assert 0.05 < np.asarray(want).mean() < 0.95  # neither silent nor saturated
+
+
+def _native_bits(genome, inputs) -> int:
+    """The native control step's behaviour mask for one hand-built ANT genome."""
+    controller = ANTController(TissueConfig(), 12)
+    ph = jax.tree_util.tree_map(lambda a: a[None], controller.develop(genome))
+    mask = np.bitwise_or.reduce(np.uint64(1) << np.flatnonzero(inputs).astype(np.uint64))
+    return int(native.control_bits_host(ph, 12, np.array([[mask]], np.uint64))[0, 0])
+
+
+@pytest.mark.parametrize("n", COUNTS)
+@pytest.mark.parametrize("fn,theta,want", AT_THRESHOLD)
+def test_native_net_inputs_exactly_at_threshold(fn, theta, want, n):
+    """The hand-worked threshold cases of tests/tissue_cases.py (x = −0.75 exactly, SPEC §6.8)
+    in the native control step: a decision neuron whose net input is on its threshold drives a
+    motor output neuron that always fires when active (bit 0 = the decision), and a motor
+    output neuron with its window net input on its threshold (bit 1 = its output)."""
+    decision = np.zeros(N_INPUTS, bool)
+    decision[list(OTHER_BITS[-n:])] = True
+    g = build({(6, 6, 1): dict(kind=DECISION, fn=fn, theta=theta, radius=1,
+                               u=np.full(N_INPUTS, WEIGHT, np.float32)),
+               (6, 6, 0): dict(ON, tag=0)})
+    assert _native_bits(g, decision) & 1 == want
+    window = np.zeros(N_INPUTS, bool)
+    window[[40, *WINDOW_BITS[:n]]] = True
+    g = build({(1, 1, 1): dict(FIRE, radius=1),
+               (1, 1, 0): dict(kind=MOTOR, fn=fn, theta=theta, tag=1,
+                               w=np.full(9, WEIGHT, np.float32))})
+    assert _native_bits(g, window) >> 1 & 1 == want

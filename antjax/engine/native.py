@@ -222,11 +222,15 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
     return {"inside": counts[..., 0], "total_units": total, **counters}
 
 
+_light_table = jax.jit(light_table)
+_world_buffers = jax.jit(jax.vmap(world_buffer, in_axes=(None, 0)))
+
+
 def _world_arrays(params: WorldParams) -> tuple:
     """(world constants, (LP, LD) table, colour [1, H, W], beacon [1, 2]) as NumPy arrays."""
     wc = np.array([params.width, params.height, params.n_robots, params.capacity,
                    params.sonar_range, *np.asarray(params.dump_box)], np.int32)
-    return (wc, np.asarray(light_table(params)), np.asarray(params.colour)[None],
+    return (wc, np.asarray(_light_table(params)), np.asarray(params.colour)[None],
             np.asarray(params.beacon)[None])
 
 
@@ -239,7 +243,7 @@ def rollout_given(params: WorldParams, start: WorldState, bits, orders,
     t = np.shape(orders)[1]
     k = params.n_behaviours
     order = np.arange(k) if behaviour_order is None else np.asarray(behaviour_order)
-    buffers = np.asarray(jax.vmap(lambda st: world_buffer(params, st))(start))
+    buffers = np.asarray(_world_buffers(params, start))
     _, final = run_host(kernels.GIVEN, _EMPTY_ANT, _EMPTY_FIXED, *_world_arrays(params),
                         buffers, np.asarray(orders, np.int32), order[None], final=True,
                         given=bits)

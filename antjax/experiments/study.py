@@ -41,10 +41,10 @@ class Scale:
 
 
 SCALES = {
-    # About an hour for every experiment on a 2-core CPU (docs/results.md has the timings).
-    "cpu": Scale(seeds=4, generations=50, held_out=100,
-                 overrides=("ga.population=32", "evaluation.scenarios=8",
-                            "ga.checkpoint_every=5")),
+    # The paper's generation (P 100, 100 scenarios, 300 steps) for half its generations: with
+    # the native engine about as long on a 2-core CPU as the old JAX-engine scale (P 32,
+    # 8 scenarios, 50 generations) took (docs/results.md).
+    "cpu": Scale(seeds=4, generations=100, held_out=1000, overrides=()),
     # The paper's budget (configs/paper.toml: P 100, 100 scenarios, 300 steps); a GPU job.
     "paper": Scale(seeds=10, generations=200, held_out=1000, overrides=()),
     # The budget of Fig. 7's published CPU numbers (docs/results.md; scores no champion).
