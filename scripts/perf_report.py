@@ -50,8 +50,8 @@ def world_table(w: dict) -> list[str]:
     lines = ["| worlds | native M robot-steps / s | JAX M robot-steps / s | native ÷ JAX |",
              "|---:|---:|---:|---:|"]
     for nat, jx, ratio in zip(w["native"], w["jax"], w["native_over_jax"], strict=True):
-        lines.append(f"| {nat['n_worlds']:,} | {nat['robot_steps_per_s'] / 1e6:.1f} | "
-                     f"{jx['robot_steps_per_s'] / 1e6:.2f} | {ratio:.0f}× |")
+        lines.append(f"| {nat['n_worlds']:,} | {nat['robot_steps_per_s'] / 1e6:.3g} | "
+                     f"{jx['robot_steps_per_s'] / 1e6:.3g} | {ratio:.0f}× |")
     return lines
 
 
