@@ -16,9 +16,11 @@ a group of its scenarios) memoises them in a small open-addressing table; a miss
 integer control step (``ant_bits`` / ``fixed_bits``). The kernels take no random numbers:
 scenarios (start states, per-step robot orders) come from JAX, so results are deterministic.
 
-Performance notes (docs/performance.md): a world step is two calls (``sense``, ``act``) on the
-flat buffer, so few array arguments are reference-counted per call; geometry tables are passed
-as one int32 array per heading.
+Performance notes (measured, docs/performance.md): ``sense`` and ``act`` are inlined into
+``episodes`` and each is one function body (small helpers taking arrays are not inlined by
+numba and reference-count every array argument per call); with random behaviour bits the cost
+is branch misprediction, so memory writes and moves are branch-free; per-step rows of the
+tables are read by index, never as views (a view is reference-counted too).
 """
 
 from __future__ import annotations
@@ -35,7 +37,6 @@ N_COUNTERS = 5
 G_FORWARD, G_RIGHT, G_AHEAD, G_FRONT, G_SONAR = 0, 2, 4, 12, 16
 # columns of the world constants wc[:]
 W_WIDTH, W_HEIGHT, W_ROBOTS, W_CAPACITY, W_SONAR, W_X0, W_Y0, W_X1, W_Y1 = range(9)
-# columns of a motion row: behaviour index, lateral, forward, turn, pickup
 ORANGE = 3
 BIAS_BIT, MEMORY_BIT, SONAR_BIT, COLOUR_BIT = 40, 36, 20, 4
 TABLE_PROBES = 16
