@@ -301,7 +301,9 @@ def _sharded_equals_single_device(tmp_path, overrides, generations):
 def test_sharded_run_equals_single_device_small(tmp_path):
     """The promise of docs/scaling.md on every CI run: the population sharded over 2 (host)
     devices gives the single-device run bit for bit. FC, tiny world: seconds, not minutes.
-    The 2-device flag must be set before JAX starts, hence the subprocess."""
+    The 2-device flag must be set before JAX starts, hence the subprocess. With ``engine =
+    "auto"`` the sharded run is scored by the JAX engine and the single-device one by the
+    native engine, so this is also an engine-equality check."""
     _sharded_equals_single_device(tmp_path, [*TINY, "controller=fc", "world.timesteps=12"], 1)
 
 

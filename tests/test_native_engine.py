@@ -65,7 +65,7 @@ def test_hybrid_robot_counts_equal_on_both_engines():
         np.testing.assert_array_equal(np.asarray(got[name]), np.asarray(want[name]))
 
 
-def test_engine_choice_is_validated_and_resolved():
+def test_engine_choice_is_validated_and_resolved(monkeypatch):
     with pytest.raises(ValueError, match=r"evaluation\.engine = 'gpu' is not allowed"):
         load_run(None, ["evaluation.engine=\"gpu\""])
     assert engines.resolve("jax", True) == "jax"
@@ -73,6 +73,9 @@ def test_engine_choice_is_validated_and_resolved():
     assert engines.resolve("auto", False) == "jax"  # NEAT: the JAX engine
     with pytest.raises(ValueError, match="does not cover this controller"):
         engines.resolve("native", False)
+    monkeypatch.setattr(jax, "device_count", lambda: 2)  # sharding over several devices
+    assert engines.resolve("auto", True) == "jax"
+    assert engines.resolve("native", True) == "native"
 
 
 TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",

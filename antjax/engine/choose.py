@@ -5,8 +5,12 @@
 - ``"native"``: numba kernels on the CPU (``antjax.engine.native``), both cores, behind
   ``jax.pure_callback``; bit-identical results (no RNG of its own; SPEC §6.8 makes the tissue's
   arithmetic exact). Covers ANT, FC and PC, with or without co-evolved cues.
-- ``"auto"`` (default): native when JAX runs on the CPU and numba imports, JAX otherwise; a
-  controller the native engine does not cover (NEAT) is scored by JAX.
+- ``"auto"`` (default): native when JAX runs on one CPU device and numba imports, JAX
+  otherwise; a controller the native engine does not cover (NEAT) is scored by JAX. With
+  several devices (``--xla_force_host_platform_device_count``, multi-device sharding of the
+  population) auto takes JAX, which shards: the native engine runs inside one device's
+  callback, so the other devices would wait for it at the generation's collectives (and XLA
+  aborts a collective that waits over 40 s, e.g. behind numba's first compilation).
 
 Both take the same inputs (developed genomes, start states, per-step robot-order keys) and
 return the same integer episode totals (``antjax.world.metrics.COUNTS``).
@@ -54,7 +58,7 @@ def resolve(engine: str, supported: bool) -> str:
             raise ValueError("evaluation.engine = 'native' does not cover this controller "
                              "(ANT, FC and PC only); use 'auto' or 'jax'")
         return "native"
-    if jax.default_backend() != "cpu" or not supported:
+    if jax.default_backend() != "cpu" or jax.device_count() > 1 or not supported:
         return "jax"
     if missing is not None:
         _warn_fallback(missing)
