@@ -115,3 +115,16 @@ def test_resume_on_the_other_engine_equals_uninterrupted(tmp_path):
     runs.resume(tmp_path / "switched", 4, ["evaluation.engine=\"jax\""], progress=None)
     runs.resume(tmp_path / "switched", 6, ["evaluation.engine=\"native\""], progress=None)
     assert _log(tmp_path / "switched") == _log(tmp_path / "straight")
+
+
+def test_auto_falls_back_to_jax_with_one_warning_when_numba_is_missing(monkeypatch, capsys):
+    monkeypatch.setattr(engines, "native_available", lambda: "ImportError: No module 'numba'")
+    engines._warn_fallback.cache_clear()
+    assert engines.resolve("auto", True) == "jax"
+    assert engines.resolve("auto", True) == "jax"
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == ["warning: native engine unavailable (ImportError: No module 'numba'); "
+                     "scoring with the JAX engine"]
+    with pytest.raises(ValueError, match="'native' is not available here: ImportError"):
+        engines.resolve("native", True)
+    engines._warn_fallback.cache_clear()
