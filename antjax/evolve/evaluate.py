@@ -1,9 +1,12 @@
 """Population × scenarios × robots evaluated in one jit-compiled call (SPEC §3).
 
-All individuals are scored on the same scenarios (common random numbers). Every world of the
-P × S batch advances in lock-step inside one ``lax.scan`` over timesteps, so the controller is
-called once per timestep for the whole population (``act_population``) and each genome is
-developed once per evaluation, outside the time loop. A scenario is one key: its reset key and
+All individuals are scored on the same scenarios (common random numbers), by one of two
+engines (``evaluation.engine``, ``antjax.engine.choose``) that give the same numbers. On the
+JAX engine every world of the P × S batch advances in lock-step inside one ``lax.scan`` over
+timesteps, so the controller is called once per timestep for the whole population
+(``act_population``); the native engine (numba, on the CPU) runs the same episodes world by
+world from the same inputs. Either way each genome is developed once per evaluation, outside
+the time loop. A scenario is one key: its reset key and
 per-step keys are derived exactly as in ``antjax.world.sim.rollout``, so a champion's episode
 replayed with ``rollout`` is the episode it was scored on.
 """
@@ -42,15 +45,13 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
     orders = jax.vmap(controller.behaviour_order)(genomes)  # [P, K]
     k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
     start = jax.vmap(lambda k: reset(params, k))(k_reset)  # [S]
-    p = orders.shape[0]
-    states = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (p,) + a.shape), start)
     _, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)  # [S, T]
     if has_own_world(controller):
         worlds, p_axis = jax.vmap(lambda g: world_of(controller, params, g))(genomes), 0
     else:
         worlds, p_axis = params, None
     if engines.resolve(engine, engines.native_supports(phenotypes)) == "native":
-        from antjax.engine import native
+        from antjax.engine import native  # here: numba is imported only when it is used
 
         return metrics_from_counts(native.episode_counts(
             params, worlds, phenotypes, orders, start, order_keys, controller.n_behaviours))
@@ -69,6 +70,8 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
         bits = act_population(controller, phenotypes, observe_ps(worlds, s))  # [P, S, N, K]
         return step_ps(worlds, s, bits, keys_t, orders), None
 
+    p = orders.shape[0]
+    states = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (p,) + a.shape), start)
     final, _ = jax.lax.scan(body, states, order_keys.transpose(1, 0))
     return metrics_from_counts(over_ps(episode_counts)(worlds, final))
 
