@@ -12,6 +12,7 @@ import numpy as np
 from jax_world import LP_NAMES, jax_state, params_from_world, ref_state
 
 from antjax.engine import native
+from antjax.world.sensors import INPUT, N_COLOURS, N_VIEW
 from antjax.world.state import WorldState
 
 
@@ -31,10 +32,11 @@ class NativeWorld:
     def sensors(world, state):
         bits = NativeWorld.observe(world, state)
         one = lambda row: int(np.argmax(row))  # noqa: E731
-        return [{"V": [int(b) for b in o[0:4]], "C": [one(o[4 + 4 * c:8 + 4 * c])
-                                                       for c in range(4)],
-                 "S": [int(b) for b in o[20:22]], "LP": LP_NAMES[one(o[22:25])],
-                 "LD": one(o[25:36]), "M": [int(b) for b in o[36:40]]} for o in bits]
+        ints = lambda row: [int(b) for b in row]  # noqa: E731
+        colours = lambda c: c.reshape(N_VIEW, N_COLOURS)  # noqa: E731
+        return [{"V": ints(o[INPUT.V]), "C": [one(cell) for cell in colours(o[INPUT.C])],
+                 "S": ints(o[INPUT.S]), "LP": LP_NAMES[one(o[INPUT.LP])], "LD": one(o[INPUT.LD]),
+                 "M": ints(o[INPUT.M])} for o in bits]
 
     @staticmethod
     def step(world, state, bits, robot_order, behaviour_order):

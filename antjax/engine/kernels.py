@@ -38,7 +38,8 @@ G_FORWARD, G_RIGHT, G_AHEAD, G_FRONT, G_SONAR = 0, 2, 4, 12, 16
 # columns of the world constants wc[:]
 W_WIDTH, W_HEIGHT, W_ROBOTS, W_CAPACITY, W_SONAR, W_X0, W_Y0, W_X1, W_Y1 = range(9)
 ORANGE = 3
-BIAS_BIT, MEMORY_BIT, SONAR_BIT, COLOUR_BIT = 40, 36, 20, 4
+# the input layout (SPEC §6.4, ``antjax.world.sensors.INPUT``; native.py checks they agree)
+N_INPUTS, BIAS_BIT, MEMORY_BIT, SONAR_BIT, COLOUR_BIT = 41, 40, 36, 20, 4
 TABLE_PROBES = 16
 BIG = 1 << 30  # stands for ±∞ thresholds of the activation encoding (|net| < 2**20)
 
@@ -189,7 +190,7 @@ def ant_bits(ant, p, mask, on_bits, conc, state, n_act, n_on):
     by site. ``on_bits``, ``conc``, ``state``, ``n_act``, ``n_on``: scratch arrays."""
     dec_n, dec_u, dec_cmp, mot_n, mot_site, field, mot_cmp, wts, tag, dims = ant
     n_in = 0
-    for i in range(41):
+    for i in range(N_INPUTS):
         if (mask >> np.uint64(i)) & np.uint64(1):
             on_bits[n_in] = i
             n_in += 1
@@ -230,7 +231,7 @@ def ant_bits(ant, p, mask, on_bits, conc, state, n_act, n_on):
                 continue
             pos = yy * nx + xx
             if z == 0:
-                v = pos < 41 and (mask >> np.uint64(pos)) & np.uint64(1) != 0
+                v = pos < N_INPUTS and (mask >> np.uint64(pos)) & np.uint64(1) != 0
             else:
                 v = state[(z - 1) * xy + pos] != 0
             if v:
@@ -257,7 +258,7 @@ def fixed_bits(fixed, p, mask, on_bits, hidden):
     th_out int32[P, K]) in units of 2**-14; dead hidden slots have threshold ``BIG``."""
     w_in, th_hidden, w_out, th_out = fixed
     n_in = 0
-    for i in range(41):
+    for i in range(N_INPUTS):
         if (mask >> np.uint64(i)) & np.uint64(1):
             on_bits[n_in] = i
             n_in += 1

@@ -26,7 +26,7 @@ from antjax.controllers.fixed import QUANTUM_BITS, FixedPhenotype
 from antjax.engine import kernels
 from antjax.tissue.develop import Phenotype
 from antjax.world import behaviours, geometry
-from antjax.world.sensors import light_of
+from antjax.world.sensors import INPUT, light_of
 from antjax.world.state import WorldParams, WorldState
 from antjax.world.step import robot_order_from
 
@@ -34,6 +34,10 @@ ANT_SCALE = 128  # SPEC §6.8: tissue genes are multiples of 1/128
 TABLE_BITS = 12  # memo table of 4096 inputs per work unit
 UNITS_PER_THREAD = 4  # work units per thread when individuals are few (load balance)
 COUNTER_NAMES = ("handoffs", "delivered", "removed", "attempted", "blocked")  # kernels' order
+if (kernels.N_INPUTS, kernels.BIAS_BIT, kernels.MEMORY_BIT, kernels.SONAR_BIT,
+        kernels.COLOUR_BIT) != (INPUT.size, INPUT.BIAS, INPUT.M.start, INPUT.S.start,
+                                INPUT.C.start):
+    raise ImportError("antjax.engine.kernels' input bits disagree with sensors.INPUT")
 
 
 def _scaled(x, scale: float):
@@ -109,8 +113,7 @@ def world_buffer(params: WorldParams, state: WorldState):
             occ = occ.at[state.pos[:, 1] + dy, state.pos[:, 0] + dx].set(
                 jnp.arange(1, state.n_robots + 1, dtype=jnp.int32))
     memory = jnp.sum(state.memory.astype(jnp.int32) << jnp.arange(4), axis=-1)
-    counters = jnp.stack([state.handoffs, state.delivered, state.removed, state.attempted,
-                          state.blocked]).astype(jnp.int32)
+    counters = jnp.stack([getattr(state, name) for name in COUNTER_NAMES]).astype(jnp.int32)
     return jnp.concatenate([cells, occ.reshape(-1), state.pos[:, 0], state.pos[:, 1],
                             state.heading, state.carried, memory, counters]).astype(jnp.int32)
 
@@ -146,7 +149,8 @@ def motion_rows(behaviour_orders: np.ndarray) -> tuple[np.ndarray, int, np.ndarr
 def _mask_table(lp_ld: np.ndarray) -> np.ndarray:
     """uint64 input-mask bits of the LP / LD one-hots (SPEC §6.4) of an (LP, LD) table."""
     lp, ld = lp_ld[..., 0].astype(np.uint64), lp_ld[..., 1].astype(np.uint64)
-    return (np.uint64(1) << (np.uint64(22) + lp)) | (np.uint64(1) << (np.uint64(25) + ld))
+    return ((np.uint64(1) << (np.uint64(INPUT.LP.start) + lp))
+            | (np.uint64(1) << (np.uint64(INPUT.LD.start) + ld)))
 
 
 def _groups(n_individuals: int, n_scenarios: int) -> int:
@@ -164,28 +168,44 @@ def pack_bits(bits) -> np.ndarray:
     return np.ascontiguousarray((bits * weights).sum(-1, dtype=np.uint32))
 
 
+def _host(arrays, dtype=np.int32) -> tuple:
+    """NumPy arrays for the kernels: C-contiguous and writable (numba types read-only arrays
+    apart, which would compile a second specialisation)."""
+    return tuple(np.require(np.asarray(a), dtype, ("C", "W")) for a in arrays)
+
+
+def _scratch(ant: tuple, fixed: tuple) -> np.ndarray:
+    """int32[5, L] work space of the control steps: L ≥ the sites, hidden units and inputs."""
+    return np.zeros((5, max(64, ant[4].shape[-1], fixed[1].shape[-1])), np.int32)
+
+
+def world_constants(params: WorldParams):
+    """int32[9]: the ``kernels.W_*`` columns (jit-compatible)."""
+    return jnp.concatenate([jnp.asarray([params.width, params.height, params.n_robots,
+                                         params.capacity, params.sonar_range], jnp.int32),
+                            params.dump_box.astype(jnp.int32)])
+
+
 def run_host(kind, ant, fixed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
              final: bool = False, given=None):
     """The kernels on NumPy arrays: counts int32[P, S, 6] (and final buffers [P, S, L] when
     ``final``). ``given``: behaviour bits for ``kind`` = GIVEN, bool[S, T, N, K] or packed
     (``pack_bits``) uint32[S, T, N]."""
     rows, n_rows, set_last = motion_rows(behaviour_orders)
-    arr = lambda a, dt=np.int32: np.require(a, dt, ("C", "W"))  # noqa: E731
-    ant, fixed = tuple(arr(a) for a in ant), tuple(arr(a) for a in fixed)
-    start = arr(start)
+    ant, fixed = _host(ant), _host(fixed)
+    wc, start, beacon, orders = _host((wc, start, beacon, orders))
+    (colour,) = _host((colour,), np.uint8)
     p, s = rows.shape[0], start.shape[0]
     counts = np.zeros((p, s, 1 + kernels.N_COUNTERS), np.int32)
     out = np.zeros((p, s, start.shape[1]) if final else (0, 0, start.shape[1]), np.int32)
-    scratch = max(64, ant[4].shape[-1], fixed[1].shape[-1])
-    wc = arr(wc)
     if given is None:
         given = np.zeros((0, 0, 0), np.uint32)
     elif given.dtype != np.uint32:
         given = pack_bits(given)
     kernels.episodes(int(kind), ant, fixed, given, wc, geometry_table(int(wc[kernels.W_SONAR])),
-                     arr(colour, np.uint8), _mask_table(np.asarray(lp_ld)), arr(beacon),
-                     start, arr(orders), rows, n_rows, set_last, _groups(p, s), TABLE_BITS,
-                     scratch, counts, out)
+                     colour, _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows,
+                     set_last, _groups(p, s), TABLE_BITS, _scratch(ant, fixed).shape[1], counts,
+                     out)
     return (counts, out) if final else counts
 
 
@@ -211,10 +231,9 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
         colour, beacon = colour[None], beacon[None]
     p, s = behaviour_orders.shape[0], buffers.shape[0]
     shape = jax.ShapeDtypeStruct((p, s, 1 + kernels.N_COUNTERS), jnp.int32)
-    constants = jnp.concatenate([jnp.asarray([params.width, params.height, n, params.capacity,
-                                              params.sonar_range], jnp.int32), params.dump_box])
     counts = jax.pure_callback(
-        lambda *a: run_host(kind, *a), shape, ant, fixed, constants, light_table(params),
+        lambda *a: run_host(kind, *a), shape, ant, fixed, world_constants(params),
+        light_table(params),
         colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers,
         orders.astype(jnp.int32), behaviour_orders.astype(jnp.int32), vmap_method="sequential")
     total = jnp.broadcast_to(start.total_units[None, :], (p, s))
@@ -228,10 +247,8 @@ _world_buffers = jax.jit(jax.vmap(world_buffer, in_axes=(None, 0)))
 
 def _world_arrays(params: WorldParams) -> tuple:
     """(world constants, (LP, LD) table, colour [1, H, W], beacon [1, 2]) as NumPy arrays."""
-    wc = np.array([params.width, params.height, params.n_robots, params.capacity,
-                   params.sonar_range, *np.asarray(params.dump_box)], np.int32)
-    return (wc, np.asarray(_light_table(params)), np.asarray(params.colour)[None],
-            np.asarray(params.beacon)[None])
+    return (np.asarray(world_constants(params)), np.asarray(_light_table(params)),
+            np.asarray(params.colour)[None], np.asarray(params.beacon)[None])
 
 
 def rollout_given(params: WorldParams, start: WorldState, bits, orders,
@@ -256,7 +273,7 @@ def observe_host(params: WorldParams, state: WorldState) -> np.ndarray:
     wc, lp_ld, colour, beacon = _world_arrays(params)
     masks = np.zeros(state.n_robots, np.uint64)
     kernels.sense(np.asarray(world_buffer(params, state)), wc,
-                  geometry_table(params.sonar_range), np.require(colour[0], np.uint8),
+                  geometry_table(params.sonar_range), _host((colour[0],), np.uint8)[0],
                   _mask_table(lp_ld), int(beacon[0, 0]), int(beacon[0, 1]), masks)
     return ((masks[:, None] >> np.arange(41, dtype=np.uint64)) & np.uint64(1)).astype(np.uint8)
 
@@ -265,8 +282,7 @@ def control_bits_host(phenotypes, n_behaviours: int, masks: np.ndarray) -> np.nd
     """uint32[P, M] behaviour masks of phenotypes [P] for input masks uint64[P, M]: the
     native control step alone, for parity checks."""
     kind, ant, fixed = _packed(phenotypes, n_behaviours)
-    ant = tuple(np.require(np.asarray(a), np.int32, ("C", "W")) for a in ant)
-    fixed = tuple(np.require(np.asarray(a), np.int32, ("C", "W")) for a in fixed)
-    scratch = np.zeros((5, max(64, ant[4].shape[-1], fixed[1].shape[-1])), np.int32)
+    ant, fixed = _host(ant), _host(fixed)
+    scratch = _scratch(ant, fixed)
     return np.array([[kernels.controller_bits(kind, ant, fixed, p, m, scratch) for m in row]
                      for p, row in enumerate(np.asarray(masks, np.uint64))], np.uint32)
