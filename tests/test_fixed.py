@@ -21,7 +21,7 @@ from antjax.controllers.fixed import (
     PCController,
     quantise,
 )
-from antjax.controllers.protocol import Controller, act_population
+from antjax.controllers.protocol import Controller
 from antjax.evolve.checkpoint import CheckpointStore
 from antjax.evolve.ga import GA
 from antjax.reference import fixed as ref
@@ -39,7 +39,7 @@ def ops(c: FCController) -> SimpleNamespace:
     """The controller's methods vmapped over a population and jitted (compiled once)."""
     return SimpleNamespace(
         init=jax.jit(jax.vmap(c.init)), develop=jax.jit(jax.vmap(c.develop)),
-        act=jax.jit(functools.partial(act_population, c)), mutate=jax.jit(jax.vmap(c.mutate)),
+        act=jax.jit(c.act_population), mutate=jax.jit(jax.vmap(c.mutate)),
         crossover=jax.jit(jax.vmap(c.crossover)), describe=jax.jit(jax.vmap(c.describe)))
 
 
@@ -329,7 +329,7 @@ def test_protocol_and_jit(kind):
         pop = jax.vmap(c.crossover)(jax.random.split(ks[1], 8), pop, pop)
         pop = jax.vmap(c.mutate)(jax.random.split(ks[2], 8), pop)
         ph = jax.vmap(c.develop)(pop)
-        return act_population(c, ph, random_inputs(ks[3], (8, 2, 4))), jax.vmap(c.describe)(pop)
+        return c.act_population(ph, random_inputs(ks[3], (8, 2, 4))), jax.vmap(c.describe)(pop)
 
     bits, sizes = full(jax.random.key(23))
     assert bits.shape == (8, 2, 4, 12) and sizes["neurons"].shape == (8,)

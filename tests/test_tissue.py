@@ -13,7 +13,7 @@ from tissue_cases import AT_THRESHOLD, COUNTS, OTHER_BITS, WEIGHT, WINDOW_BITS
 
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.controllers.ant import ANTController
-from antjax.controllers.protocol import Controller, act_population
+from antjax.controllers.protocol import Controller
 from antjax.tissue import forward
 from antjax.tissue.develop import activation, apply_activation, develop
 from antjax.tissue.genome import DECISION, DITCH, DOWN, MOTOR, MOUND, UP, Genome, to_grid
@@ -360,7 +360,7 @@ def test_ant_controller_protocol():
     assert int(desc["neurons"]) == int(g.alive.sum())
     assert int(desc["decision"]) <= CFG.max_decision
     pop_ph = jax.tree_util.tree_map(lambda a: a[None], ph)
-    out = jax.jit(lambda p, i: act_population(ctl, p, i))(pop_ph, inputs[None, None])
+    out = jax.jit(lambda p, i: ctl.act_population(p, i))(pop_ph, inputs[None, None])
     np.testing.assert_array_equal(out[0, 0], bits)
     prim = ANTController(CFG, 20, evolve_order=True)
     order = np.asarray(jax.jit(lambda k: prim.behaviour_order(prim.init(k)))(jax.random.key(1)))

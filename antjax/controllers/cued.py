@@ -42,7 +42,6 @@ import numpy as np
 
 from antjax.config import CueConfig, WorldConfig
 from antjax.controllers.protocol import Controller, Phenotype
-from antjax.controllers.protocol import act_population as _act_population
 from antjax.draws import randint_u, uniforms
 from antjax.world import layout
 from antjax.world.state import WorldParams
@@ -162,7 +161,7 @@ class CuedController(Controller):
         return self.inner.act(phenotype, inputs)
 
     def act_population(self, phenotypes: Phenotype, inputs: jax.Array) -> jax.Array:
-        return _act_population(self.inner, phenotypes, inputs)
+        return self.inner.act_population(phenotypes, inputs)
 
     def behaviour_order(self, genome: CuedGenome) -> jax.Array:
         return self.inner.behaviour_order(genome.controller)

@@ -17,7 +17,7 @@ Every member a controller may have is declared here, with its default where it h
 ``act_population``; ``has_own_world`` / ``world(params, genome)``, the world a genome is scored
 in (co-evolved task cues, ``antjax/controllers/cued.py``; default: every genome is scored in
 ``params``); ``cue_layout(genome)``, the cue layout a genome carries in plain Python (default
-None). The functions ``act_population``, ``has_own_world`` and ``world_of`` below call them.
+None); ``grid_genes``, whether the float genes live on SPEC §6.8's 1/128 grid.
 """
 
 from __future__ import annotations
@@ -90,19 +90,3 @@ class Controller(abc.ABC):
         """Whether the genome's float genes live on SPEC §6.8's 1/128 grid (the ANT), so a
         checkpoint written before §6.8 cannot be continued."""
         return False
-
-
-def act_population(controller: Controller, phenotypes: Phenotype, inputs: jax.Array) -> jax.Array:
-    """bool[P, ..., K] for phenotypes with a leading axis P and inputs bool/uint8[P, ..., 41]."""
-    return controller.act_population(phenotypes, inputs)
-
-
-def has_own_world(controller: Controller) -> bool:
-    """Whether each genome of ``controller`` brings its own world."""
-    return controller.has_own_world
-
-
-def world_of(controller: Controller, params: WorldParams, genome: Genome) -> WorldParams:
-    """The world ``genome`` is scored in: ``controller.world(params, genome)`` (``params``
-    unchanged for controllers without their own worlds)."""
-    return controller.world(params, genome)

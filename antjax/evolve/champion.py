@@ -9,7 +9,6 @@ import jax
 import numpy as np
 
 from antjax.config import RunConfig
-from antjax.controllers.protocol import world_of
 from antjax.evolve.evaluate import episode_table, scenario_keys
 from antjax.evolve.run import open_run
 from antjax.stats import mean_ci
@@ -110,7 +109,7 @@ def champion_episode(source: str | Path | Champion, scenario: int = 0):
     when cues co-evolve)."""
     champ = _loaded(source)
     controller = champ.controller
-    params = world_of(controller, WorldParams.from_config(champ.run.world), champ.genome)
+    params = controller.world(WorldParams.from_config(champ.run.world), champ.genome)
     key = held_out_keys(champ.run, scenario + 1)[scenario]
 
     def episode(genome, k):

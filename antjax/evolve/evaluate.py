@@ -18,7 +18,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from antjax.controllers.protocol import Controller, act_population, has_own_world, world_of
+from antjax.controllers.protocol import Controller
 from antjax.engine import choose as engines
 from antjax.world.metrics import episode_counts, metrics_from_counts
 from antjax.world.sensors import observe
@@ -46,8 +46,8 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
     k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
     start = jax.vmap(lambda k: reset(params, k))(k_reset)  # [S]
     _, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)  # [S, T]
-    if has_own_world(controller):
-        worlds, p_axis = jax.vmap(lambda g: world_of(controller, params, g))(genomes), 0
+    if controller.has_own_world:
+        worlds, p_axis = jax.vmap(lambda g: controller.world(params, g))(genomes), 0
     else:
         worlds, p_axis = params, None
     if engines.resolve(engine, engines.native_supports(phenotypes)) == "native":
@@ -67,7 +67,7 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
     observe_ps = over_ps(observe)
 
     def body(s, keys_t):
-        bits = act_population(controller, phenotypes, observe_ps(worlds, s))  # [P, S, N, K]
+        bits = controller.act_population(phenotypes, observe_ps(worlds, s))  # [P, S, N, K]
         return step_ps(worlds, s, bits, keys_t, orders), None
 
     p = orders.shape[0]
