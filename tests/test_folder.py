@@ -113,3 +113,21 @@ def test_neat_resumes_equal_to_uninterrupted_through_the_run_loop(tmp_path):
     assert sorted(straight.population.population) == sorted(resumed.population.population)
     champ = runs.open_run(tmp_path / "b").load_latest()
     assert champ.best_fitness == resumed.best_fitness
+
+
+def test_config_hash_ignores_defaults_length_and_scoring_but_not_identity(tmp_path):
+    base = load_run(None)
+    same = ["ga.generations=7", "evaluation.engine=jax", "evaluation.batch_size=4",
+            "world.n_robots=4", "seed=0"]
+    for text in same:
+        assert folder.config_hash(load_run(None, [text])) == folder.config_hash(base), text
+    for text in ("seed=1", "world.n_robots=8", "evaluation.scenarios=7", "controller=fc"):
+        assert folder.config_hash(load_run(None, [text])) != folder.config_hash(base), text
+    # a config.toml written before a field existed (the field absent) hashes like one that
+    # states the field's default: a release adding a defaulted field keeps old checkpoints
+    full = tmp_path / "full.toml"
+    full.write_text(config.to_toml(load_run(None, ["seed=3"]).to_dict()))
+    short = tmp_path / "short.toml"
+    short.write_text("\n".join(line for line in full.read_text().splitlines()
+                               if not line.startswith(("sonar_range", "brigade_ratio"))))
+    assert folder.config_hash(load_run(short)) == folder.config_hash(load_run(full))

@@ -36,12 +36,28 @@ class Busy(Exception):
     """Another process holds the run folder's lock."""
 
 
+NOT_IDENTITY = {"ga": ("generations",), "evaluation": ("engine", "batch_size")}
+
+
 def config_hash(run: RunConfig) -> str:
-    """Hash of everything that shapes the run except its length (``ga.generations``) and the
-    engine that scores it (``evaluation.engine``: every engine gives the same run)."""
-    d = run.to_dict()
-    d["ga"] = {k: v for k, v in d["ga"].items() if k != "generations"}
-    d["evaluation"] = {k: v for k, v in d["evaluation"].items() if k != "engine"}
+    """Hash of the config values that shape the run and differ from their defaults.
+
+    Left out: the run's length (``ga.generations``), how it is scored (``evaluation.engine``,
+    ``evaluation.batch_size``: every engine and chunking gives the same bits), and every value
+    equal to its default, so a release that adds a config field with a default keeps the
+    hashes, and the checkpoints, of existing run folders valid.
+    """
+    ours, default = run.to_dict(), RunConfig().to_dict()
+    d = {}
+    for name, value in ours.items():
+        if isinstance(value, dict):
+            skip = NOT_IDENTITY.get(name, ())
+            value = {k: v for k, v in value.items()
+                     if k not in skip and v != default[name].get(k)}
+            if value:
+                d[name] = value
+        elif value != default[name]:
+            d[name] = value
     return hashlib.sha256(to_toml(d).encode()).hexdigest()[:16]
 
 
