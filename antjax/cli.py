@@ -5,6 +5,7 @@
     antjax evaluate DIR [--scenarios N] [--robots N] [--beacon on|off] [--timesteps T]
     antjax render DIR [--out FILE.gif] [--scenario K]
     antjax plot DIR
+    antjax baseline random|greedy [CONFIG] [--set ...] [--scenarios N] [--robots N] ...
     antjax episode [CONFIG] [--set ...] [--out DIR]     (a random-policy episode)
 
 Bad input (config values, folders, checkpoints) ends with one clear ``antjax: error:`` line and
@@ -22,9 +23,10 @@ import jax
 import numpy as np
 
 from antjax.config import load_run
-from antjax.evolve import champion, plot
+from antjax.evolve import baseline, champion, plot
 from antjax.evolve import run as runs
 from antjax.world import render
+from antjax.world.scripted import BASELINES
 from antjax.world.sim import random_policy, rollout
 from antjax.world.state import WorldParams, to_numpy
 
@@ -50,9 +52,19 @@ def cmd_evolve(args) -> dict:
 
 
 def cmd_evaluate(args) -> dict:
+    return champion.evaluate_champion(args.dir, args.scenarios, **_world_overrides(args))
+
+
+def _world_overrides(args) -> dict:
+    """The ``--robots / --beacon / --timesteps`` options as ``with_world`` changes."""
     beacon = None if args.beacon is None else args.beacon == "on"
-    return champion.evaluate_champion(args.dir, args.scenarios, n_robots=args.robots,
-                                      beacon_on=beacon, timesteps=args.timesteps)
+    return {"n_robots": args.robots, "beacon_on": beacon, "timesteps": args.timesteps}
+
+
+def cmd_baseline(args) -> dict:
+    """A hand-designed controller on the held-out scenarios of CONFIG (seed included)."""
+    return baseline.evaluate_baseline(args.name, load_run(args.config, args.set), args.scenarios,
+                                      **_world_overrides(args))
 
 
 def cmd_render(args) -> dict:
@@ -86,6 +98,13 @@ def _overrides(p):
                    help="override a config value (TOML syntax), repeatable")
 
 
+def _world_options(p):
+    p.add_argument("--scenarios", type=int, help="held-out scenarios (evaluation.held_out)")
+    p.add_argument("--robots", type=int)
+    p.add_argument("--beacon", choices=["on", "off"])
+    p.add_argument("--timesteps", type=int)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="antjax", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -103,11 +122,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     ea = sub.add_parser("evaluate", help="champion on held-out scenarios, as JSON")
     ea.add_argument("dir")
-    ea.add_argument("--scenarios", type=int)
-    ea.add_argument("--robots", type=int)
-    ea.add_argument("--beacon", choices=["on", "off"])
-    ea.add_argument("--timesteps", type=int)
+    _world_options(ea)
     ea.set_defaults(run=cmd_evaluate)
+
+    ba = sub.add_parser("baseline", help="a hand-designed controller on held-out scenarios")
+    ba.add_argument("name", choices=sorted(BASELINES))
+    ba.add_argument("config", nargs="?", help="TOML config (defaults of SPEC.md if omitted)")
+    _world_options(ba)
+    _overrides(ba)
+    ba.set_defaults(run=cmd_baseline)
 
     re = sub.add_parser("render", help="champion's episode as GIF + PNG")
     re.add_argument("dir")

@@ -86,16 +86,22 @@ def evaluate_champion(source: str | Path | Champion, scenarios: int | None = Non
     champ = _loaded(source)
     run = with_world(champ.run, **world)
     table = _scenario_table(champ, run, scenarios)
-    ev = run.evaluation
-    brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
-                   and table["handoffs"].mean() >= ev.brigade_handoffs)
     layout = champ.controller.cue_layout(champ.genome)
     cues = {} if layout is None else {"cues": layout}
     return {"run": str(champ.folder), "controller": run.controller, "generation": champ.generation,
-            "training_fitness": champ.training_fitness, "scenarios": len(table["fitness"]),
+            "training_fitness": champ.training_fitness, **summarise(table, run), **cues}
+
+
+def summarise(table: dict, run: RunConfig) -> dict:
+    """The JSON summary of per-scenario metrics ``table`` (arrays [S]) scored in ``run``'s
+    world: means with 95 % CIs, the fraction of solved scenarios, the bucket-brigade verdict
+    (thresholds of ``run.evaluation``). One form for champions and hand-designed baselines."""
+    ev = run.evaluation
+    brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
+                   and table["handoffs"].mean() >= ev.brigade_handoffs)
+    return {"scenarios": len(table["fitness"]),
             "world": {"n_robots": run.world.n_robots, "beacon_on": run.world.beacon_on,
                       "timesteps": run.world.timesteps},
-            **cues,
             "fitness": mean_ci(table["fitness"]),
             "solved_fraction": float((table["fitness"] > ev.solution_threshold).mean()),
             **{k: mean_ci(table[k]) for k in ("handoffs", "brigade_ratio", "delivered",

@@ -1,0 +1,133 @@
+"""Hand-designed baselines (``antjax.world.scripted``, ``antjax.evolve.baseline``): the greedy
+controller's decisions on hand-made sensor readings, one hand-worked delivery in the world, its
+level against SPEC §1.6's calibration, and the ``antjax baseline`` command."""
+
+from __future__ import annotations
+
+import json
+
+import jax
+import numpy as np
+import pytest
+
+from antjax import cli
+from antjax.config import WorldConfig, load_run
+from antjax.evolve.baseline import evaluate_baseline
+from antjax.world.behaviours import NAMES
+from antjax.world.layout import BLUE, FLOOR, RED
+from antjax.world.scripted import baseline_policy, greedy_policy
+from antjax.world.sensors import INPUT, LP_CENTER, LP_LEFT
+from antjax.world.sim import rollout_from
+from antjax.world.state import WorldParams, state_from_arrays
+
+K = 12
+B = {name: NAMES.index(name) for name in NAMES[:K]}
+GREEDY = jax.jit(greedy_policy(K))
+MOTIONS = ("dump", "move_forward", "turn_right", "turn_left")
+
+
+def reading(v=(0, 0, 0, 0), c=(FLOOR,) * 4, s=(0, 0), lp=LP_CENTER, ld=0, m=(0, 0, 0, 0)):
+    """The 41 input bits of one robot, laid out by hand from SPEC §1.4's encoding."""
+    bits = np.zeros(INPUT.size, bool)
+    bits[INPUT.V] = v
+    for j, colour in enumerate(c):
+        bits[INPUT.C.start + 4 * j + colour] = True
+    bits[INPUT.S] = s
+    bits[INPUT.LP.start + lp] = True
+    bits[INPUT.LD.start + ld] = True
+    bits[INPUT.M] = m
+    bits[INPUT.BIAS] = True
+    return bits
+
+
+def decisions(obs, robots: int = 512, seed: int = 0):
+    """The greedy controller's bits for ``robots`` copies of one reading (random words differ
+    per robot): a list of the triggered behaviour names per robot."""
+    out = np.asarray(GREEDY(np.repeat(obs[None], robots, 0), jax.random.key(seed)))
+    return [tuple(NAMES[k] for k in np.flatnonzero(row)) for row in out]
+
+
+def test_loaded_on_red_dumps_and_forgets():
+    got = set(decisions(reading(m=(1, 1, 0, 0), ld=2)))
+    assert got == {("dump", "clear_bit_1", "clear_bit_2")}
+
+
+def test_loaded_steps_onto_the_red_ring_and_arms_unless_blocked():
+    assert set(decisions(reading(c=(BLUE, RED, RED, BLUE), ld=2, m=(1, 0, 0, 0)))) == {
+        ("move_forward", "set_bit_2")}
+    blocked = decisions(reading(c=(BLUE, RED, RED, BLUE), s=(0, 1), ld=2, m=(1, 0, 0, 0)))
+    assert {d for d in blocked} == {("turn_right",), ("turn_left",)}
+
+
+def test_unloaded_takes_a_unit_ahead_but_never_from_the_dump_rings():
+    assert set(decisions(reading(v=(0, 1, 0, 0), ld=5))) == {("move_forward", "set_bit_1")}
+    # the unit sits on the red ring, or on blue near the beacon (the outer ring): turn away
+    for obs in (reading(v=(0, 0, 1, 0), c=(RED,) * 4, ld=1),
+                reading(v=(0, 1, 0, 0), c=(FLOOR, BLUE, BLUE, FLOOR), ld=2)):
+        assert set(decisions(obs)) == {("turn_right",), ("turn_left",)}
+    # blue far from the beacon is a partition line: its units are fair game
+    assert set(decisions(reading(v=(0, 1, 0, 0), c=(BLUE,) * 4, ld=6))) == {
+        ("move_forward", "set_bit_1")}
+
+
+def test_loaded_homes_toward_the_beacon():
+    left = decisions(reading(lp=LP_LEFT, ld=4, m=(1, 0, 0, 0)))
+    assert set(left) == {("move_forward",), ("turn_left",)}  # never away from the beacon
+    share = np.mean([d == ("turn_left",) for d in left])
+    assert 0.35 < share < 0.65
+    ahead = decisions(reading(lp=LP_CENTER, ld=4, m=(1, 0, 0, 0)))
+    assert set(ahead) == {("move_forward",)}
+
+
+def test_search_is_a_random_walk_with_one_motion_per_step():
+    walk = decisions(reading(ld=7), robots=4096)
+    assert set(walk) == {("move_forward",), ("turn_left",), ("turn_right",)}
+    forward = np.mean([d == ("move_forward",) for d in walk])
+    assert 0.70 < forward < 0.80  # ¾ in expectation; 4096 robots give ± 0.02
+    blocked = decisions(reading(s=(1, 0), ld=7))
+    assert set(blocked) == {("turn_left",), ("turn_right",)}
+
+
+def test_a_loaded_robot_below_the_dump_delivers_in_two_steps():
+    # Dump box x, y in 7..12; the robot faces north with its block on rows 12–13 (row 12 is
+    # the BLUE ring), the beacon (10, 10) straight ahead, the RED row 11 ahead of it.
+    # Step 1: step onto red, set M2; step 2: drop onto (9, 11), back to (9, 12), turn west.
+    params = WorldParams.from_config(WorldConfig(n_robots=1, n_resources=0, timesteps=2))
+    start = state_from_arrays(np.zeros((20, 20)), [(9, 12)], [0], carried=[1],
+                              memory=[[1, 0, 0, 0]])
+    final, metrics, _ = rollout_from(params, start, greedy_policy(K), jax.random.key(1))
+    assert np.asarray(final.resources)[11, 9] == 1
+    assert np.asarray(final.resources).sum() == 1
+    assert final.pos.tolist() == [[9, 12]] and final.heading.tolist() == [3]
+    assert final.carried.tolist() == [0] and not np.asarray(final.memory).any()
+    assert float(metrics["fitness"]) == 1.0 and int(metrics["delivered"]) == 1
+
+
+def test_greedy_is_calibrated_and_random_is_not_a_forager():
+    # SPEC §1.6: greedy about 0.22 with one robot, 0.70 with four (ours is lower at small
+    # counts, docs/decisions.md); a random policy collects next to nothing.
+    run = load_run(None)
+    one = evaluate_baseline("greedy", run, 48, n_robots=1)["fitness"]["mean"]
+    four = evaluate_baseline("greedy", run, 48)["fitness"]["mean"]
+    rand = evaluate_baseline("random", run, 48)["fitness"]["mean"]
+    assert 0.10 < one < 0.30 and 0.45 < four < 0.75 and rand < 0.08
+    assert four > 2 * one
+
+
+def test_unknown_baseline_and_too_few_behaviours_are_refused():
+    with pytest.raises(ValueError, match="baseline = 'smart'.*random"):
+        baseline_policy("smart", K)
+    with pytest.raises(ValueError, match="greedy needs the 8 basis behaviours"):
+        greedy_policy(4)
+
+
+def test_baseline_command_prints_the_evaluate_json(capsys):
+    assert cli.main(["baseline", "random", "--robots", "2", "--scenarios", "5",
+                     "--set", "world.timesteps=20"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["baseline"] == "random" and out["scenarios"] == 5
+    assert out["world"] == {"n_robots": 2, "beacon_on": True, "timesteps": 20}
+    assert set(out) >= {"fitness", "handoffs", "brigade_ratio", "removed", "bucket_brigade"}
+    with pytest.raises(SystemExit) as err:
+        cli.main(["baseline", "smart"])
+    assert err.value.code == 2
