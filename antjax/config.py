@@ -265,6 +265,12 @@ class EvaluationConfig:
     robot_counts: tuple[int, ...] = _spec(
         (), lo=1, hi=255, doc="hybrid training: score every individual with each of these robot "
         "counts and average; empty = world.n_robots only")
+    robot_weights: tuple[float, ...] = _spec(
+        (), lo=1e-6, hi=1e6, doc="hybrid training: each count's fitness is multiplied by its "
+        "weight before combining (e.g. 1 / a baseline's fitness at that count); empty = all 1")
+    robot_combine: str = _spec("mean", choices=("mean", "min"),
+                               doc="hybrid training: the fitness is the mean or the minimum "
+                               "over robot counts of the weighted fitness")
 
     def __post_init__(self) -> None:
         _check_fields("evaluation", self)
@@ -407,6 +413,11 @@ class RunConfig:
             raise _fail("evaluation", "robot_counts", list(counts),
                         "hybrid training is available for the GA / ES controllers, not "
                         f"{self.trainer.upper()}")
+        weights = self.evaluation.robot_weights
+        if weights and len(weights) != len(counts):
+            raise _fail("evaluation", "robot_weights", list(weights),
+                        f"one weight per robot count ({len(counts)} for robot_counts = "
+                        f"{list(counts)})")
         for n in counts:
             try:
                 dataclasses.replace(self.world, n_robots=n)

@@ -19,6 +19,7 @@ from invariants import assert_trees_equal
 
 from antjax import cli
 from antjax.config import load_run, to_toml
+from antjax.evolve import evaluate as evaluation_module
 from antjax.evolve import registry
 from antjax.evolve import run as runs
 from antjax.evolve.evaluate import episode_table, evaluate
@@ -375,28 +376,62 @@ def test_cli_random_episode(tmp_path, capsys):
 
 def test_hybrid_training_scores_each_robot_count_and_averages():
     # Paper Fig. 8's hybrid training: every individual scored with 1 and with 3 robots on the
-    # same scenario keys; fitness = mean of the two per-count means. Checked against rollouts
-    # replayed one episode at a time.
+    # same scenario keys; each metric = mean of the two per-count means. Checked against
+    # rollouts replayed one episode at a time (attempted moves: never 0 here, unlike fitness).
     run = tiny("controller=fc", "world.timesteps=12", "evaluation.robot_counts=[1, 3]")
     ga = registry.make_algorithm(run)
     pop = jax.vmap(ga.controller.init)(jax.random.split(jax.random.key(7), 3))
     keys = jax.random.split(jax.random.key(8), 2)
     hybrid = jax.jit(lambda g: ga.score(g, keys))(pop)
     c = ga.controller
-    expected = 0.0
+    expected = {"fitness": 0.0, "attempted": 0.0}
     for n in (1, 3):
         params = WorldParams.from_config(dataclasses.replace(run.world, n_robots=n))
 
-        def fitness(genome, key, params=params):
+        def episode(genome, key, params=params):
             ph = c.develop(genome)
             return rollout(params, lambda obs, _: c.act(ph, obs), key,
-                           c.behaviour_order(genome))[1]["fitness"]
+                           c.behaviour_order(genome))[1]
 
-        per_episode = jax.jit(jax.vmap(jax.vmap(fitness, (None, 0)), (0, None)))(pop, keys)
-        expected = expected + np.asarray(per_episode).mean(1) / 2
-    np.testing.assert_allclose(np.asarray(hybrid["fitness"]), expected, rtol=1e-6)
+        per_episode = jax.jit(jax.vmap(jax.vmap(episode, (None, 0)), (0, None)))(pop, keys)
+        for k in expected:
+            expected[k] = expected[k] + np.asarray(per_episode[k], np.float64).mean(1) / 2
+    for k, v in expected.items():
+        np.testing.assert_allclose(np.asarray(hybrid[k]), v, rtol=1e-6)
+    assert expected["attempted"].min() > 0
     single = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys))(pop)
     assert not np.array_equal(np.asarray(single["attempted"]), np.asarray(hybrid["attempted"]))
+
+
+@pytest.mark.parametrize("weights, combine", [((), "mean"), ((2.0, 0.5), "mean"),
+                                              ((3.0, 1.0), "min"), ((), "min")])
+def test_hybrid_fitness_is_the_weighted_mean_or_min_over_counts(monkeypatch, weights, combine):
+    # Episodes stubbed with a fitness that depends on the robot count, individual and scenario
+    # (random controllers deliver nothing in a test-sized run): the combination alone, vs NumPy.
+    def fake(controller, params, genomes, keys, engine="auto"):
+        p, s = genomes.shape[0], keys.shape[0]
+        grid = jnp.arange(p)[:, None] * 0.1 + jnp.arange(s)[None, :] * 0.01
+        table = {"fitness": jnp.sin(grid * params.n_robots) ** 2, "attempted": grid + 1}
+        return table
+
+    monkeypatch.setattr(evaluation_module, "_episodes", fake)
+    params = WorldParams.from_config(tiny().world)
+    genomes, keys = jnp.zeros((4, 2)), jnp.zeros((3, 2))
+    got = evaluate(None, params, genomes, keys, robot_counts=(1, 3), robot_weights=weights,
+                   robot_combine=combine)
+    grid = np.arange(4)[:, None] * 0.1 + np.arange(3)[None, :] * 0.01
+    per_count = np.stack([(np.sin(grid * n) ** 2).mean(1) for n in (1, 3)], -1)
+    weighted = per_count * np.asarray(weights or (1.0, 1.0))
+    expected = weighted.min(-1) if combine == "min" else weighted.mean(-1)
+    np.testing.assert_allclose(np.asarray(got["fitness"]), expected, rtol=1e-5)
+    np.testing.assert_allclose(np.asarray(got["attempted"]), (grid + 1).mean(1), rtol=1e-6)
+
+
+def test_robot_weights_need_one_weight_per_count():
+    with pytest.raises(ValueError, match="evaluation.robot_weights.*one weight per robot count"):
+        load_run(None, ["evaluation.robot_counts=[1, 4]", "evaluation.robot_weights=[1.0]"])
+    with pytest.raises(ValueError, match="evaluation.robot_combine"):
+        load_run(None, ["evaluation.robot_combine=\"max\""])
 
 
 @pytest.mark.parametrize("counts, message", [

@@ -111,9 +111,9 @@ class Algorithm:
 
     def score(self, population, scenarios) -> dict:
         """Mean episode metrics [P] of a population on scenario keys [S]."""
-        return evaluate(self.controller, self.params, population, scenarios,
-                        self.evaluation.batch_size, self.evaluation.robot_counts,
-                        self.evaluation.engine)
+        ev = self.evaluation
+        return evaluate(self.controller, self.params, population, scenarios, ev.batch_size,
+                        ev.robot_counts, ev.engine, ev.robot_weights, ev.robot_combine)
 
     def tell(self, state, population, scores: dict):
         """(scored state, generation metrics): ``population`` and its fitness written into

@@ -78,7 +78,8 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
 
 def evaluate(controller: Controller, params: WorldParams, genomes, keys,
              batch_size: int = 0, robot_counts: tuple[int, ...] = (),
-             engine: str = "auto") -> dict:
+             engine: str = "auto", robot_weights: tuple[float, ...] = (),
+             robot_combine: str = "mean") -> dict:
     """Mean episode metrics per individual, each an array [P] (``fitness`` among them).
 
     ``genomes``: a population pytree with leading axis P; ``keys``: scenario keys [S].
@@ -86,16 +87,24 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
     memory when P × S is large; 0 evaluates all at once. Both give the same numbers.
     ``robot_counts`` (hybrid training, paper Fig. 8): score every individual on the same
     scenario keys once per robot count and average the per-count means with equal weight;
-    empty scores with ``params.n_robots`` only. ``engine``: ``evaluation.engine``
+    empty scores with ``params.n_robots`` only. The ``fitness`` of a hybrid score is
+    instead ``robot_combine`` ("mean" or "min") over counts of the per-count mean fitness
+    times its ``robot_weights`` entry (empty: all 1). ``engine``: ``evaluation.engine``
     (``antjax.engine``); every engine gives the same numbers.
     """
     worlds = [dataclasses.replace(params, n_robots=n) for n in robot_counts] or [params]
+    weights = jnp.asarray(robot_weights or [1.0] * len(worlds), jnp.float32)
 
     def mean_metrics(g):
         per_world = [jax.tree_util.tree_map(lambda a: jnp.mean(a.astype(jnp.float32), axis=-1),
                                             _episodes(controller, w, g, keys, engine))
                      for w in worlds]
-        return jax.tree_util.tree_map(lambda *m: sum(m) / len(m), *per_world)
+        out = jax.tree_util.tree_map(lambda *m: sum(m) / len(m), *per_world)
+        if len(worlds) == 1:
+            return out
+        weighted = jnp.stack([m["fitness"] for m in per_world], -1) * weights  # [P, counts]
+        combine = jnp.min if robot_combine == "min" else jnp.mean
+        return out | {"fitness": combine(weighted, axis=-1)}
 
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
     if batch_size <= 0 or batch_size >= p:
