@@ -333,6 +333,13 @@ class CueConfig:
                            "column / row in 1..W-2 / 1..H-2 and an on-bit)")
     p_mutation: float = _spec(0.1, lo=0.0, hi=1.0, doc="per cue gene: a position moves by "
                               "-2, -1, +1 or +2 (clipped), an on-bit flips")
+    init: str = _spec("random", choices=("random", "designed"),
+                      doc="initial cue layout: random, or the designed one of [world] (its "
+                      "beacon and partition lines)")
+    layout_seed: int = _spec(-1, lo=-1, hi=2**31 - 1,
+                             doc="random init: -1 = each individual draws its own layout; "
+                             ">= 0 = one layout from this seed for the whole population (with "
+                             "p_mutation = 0 a fixed random layout: the control)")
 
     def __post_init__(self) -> None:
         _check_fields("cues", self)
@@ -402,9 +409,15 @@ class RunConfig:
         return TRAINERS[self.controller][self.algorithm]
 
     def _check_cues(self) -> None:
-        """Co-evolved cues need the GA over a controller of this package (ant, fc, pc)."""
+        """Co-evolved cues need the GA over a controller of this package (ant, fc, pc); a
+        designed start needs a slot for each of the world's partition lines."""
         if self.cues.evolve and self.trainer in NO_CUE_COEVOLUTION:
             raise _fail("cues", "evolve", True, NO_CUE_COEVOLUTION[self.trainer])
+        lines = round(self.world.partitions ** 0.5) - 1
+        if self.cues.evolve and self.cues.init == "designed" and lines > self.cues.max_lines:
+            raise _fail("cues", "max_lines", self.cues.max_lines,
+                        f"must be >= {lines} to start from world.partitions = "
+                        f"{self.world.partitions}")
 
     def _check_robot_counts(self) -> None:
         """Every hybrid-training robot count must be placeable in this world."""

@@ -149,6 +149,8 @@ def test_painter_hand_cases():
     ("cues.beacon_margin=-1", "cues.beacon_margin = -1 is not allowed: must be in [0, inf]"),
     ("cues.p_mutation=1.5", "cues.p_mutation = 1.5 is not allowed: must be in [0.0, 1.0]"),
     ("cues.evolve=1", "cues.evolve = 1 is not allowed: must be true or false"),
+    ('cues.init="best"', "cues.init = 'best' is not allowed"),
+    ("cues.layout_seed=-2", "cues.layout_seed = -2 is not allowed"),
 ])
 def test_cue_config_errors(override, message):
     with pytest.raises(ValueError) as err:
@@ -341,6 +343,45 @@ def test_fixed_cue_genes_score_like_the_plain_controller():
                                      for i in range(4)]), KEYS)
     want = score(FC, plain_params(16), PLAIN, KEYS)
     assert_trees_equal(got, want, "cued (16-partition lines) vs plain scores")
+
+
+@pytest.mark.parametrize("partitions", [1, 4, 16])
+def test_designed_start_scores_like_the_plain_controller_in_the_designed_world(partitions):
+    world = dataclasses.replace(WORLD, partitions=partitions)
+    cued = CuedController.for_world(FC, CueConfig(evolve=True, init="designed"), world)
+    pop = jax.vmap(cued.init)(jax.random.split(jax.random.key(7), 4))
+    assert_trees_equal(pop.controller, PLAIN, "designed start keeps the plain controllers")
+    layouts = {json.dumps(cued.cue_layout(take(pop, i))) for i in range(4)}
+    cols, rows = partition_lines(20, 20, partitions)
+    assert layouts == {json.dumps({"beacon": [10, 10], "columns": cols, "rows": rows})}
+    got = score(cued, PARAMS, pop, KEYS)
+    want = score(FC, plain_params(partitions), PLAIN, KEYS)
+    assert_trees_equal(got, want, f"designed start vs plain, {partitions} partitions")
+
+
+def test_designed_start_needs_a_slot_per_partition_line():
+    with pytest.raises(ValueError, match="cues.max_lines = 2 is not allowed: must be >= 3"):
+        load_run(None, ["cues.evolve=true", 'cues.init="designed"', "cues.max_lines=2",
+                        "world.partitions=16"])
+
+
+def test_a_layout_seed_gives_one_layout_that_p_mutation_0_keeps():
+    cued = CuedController.for_world(FC, CueConfig(evolve=True, layout_seed=5, p_mutation=0.0),
+                                    WORLD)
+    pop = jax.vmap(cued.init)(jax.random.split(jax.random.key(7), 6))
+    first = cued.cue_layout(take(pop, 0))
+    assert all(cued.cue_layout(take(pop, i)) == first for i in range(6))
+    other = CuedController.for_world(FC, CueConfig(evolve=True, layout_seed=6), WORLD)
+    assert other.cue_layout(take(jax.vmap(other.init)(jax.random.split(jax.random.key(7), 1)),
+                                 0)) != first
+    keys = jax.random.split(jax.random.key(3), 6)
+    children = jax.vmap(cued.crossover)(keys, pop, jax.tree_util.tree_map(
+        lambda a: a[::-1], pop))
+    children = jax.vmap(cued.mutate)(keys, children)
+    assert all(cued.cue_layout(take(children, i)) == first for i in range(6))
+    assert any(not np.array_equal(a, b) for a, b in zip(  # the controllers did change
+        jax.tree_util.tree_leaves(children.controller), jax.tree_util.tree_leaves(pop.controller),
+        strict=True))
 
 
 def test_each_individual_is_scored_in_its_own_world():

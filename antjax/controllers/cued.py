@@ -20,8 +20,12 @@ Operators:
 
 - init: the inner genome from the key itself (so a cued run starts from the same controllers as
   the plain run with that seed), the cue genes from ``fold_in(key, CUE_STREAM)``: the beacon
-  uniform in its box, line positions uniform in their range, each slot on with probability ½.
-  Co-evolution therefore starts from random cues, not from the fixed layout.
+  uniform in its box, line positions uniform in their range, each slot on with probability ½
+  (``cues.init = "random"``). With ``cues.layout_seed`` ≥ 0 they come from that seed instead,
+  so the whole population starts from one random layout (with ``p_mutation`` 0 it never
+  changes: the fixed-random-layout control). ``cues.init = "designed"`` starts every genome
+  from the world's designed cues: the beacon at ``world.beacon``, the first slots of each axis
+  on at the partition lines of ``world.partitions``, the other slots off (random positions).
 - mutate: the inner mutation, then each cue gene (beacon x, beacon y, every line position,
   every on-bit) with probability ``cues.p_mutation``: a position moves by a step uniform in
   {−2, −1, +1, +2}, clipped to its range; an on-bit flips.
@@ -78,12 +82,15 @@ class CuedController(Controller):
     width: int
     height: int
     dump_box: tuple[int, int, int, int]
+    designed: tuple = ((0, 0), (), ())  # the world's beacon vertex, line columns, line rows
 
     @classmethod
     def for_world(cls, inner: Controller, cues: CueConfig, world: WorldConfig) -> CuedController:
-        """The cued ``inner`` controller for the geometry of ``world``."""
+        """The cued ``inner`` controller for the geometry and designed cues of ``world``."""
         (ox, oy), s = world.dump_origin, world.dump_size
-        return cls(inner, cues, world.width, world.height, (ox, oy, ox + s, oy + s))
+        cols, rows = layout.partition_lines(world.width, world.height, world.partitions)
+        return cls(inner, cues, world.width, world.height, (ox, oy, ox + s, oy + s),
+                   (tuple(world.beacon_vertex), tuple(cols), tuple(rows)))
 
     # -- cue geometry -------------------------------------------------------------------------
 
@@ -149,10 +156,25 @@ class CuedController(Controller):
         return self.inner.n_behaviours
 
     def init(self, key: jax.Array) -> CuedGenome:
-        u = uniforms(jax.random.fold_in(key, CUE_STREAM), self._shapes())
+        seed = self.cues.layout_seed
+        cue_key = jax.random.key(seed) if seed >= 0 else key
+        u = uniforms(jax.random.fold_in(cue_key, CUE_STREAM), self._shapes())
         genes = {name: randint_u(u[name], lo, hi + 1) for name, (lo, hi) in self._ranges().items()}
         genes |= {name: u[name] < 0.5 for name in ("col_on", "row_on")}
+        if self.cues.init == "designed":
+            genes |= self._designed_genes(genes)
         return self._from_genes(self.inner.init(key), genes)
+
+    def _designed_genes(self, genes: dict[str, jax.Array]) -> dict[str, jax.Array]:
+        """The cue genes of the world's designed layout (the unused slots keep the random
+        positions in ``genes``, switched off)."""
+        (bx, by), cols, rows = self.designed
+        out = {"beacon_x": jnp.int32(bx), "beacon_y": jnp.int32(by)}
+        for name, lines in (("cols", cols), ("rows", rows)):
+            k = len(lines)
+            out[name] = genes[name].at[:k].set(jnp.asarray(lines, jnp.int32))
+            out[name[:-1] + "_on"] = jnp.arange(self.cues.max_lines) < k
+        return out
 
     def develop(self, genome: CuedGenome) -> Phenotype:
         return self.inner.develop(genome.controller)
