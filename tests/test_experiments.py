@@ -17,7 +17,7 @@ from antjax.experiments import paper
 from antjax.experiments import study as study_module
 from antjax.experiments.common import Busy, locked, run_or_resume
 from antjax.experiments.study import Scale, Study, condition_name
-from antjax.stats import mean_ci, t95, wilson
+from antjax.stats import mean_ci, paired, t95, t_two_sided_p, welch, wilson
 
 
 @pytest.mark.parametrize("k, n, lo, hi", [
@@ -50,6 +50,36 @@ def test_mean_ci_hand_worked():
     assert out["ci95"] == pytest.approx([2 - 2.4843, 2 + 2.4843], abs=1e-4)
     single = mean_ci([0.5])
     assert single["mean"] == 0.5 and all(v != v for v in single["ci95"])  # NaN: no spread
+
+
+def test_t_p_values_match_tables():
+    for df in range(1, 31):  # the table's 0.975 quantiles have two-sided p = 0.05
+        assert t_two_sided_p(t95(df), df) == pytest.approx(0.05, abs=1.5e-4)
+    assert t_two_sided_p(2.0, 10) == pytest.approx(0.07339, abs=1e-5)  # tables
+    assert t_two_sided_p(1.0, 1) == pytest.approx(0.5, abs=1e-12)  # Cauchy: 1 − 2·atan(1)/π
+    assert t_two_sided_p(0.0, 7) == 1.0
+
+
+def test_paired_comparison_hand_worked():
+    # d = 1..5: mean 3, s = 1.5811, t = 3 / (s / √5) = 4.2426; p(t, 4) = 0.01324 (tables);
+    # every difference positive: only the all-plus and all-minus sign patterns reach |Σd|.
+    out = paired([1, 2, 3, 4, 5], [0, 0, 0, 0, 0])
+    assert out["mean_difference"] == 3.0 and out["t"] == pytest.approx(4.24264, abs=1e-5)
+    assert out["p_t"] == pytest.approx(0.01324, abs=1e-5)
+    assert out["p_sign_flip"] == 2 / 32
+    # d = 1, −2, 3: |±1 ± 2 ± 3| is 6, 0, 2, 4 twice each; 6 of 8 are ≥ |Σd| = 2.
+    assert paired([1, -2, 3], [0, 0, 0])["p_sign_flip"] == 0.75
+    with pytest.raises(ValueError, match="at least 2 pairs"):
+        paired([1.0], [0.0])
+
+
+def test_welch_hand_worked():
+    # a: mean 3, s²/n = 0.5; b: mean 2, s²/n = 0.1; t = 1 / √0.6; df = 0.36 / 0.065.
+    out = welch([1, 2, 3, 4, 5], [2, 2, 2, 3, 1])
+    assert out["t"] == pytest.approx(1.29099, abs=1e-5)
+    assert out["df"] == pytest.approx(5.53846, abs=1e-5)
+    half = t95(5) * 0.6 ** 0.5  # df rounded down to 5
+    assert out["ci95"] == pytest.approx([1 - half, 1 + half], abs=1e-9)
 
 
 # ------------------------------------------------------------------ studies and experiments
