@@ -13,6 +13,7 @@ import pytest
 
 from antjax.config import load_run
 from antjax.evolve import champion as champions
+from antjax.evolve.baseline import evaluate_baseline
 from antjax.experiments import paper
 from antjax.experiments import study as study_module
 from antjax.experiments.common import Busy, locked, run_or_resume
@@ -124,6 +125,14 @@ def test_density_experiment_summarises_seeds(study):
         # each run's value is its champion's mean over the held-out scenarios
         ev = champions.evaluate_champion(c["folders"][1], TINY.held_out)
         assert per_run[1] == pytest.approx(ev["fitness"]["mean"])
+        # the baselines are scored on the same seed's held-out scenarios, and paired with it
+        cfg = s.config([f"world.n_robots={n}"], 1)
+        greedy = evaluate_baseline("greedy", cfg, TINY.held_out)["fitness"]["mean"]
+        assert c["baselines"]["greedy"]["per_run"]["fitness"][1] == pytest.approx(greedy)
+        diffs = per_run - np.array(c["baselines"]["greedy"]["per_run"]["fitness"])
+        assert c["vs_greedy"]["mean_difference"] == pytest.approx(diffs.mean())
+        assert set(c["baselines"]) == {"greedy", "random"}
+        assert c["plateau"]["to_generation"] == TINY.generations
 
 
 def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
@@ -135,12 +144,14 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
         raise AssertionError("evaluated again instead of using the cache")
 
     monkeypatch.setattr(champions, "evaluate_champion", no_evaluation)
+    monkeypatch.setattr(paper, "BRIGADE_CONTROLLERS", {"FC": []})  # the tiny study's base
     r = paper.run_experiment("fig9", s)  # same runs as Fig. 5, same evaluations
     assert sorted((s.out / "runs").rglob("metrics.jsonl")) == before
     assert [p.stat().st_mtime_ns for p in before] == stamps
-    assert set(r["conditions"]) == {"1", "2"}
-    c = r["conditions"]["2"]
+    assert set(r["controllers"]["FC"]) == {"1", "2"}
+    c = r["controllers"]["FC"]["2"]
     assert c["ci95"] == list(wilson(c["brigade_runs"], c["runs"]))
+    assert set(c["baselines"]) == {"greedy", "random"}
 
 
 def test_snapshots_mark_handoffs_of_the_best_champion(study):
@@ -149,6 +160,36 @@ def test_snapshots_mark_handoffs_of_the_best_champion(study):
     assert r["timesteps"] == [0, 2, 6, 12] and Path(r["png"]).exists()
     assert r["metrics"]["handoffs"] == sum(e["count"] for e in {e["t"]: e for e in
                                                                  r["handoff_events"]}.values())
+
+
+def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
+    s, _ = study
+    r = paper.run_experiment("fig8", s)
+    labels = list(r["trained"])
+    assert labels[:2] == ["1", "2"] and len(labels) == 5  # 1, 2 robots and three hybrids
+    weighted = s.config(paper._hybrids(s)["hybrid greedy-normalised 1+2"])
+    greedy = [s.baseline("greedy", [f"world.n_robots={n}"], 0)["fitness"]["mean"]
+              for n in (1, 2)]
+    assert weighted.evaluation.robot_weights == pytest.approx(
+        [1 / max(g, 1e-3) for g in greedy], rel=5e-3)
+    assert s.config(paper._hybrids(s)["hybrid min 1+2"]).evaluation.robot_combine == "min"
+    two, one = r["trained"]["2"]["1"]["per_run"], r["trained"]["1"]["1"]["per_run"]
+    claim = r["trained_n_alone_vs_trained_1"]["basis"]["2"]
+    assert claim["mean_difference"] == pytest.approx(np.mean(np.subtract(two, one)))
+    assert set(r["trained_primitives"]) == {"1", "2"}
+    assert s.config(["world.n_robots=2", *paper.PRIMITIVES]).world.behaviours == "primitives"
+    assert (s.out / "fig8.png").exists()
+
+
+def test_plateau_reads_the_last_quarter_of_best_so_far():
+    rising = np.array([[0.1, 0.2, 0.3, 0.4, 0.6], [0.0, 0.1, 0.2, 0.3, 0.51]])
+    out = paper.plateau(rising)
+    assert (out["from_generation"], out["to_generation"]) == (3, 4)
+    assert out["gain"]["mean"] == pytest.approx(0.205) and not out["plateaued"]
+    noisy = np.array([[0.1, 0.2, 0.3, 0.4, 0.5], [0.0, 0.1, 0.2, 0.3, 0.6]])
+    assert paper.plateau(noisy)["plateaued"]  # gains 0.1 and 0.3: t₁ says nothing
+    flat = np.array([[0.1, 0.5, 0.5, 0.5, 0.4], [0.2, 0.6, 0.6, 0.6, 0.6]])
+    assert paper.plateau(flat)["plateaued"] and paper.plateau(flat)["gain"]["mean"] == 0
 
 
 def test_study_rejects_bad_scale_and_seeds(tmp_path):
@@ -234,10 +275,15 @@ def test_solution_probability_experiment(study, monkeypatch):
     r = paper.run_experiment("fig7", s)
     assert list(r["methods"]) == list(methods) and r["solution_threshold"] == 0.9
     for name, overrides in methods.items():
-        curves = Study.curves(s.runs(overrides), "best_fitness")
+        folders = s.runs(overrides)
+        curves = Study.curves(folders, "best_fitness")
         m = r["methods"][name]
         assert m["final_best"] == curves.max(1).tolist() and m["runs"] == TINY.seeds
         assert m["solved"] == int((curves.max(1) > 0.9).sum())
+        held = [champions.evaluate_champion(f, TINY.held_out)["fitness"]["mean"]
+                for f in folders]
+        assert m["held_out_per_run"] == pytest.approx(held)
+        assert m["held_out_solved"] == sum(h > 0.9 for h in held)
     assert json.loads((s.out / "fig7.json").read_text())["methods"] == r["methods"]
     with Image.open(s.out / "fig7.png") as png:
         assert png.size == (11 * 110, 4 * 110)  # two 5.5 x 4 in panels at 110 dpi

@@ -17,6 +17,7 @@ from antjax.world.sim import rollout
 from antjax.world.state import WorldParams, to_numpy
 
 HELD_OUT_STREAM = 2  # fold_in tag: held-out scenarios never overlap the training ones
+SUMMARY_VERSION = 2  # bumped when ``summarise``'s fields change: cached evaluations are redone
 # One compiled program per (controller, world shape): evaluating many champions of a study
 # with the same settings traces and compiles once.
 _episode_table = jax.jit(episode_table, static_argnums=0, static_argnames="engine")

@@ -58,13 +58,33 @@ def _bars(ax, labels, cis: list[dict], ylabel: str, title: str) -> None:
     ax.tick_params(axis="x", rotation=20)
 
 
+BASELINE_STYLE = {"greedy": {"color": "#555555", "linestyle": ":"},
+                  "random": {"color": "#aaaaaa", "linestyle": "-."}}
+
+
+def _reference(ax, xs, cis: list[dict], name: str) -> None:
+    """A hand-designed baseline's means (and 95 % CIs) as a dotted reference line."""
+    m, err = _mean_err(cis)
+    ax.errorbar(xs, m, yerr=err, capsize=2, marker=".", label=f"{name} (baseline)",
+                **BASELINE_STYLE[name])
+
+
+def _baseline_lines(ax, xs, conditions: list[dict], metric: str = "fitness") -> None:
+    """Reference lines of every baseline stored in the conditions (``baselines``)."""
+    for name in BASELINE_STYLE:
+        if all(name in c.get("baselines", {}) for c in conditions):
+            _reference(ax, xs, [c["baselines"][name][metric] for c in conditions], name)
+
+
 def density_figure(r: dict) -> Figure:
     fig, (a, b, c) = _figure(3)
     cond = r["conditions"]
     _curves(a, {f"{n} robots": cond[n] for n in cond}, "Fig. 5: best fitness per generation")
-    _errorbars(b, r["robots"], [cond[n]["fitness"] for n in cond])
+    _errorbars(b, r["robots"], [cond[n]["fitness"] for n in cond], label="evolved ANT")
+    _baseline_lines(b, r["robots"], list(cond.values()))
     _robot_axis(b, r["robots"], xlabel="robots", ylabel="champion fitness, held out (95 % CI)",
                 title=f"density: optimum at {r['optimal_robots']} robots")
+    b.legend(fontsize=8)
     _errorbars(c, r["robots"], [cond[n]["removed"] for n in cond], label="units taken from dump")
     c2 = c.twinx()
     _errorbars(c2, r["robots"], [cond[n]["blocked_ratio"] for n in cond], color="#d64541",
@@ -76,38 +96,59 @@ def density_figure(r: dict) -> Figure:
 
 
 def scalability_figure(r: dict) -> Figure:
-    fig, (a,) = _figure(1, 7)
-    for label, row in r["trained"].items():
-        hybrid = label.startswith(HYBRID)
-        _errorbars(a, r["robots"], [row[str(m)] for m in r["robots"]],
-                   label=label if hybrid else f"trained with {label}",
-                   linestyle="--" if hybrid else "-")
-    _robot_axis(a, r["robots"], xlabel="robots evaluated",
-                ylabel="champion fitness, held out (95 % CI)", title="Fig. 8: scalability")
-    a.legend(fontsize=8)
+    panels = [("basis behaviours", r["trained"]), ("behaviour primitives",
+                                                   r["trained_primitives"])]
+    fig, axes = _figure(2, 6)
+    for ax, (title, trained) in zip(axes, panels, strict=True):
+        for label, row in trained.items():
+            hybrid = label.startswith(HYBRID)
+            _errorbars(ax, r["robots"], [row[str(m)] for m in r["robots"]],
+                       label=label if hybrid else f"trained with {label}",
+                       linestyle="--" if hybrid else "-")
+        _reference(ax, r["robots"], [r["greedy"][str(m)] for m in r["robots"]], "greedy")
+        _robot_axis(ax, r["robots"], xlabel="robots evaluated",
+                    ylabel="champion fitness, held out (95 % CI)",
+                    title=f"Fig. 8: scalability, {title}")
+        ax.legend(fontsize=7)
     return fig
 
 
 def brigades_figure(r: dict) -> Figure:
-    fig, (a, b) = _figure(2)
-    cond = r["conditions"]
-    _bars(a, [str(n) for n in cond],
-          [{"mean": c["probability"], "ci95": c["ci95"]} for c in cond.values()],
-          "P(bucket-brigade champion), 95 % Wilson", "Fig. 9: bucket brigades")
-    a.set(ylim=(0, 1), xlabel="robots")
-    a.tick_params(axis="x", rotation=0)
-    _errorbars(b, r["robots"], [cond[n]["brigade_ratio"] for n in cond])
-    _robot_axis(b, r["robots"], xlabel="robots", ylabel="hand-offs / units delivered",
-                title="brigade ratio of the champions")
+    fig, (a, b) = _figure(2, 6)
+    robots, controllers = r["robots"], r["controllers"]
+    width = 0.8 / len(controllers)
+    for i, (label, per_n) in enumerate(controllers.items()):
+        xs = np.arange(len(robots)) + (i - (len(controllers) - 1) / 2) * width
+        m, err = _mean_err([{"mean": c["probability"], "ci95": c["ci95"]}
+                            for c in per_n.values()])
+        a.bar(xs, m, width, yerr=err, capsize=3, label=label)
+        _errorbars(b, robots, [c["handoffs"] for c in per_n.values()], label=label)
+    a.set(xticks=np.arange(len(robots)), xticklabels=robots, ylim=(0, 1), xlabel="robots",
+          ylabel="P(bucket-brigade champion), 95 % Wilson", title="Fig. 9: bucket brigades")
+    a.legend(fontsize=8)
+    _baseline_lines(b, robots, list(next(iter(controllers.values())).values()), "handoffs")
+    _robot_axis(b, robots, xlabel="robots", ylabel="hand-offs (any) per episode",
+                title="hand-offs of the champions and of the baselines")
+    b.legend(fontsize=7)
     return fig
+
+
+def _bars_with_baselines(ax, cond: dict, ylabel: str, title: str) -> None:
+    _bars(ax, list(cond), [c["fitness"] for c in cond.values()], ylabel, title)
+    xs = np.arange(len(cond))
+    for name in BASELINE_STYLE:
+        if all(name in c.get("baselines", {}) for c in cond.values()):
+            m, _ = _mean_err([c["baselines"][name]["fitness"] for c in cond.values()])
+            ax.scatter(xs, m, marker="_", s=600, zorder=3, label=f"{name} (baseline)",
+                       color=BASELINE_STYLE[name]["color"])
+    ax.legend(fontsize=7)
 
 
 def beacon_figure(r: dict) -> Figure:
     fig, (a, b) = _figure(2)
     cond = r["conditions"]
     _curves(a, cond, "Fig. 10: beacon on / off")
-    _bars(b, list(cond), [c["fitness"] for c in cond.values()],
-          "champion fitness, held out (95 % CI)", "held-out fitness")
+    _bars_with_baselines(b, cond, "champion fitness, held out (95 % CI)", "held-out fitness")
     return fig
 
 
@@ -116,10 +157,12 @@ def templates_figure(r: dict) -> Figure:
     cond = r["conditions"]
     xs = np.arange(len(cond))
     m, err = _mean_err([c["fitness_percent"] for c in cond.values()])
-    a.bar(xs - 0.2, m, 0.4, yerr=err, capsize=4, label="this project", color="#3f6fd8")
+    a.bar(xs - 0.27, m, 0.27, yerr=err, capsize=4, label="this project", color="#3f6fd8")
     paper = np.array([c["paper_percent"] for c in cond.values()], float)
-    a.bar(xs + 0.2, paper[:, 0], 0.4, yerr=paper[:, 1], capsize=4, label="paper",
-          color="#f39c34")
+    a.bar(xs, paper[:, 0], 0.27, yerr=paper[:, 1], capsize=4, label="paper", color="#f39c34")
+    g, gerr = _mean_err([c["baselines"]["greedy"]["fitness"] for c in cond.values()])
+    a.bar(xs + 0.27, 100 * g, 0.27, yerr=100 * gerr, capsize=4, label="greedy (baseline)",
+          color="#888888")
     a.set(xticks=xs, xticklabels=[f"{p} partition{'s' * (p != '1')}" for p in cond],
           ylabel="fitness (%)", title="Table 3: template partitions, 4 robots")
     a.legend()
@@ -127,44 +170,45 @@ def templates_figure(r: dict) -> Figure:
 
 
 def cues_figure(r: dict) -> Figure:
-    fig, (a, b) = _figure(2)
+    fig, (a, b) = _figure(2, 6)
     cond = r["conditions"]
-    _bars(a, list(cond), [c["fitness"] for c in cond.values()],
-          "champion fitness, held out (95 % CI)", "fixed vs co-evolved cues")
+    _bars_with_baselines(a, cond, "champion fitness, held out (95 % CI)",
+                         "fixed vs co-evolved cues")
+    a.tick_params(axis="x", rotation=60, labelsize=7)
     (w, h), (ox, oy, size) = r["grid"], r["dump"]
     b.add_patch(Rectangle((ox, oy), size, size, fill=False, edgecolor="#3f6fd8",
                           label="dumping area"))
     b.scatter(ox + size / 2, oy + size / 2, marker="*", s=200, color="#ffd700",
-              edgecolors="black", label="fixed beacon", zorder=3)
+              edgecolors="black", label="designed beacon", zorder=3)
     evolved = {k: c["layouts"] for k, c in cond.items() if c["layouts"]}
     for i, (label, layouts) in enumerate(evolved.items()):
         xs, ys = zip(*(lay["beacon"] for lay in layouts), strict=True)
-        lines = [len(lay["columns"]) + len(lay["rows"]) for lay in layouts]
-        b.scatter(xs, ys, color=f"C{i + 1}", s=50, alpha=0.8, zorder=4,
-                  label=f"{label} (lines per champion: {', '.join(map(str, lines))})")
+        b.scatter(xs, ys, color=f"C{i + 1}", s=40, alpha=0.8, zorder=4, label=label)
     b.set(xlim=(0, w), ylim=(h, 0), aspect="equal", xlabel="x", ylabel="y",
           title="champions' beacon vertices")
-    b.legend(fontsize=7, loc="upper center")
+    b.legend(fontsize=6, loc="upper center")
     return fig
 
 
 def solutions_figure(r: dict) -> Figure:
-    """Fig. 7: probability of a solution per method (Wilson CI), and the mean best-so-far
-    training curve of each method."""
+    """Fig. 7: probability of a solution per method on held-out scenarios (Wilson CI), and
+    the mean best-so-far training curve of each method with the greedy baseline's level."""
     fig, (bars, curves) = _figure(2, 5.5)
     methods = r["methods"]
     names = list(methods)
-    _bars(bars, names, [{"mean": m["solved_fraction"], "ci95": m["solved_ci95"]}
+    _bars(bars, names, [{"mean": m["held_out_solved_fraction"], "ci95": m["held_out_solved_ci95"]}
                         for m in methods.values()],
-          f"P(solution: fitness > {r['solution_threshold']})",
+          f"P(solution: held-out fitness > {r['solution_threshold']})",
           "probability of a solution (95 % Wilson CI)")
     bars.set(ylim=(0, 1))
     bars.tick_params(axis="x", rotation=30)
     for n in names:
         m = np.array(methods[n]["curve_mean"])
         curves.plot(np.arange(len(m)), m, label=n)
-    curves.set(xlabel="generation", ylabel="best fitness (mean over runs)", ylim=(0, 1),
-               title="best fitness so far")
+    curves.axhline(r["greedy"]["mean"], label="greedy (baseline, held out)",
+                   **BASELINE_STYLE["greedy"])
+    curves.set(xlabel="generation", ylabel="best training fitness (mean over runs)",
+               ylim=(0, 1), title="best fitness so far")
     curves.legend(fontsize=8)
     return fig
 

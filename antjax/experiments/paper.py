@@ -28,6 +28,7 @@ Conditions and the paper's reference values:
 from __future__ import annotations
 
 import itertools
+import math
 from pathlib import Path
 
 import jax
@@ -37,70 +38,144 @@ from antjax.evolve import champion as champions
 from antjax.experiments.common import write_json
 from antjax.experiments.figures import FIGURES, HYBRID
 from antjax.experiments.study import Study, curve_summary
-from antjax.stats import mean_ci, wilson
+from antjax.stats import mean_ci, paired, wilson
 from antjax.world import render
 from antjax.world.events import handoff_events
+from antjax.world.scripted import BASELINES
 
 ROBOTS = (1, 2, 4, 8, 16)
 TEAM = 4  # robots of the single-count experiments (Table 3, Fig. 6, Fig. 10, cues)
 LONG, SHORT = 300, 100
 PARTITIONS = (1, 4, 16)
 PAPER_TABLE3 = {1: (71, 3), 4: (59, 3), 16: (49, 3)}  # fitness %, mean ± spread
+PRIMITIVES = ["world.behaviours=primitives"]
 METHODS = {  # Fig. 7: every method on the same world, budget and training scenarios
     "ANT basis": ["controller=ant", "world.behaviours=basis"],
-    "ANT primitives": ["controller=ant", "world.behaviours=primitives"],
+    "ANT primitives": ["controller=ant", *PRIMITIVES],
     "FC": ["controller=fc"],
     "PC": ["controller=pc"],
     "NEAT": ["controller=neat"],
     "ES (FC)": ["controller=fc", "algorithm=es"],
 }
+BRIGADE_CONTROLLERS = {  # Fig. 9: whose champions are searched for bucket brigades
+    "ANT basis": [],
+    "ANT primitives": PRIMITIVES,
+    "FC": ["controller=fc"],
+}
+METRICS = ("fitness", "handoffs", "brigade_ratio", "delivered", "removed", "blocked_ratio")
 
 
 def _robots(n: int) -> list[str]:
     return [f"world.n_robots={n}"]
 
 
-def _hybrid() -> list[str]:
-    return [f"world.n_robots={max(ROBOTS)}",
-            f"evaluation.robot_counts=[{min(ROBOTS)}, {max(ROBOTS)}]"]
+def _hybrids(study: Study) -> dict[str, list[str]]:
+    """Fig. 8's hybrid trainings on the fewest and most robots: the equal-weight mean over
+    the two counts (the paper's), the minimum, and the mean of each count's fitness divided by
+    the greedy baseline's at that count (so the one-robot term weighs as much as it is hard)."""
+    lo, hi = min(ROBOTS), max(ROBOTS)
+    both = [f"world.n_robots={hi}", f"evaluation.robot_counts=[{lo}, {hi}]"]
+    greedy = [study.baseline("greedy", _robots(n), 0)["fitness"]["mean"] for n in (lo, hi)]
+    weights = ", ".join(f"{_significant(1 / max(g, 1e-3))}" for g in greedy)
+    return {f"{HYBRID} mean {lo}+{hi}": both,
+            f"{HYBRID} min {lo}+{hi}": [*both, 'evaluation.robot_combine="min"'],
+            f"{HYBRID} greedy-normalised {lo}+{hi}": [*both,
+                                                      f"evaluation.robot_weights=[{weights}]"]}
+
+
+def _significant(x: float, digits: int = 3) -> float:
+    """``x`` rounded to ``digits`` significant digits (stable folder names)."""
+    return float(f"{x:.{digits}g}")
 
 
 def _held_out(study: Study, folders, **world) -> list[dict]:
     return [study.evaluate(f, **world) for f in folders]
 
 
-def _condition(study: Study, overrides: list[str]) -> dict:
-    """Run a condition; its curves, and its champions' held-out fitness and antagonism."""
+def _per_run(evals: list[dict]) -> dict[str, list[float]]:
+    """Each summary metric's per-run values (champions' held-out means), in seed order."""
+    names = [k for k, v in evals[0].items() if isinstance(v, dict) and "mean" in v]
+    return {k: [e[k]["mean"] for e in evals] for k in names}
+
+
+def _baselines(study: Study, overrides: list[str], **world) -> dict:
+    """Every hand-designed controller on each seed's held-out scenarios of a condition: the
+    mean over seeds (95 % t-interval) and per-seed values of each metric."""
+    out = {}
+    for name in BASELINES:
+        evals = [study.baseline(name, overrides, seed, **world) for seed in range(study.seeds)]
+        per_run = _per_run(evals)
+        out[name] = {k: mean_ci(v) for k, v in per_run.items()} | {
+            "per_run": per_run, "bucket_brigade": [e["bucket_brigade"] for e in evals]}
+    return out
+
+
+def _condition(study: Study, overrides: list[str], **world) -> dict:
+    """Run a condition; its curves, its champions' held-out metrics, the baselines on the
+    same scenarios, and the champions' paired difference from the greedy baseline."""
     folders = study.runs(overrides)
-    evals = _held_out(study, folders)
-    return _summary(study, folders, evals)
+    return _summary(study, folders, _held_out(study, folders, **world),
+                    _baselines(study, overrides, **world))
 
 
-def _summary(study: Study, folders: list[Path], evals: list[dict]) -> dict:
+def _summary(study: Study, folders: list[Path], evals: list[dict], baselines: dict) -> dict:
     """Means over runs (95 % t-intervals) of the champions' held-out metrics, the training
-    curves, and how many champions are bucket-brigade solutions."""
-    per_run = {k: [e[k]["mean"] for e in evals]
-               for k in ("fitness", "handoffs", "brigade_ratio", "removed", "blocked_ratio")}
+    curves, how many champions are bucket-brigade solutions and how many solve the task on
+    held-out scenarios, the baselines, and ``vs_greedy`` (champion − greedy, paired by seed)."""
+    per_run = _per_run(evals)
     curves = study.curves(folders)
+    threshold = study.base.evaluation.solution_threshold
+    solved = int(sum(v > threshold for v in per_run["fitness"]))
     return {"folders": [str(f) for f in folders],
             "curve": curve_summary(curves),
+            "plateau": plateau(curves),
             "final_training_best": mean_ci(curves[:, -1]),
             **{k: mean_ci(v) for k, v in per_run.items()},
+            "per_run": per_run,
             "fitness_per_run": per_run["fitness"],
-            "bucket_brigade_runs": int(sum(e["bucket_brigade"] for e in evals))}
+            "bucket_brigade_runs": int(sum(e["bucket_brigade"] for e in evals)),
+            "held_out_solutions": solved,
+            "held_out_solutions_ci95": list(wilson(solved, len(evals))),
+            "baselines": baselines,
+            "vs_greedy": _compare(per_run["fitness"], baselines["greedy"]["per_run"]["fitness"])}
+
+
+def _compare(a: list[float], b: list[float]) -> dict | None:
+    """``stats.paired`` of two per-seed lists (None with fewer than two seeds)."""
+    return paired(a, b) if len(a) >= 2 else None
+
+
+def plateau(curves: np.ndarray, window: float = 0.25) -> dict:
+    """Whether best-so-far training fitness still rose at the end of the runs: its mean gain
+    over the last ``window`` of the generations (per run, then the mean with a 95 %
+    t-interval). A gain whose interval includes 0 reads as a plateau."""
+    best = np.maximum.accumulate(np.asarray(curves, np.float64), axis=1)
+    g = best.shape[1] - 1
+    start = max(0, g - max(1, int(round(window * g))))
+    gain = mean_ci(best[:, -1] - best[:, start])
+    lo, hi = gain["ci95"]
+    flat = gain["mean"] == 0 if math.isnan(lo) else lo <= 0 <= hi
+    return {"from_generation": start, "to_generation": g, "gain": gain, "plateaued": bool(flat)}
+
+
+def _paired_runs(a: dict, b: dict, metric: str = "fitness") -> dict | None:
+    """Two conditions' champions compared seed by seed (``stats.paired``, a − b)."""
+    return _compare(a["per_run"][metric], b["per_run"][metric])
 
 
 def density(study: Study) -> dict:
-    """Fig. 5: best fitness per generation for each robot count; the optimal density."""
+    """Fig. 5: best fitness per generation for each robot count; the optimal density, and the
+    optimum's paired difference from every other count."""
     by_n = {str(n): _condition(study, _robots(n)) for n in ROBOTS}
     best = max(by_n, key=lambda n: by_n[n]["fitness"]["mean"])
-    return {"robots": list(ROBOTS), "conditions": by_n, "optimal_robots": int(best)}
+    return {"robots": list(ROBOTS), "conditions": by_n, "optimal_robots": int(best),
+            "optimum_vs": {n: _paired_runs(by_n[best], c) for n, c in by_n.items() if n != best}}
 
 
 def solved_summary(curves: np.ndarray, threshold: float) -> dict:
     """Fig. 7 per method, from the runs' best-fitness curves [runs, generations + 1]: how many
-    runs reached a solution (best fitness > ``threshold``), with a 95 % Wilson interval, and
-    the best-so-far curve's mean and spread over runs."""
+    runs reached a solution on their training scenarios (best fitness > ``threshold``), with a
+    95 % Wilson interval, and the best-so-far curve's mean and spread over runs."""
     finals = np.array([c.max() for c in curves])
     solved = int((finals > threshold).sum())
     stacked = np.stack([np.maximum.accumulate(c) for c in curves])
@@ -113,58 +188,101 @@ def solved_summary(curves: np.ndarray, threshold: float) -> dict:
 
 def solutions(study: Study) -> dict:
     """Fig. 7: probability of a solution per method, every method with the study's budget
-    (population, generations, training scenarios: the same number of episode evaluations)."""
+    (population, generations, training scenarios: the same number of episode evaluations).
+    A run counts as solved when its champion's mean fitness on the held-out scenarios exceeds
+    ``evaluation.solution_threshold`` (the training-scenario count is kept for reference)."""
     threshold = study.base.evaluation.solution_threshold
     out = {}
     for name, overrides in METHODS.items():
-        out[name] = solved_summary(study.curves(study.runs(overrides), "best_fitness"),
-                                   threshold)
+        folders = study.runs(overrides)
+        held_out = [e["fitness"]["mean"] for e in _held_out(study, folders)]
+        solved = int(sum(f > threshold for f in held_out))
+        out[name] = solved_summary(study.curves(folders, "best_fitness"), threshold) | {
+            "held_out_fitness": mean_ci(held_out), "held_out_per_run": held_out,
+            "held_out_solved": solved, "held_out_solved_fraction": solved / len(folders),
+            "held_out_solved_ci95": list(wilson(solved, len(folders)))}
         if study.progress is not None:
-            print(f"{name:15s} solved {out[name]['solved']}/{out[name]['runs']}  "
-                  f"final best {out[name]['final_best_mean']:.3f}", file=study.progress,
-                  flush=True)
-    return {"methods": out, "solution_threshold": threshold}
+            print(f"{name:15s} solved {solved}/{len(folders)} held out "
+                  f"({out[name]['solved']} on training scenarios)  held-out fitness "
+                  f"{out[name]['held_out_fitness']['mean']:.3f}", file=study.progress, flush=True)
+    return {"methods": out, "solution_threshold": threshold,
+            "greedy": _baselines(study, [])["greedy"]["fitness"]}
+
+
+def _scalability_rows(study: Study, trained: dict[str, list[str]]) -> dict:
+    """Fig. 8 rows: each trained condition's champions evaluated with every robot count."""
+    rows = {}
+    for label, overrides in trained.items():
+        folders = study.runs(overrides)
+        per_m = {str(m): [e["fitness"]["mean"] for e in _held_out(study, folders, n_robots=m)]
+                 for m in ROBOTS}
+        rows[label] = {m: mean_ci(v) | {"per_run": v} for m, v in per_m.items()}
+    return rows
 
 
 def scalability(study: Study) -> dict:
-    """Fig. 8: champions trained with n robots (and hybrid 1 + n_max) evaluated with 1..16."""
-    trained = {**{str(n): _robots(n) for n in ROBOTS},
-               f"{HYBRID} {min(ROBOTS)}+{max(ROBOTS)}": _hybrid()}
-    table = {}
-    for label, overrides in trained.items():
-        folders = study.runs(overrides)
-        table[label] = {str(m): mean_ci([e["fitness"]["mean"]
-                                         for e in _held_out(study, folders, n_robots=m)])
-                        for m in ROBOTS}
-    return {"robots": list(ROBOTS), "trained": table}
+    """Fig. 8: champions trained with n robots (basis behaviours and primitives) and by hybrid
+    training on 1 and n_max robots (three weightings, basis behaviours), each evaluated with
+    1..16 robots; the greedy baseline at every count; paired tests of the paper's claim that
+    teams trained with more robots do worse alone, and of each hybrid against the specialist
+    at 1 and at n_max robots."""
+    basis = _scalability_rows(study, {str(n): _robots(n) for n in ROBOTS} | _hybrids(study))
+    prims = _scalability_rows(study, {str(n): [*_robots(n), *PRIMITIVES] for n in ROBOTS})
+    greedy = {str(m): _greedy(study, m) for m in ROBOTS}
+    alone = {name: {n: _compare(rows[n]["1"]["per_run"], rows["1"]["1"]["per_run"])
+                    for n in map(str, ROBOTS[1:])}
+             for name, rows in (("basis", basis), ("primitives", prims))}
+    lo, hi = str(min(ROBOTS)), str(max(ROBOTS))
+    hybrid_vs = {label: {m: _compare(row[m]["per_run"], basis[m][m]["per_run"])
+                         for m in (lo, hi)}
+                 for label, row in basis.items() if label.startswith(HYBRID)}
+    return {"robots": list(ROBOTS), "trained": basis, "trained_primitives": prims,
+            "greedy": greedy, "trained_n_alone_vs_trained_1": alone,
+            "hybrid_vs_specialist": hybrid_vs}
+
+
+def _greedy(study: Study, n: int) -> dict:
+    """The greedy baseline with ``n`` robots over the study's seeds (mean, 95 % CI)."""
+    return _baselines(study, _robots(n))["greedy"]["fitness"]
 
 
 def brigades(study: Study) -> dict:
-    """Fig. 9: probability that a run's champion is a bucket-brigade solution, per robots."""
+    """Fig. 9: probability that a run's champion is a bucket-brigade solution (SPEC §1.7, the
+    thresholds of ``evaluation``) per robot count, for each of ``BRIGADE_CONTROLLERS``; the
+    hand-designed baselines' hand-off figures as the null reference."""
     out = {}
-    for n in ROBOTS:
-        c = _condition(study, _robots(n))
-        k, runs = c["bucket_brigade_runs"], len(c["folders"])
-        out[str(n)] = {"brigade_runs": k, "runs": runs, "probability": k / runs,
-                       "ci95": list(wilson(k, runs)), "handoffs": c["handoffs"],
-                       "brigade_ratio": c["brigade_ratio"]}
-    return {"robots": list(ROBOTS), "conditions": out,
-            "thresholds": {"brigade_ratio": study.base.evaluation.brigade_ratio,
-                           "handoffs": study.base.evaluation.brigade_handoffs}}
+    for label, extra in BRIGADE_CONTROLLERS.items():
+        per_n = {}
+        for n in ROBOTS:
+            c = _condition(study, [*_robots(n), *extra])
+            k, runs = c["bucket_brigade_runs"], len(c["folders"])
+            per_n[str(n)] = {"brigade_runs": k, "runs": runs, "probability": k / runs,
+                             "ci95": list(wilson(k, runs)),
+                             **{m: c[m] for m in c if m in c["per_run"] and m != "fitness"},
+                             "fitness": c["fitness"], "per_run": c["per_run"],
+                             "baselines": c["baselines"]}
+        out[label] = per_n
+    ev = study.base.evaluation
+    return {"robots": list(ROBOTS), "controllers": out,
+            "thresholds": {"brigade_ratio": ev.brigade_ratio, "handoffs": ev.brigade_handoffs}}
 
 
 def beacon(study: Study) -> dict:
-    """Fig. 10: beacon on / off for long and short episodes (4 robots)."""
+    """Fig. 10: beacon on / off for long and short episodes (4 robots); on vs off paired by
+    seed at each episode length."""
     out = {}
     for on, t in itertools.product((True, False), (LONG, SHORT)):
         key = f"beacon {'on' if on else 'off'}, T={t}"
         out[key] = _condition(study, [f"world.beacon_on={str(on).lower()}", f"world.timesteps={t}",
                                       *_robots(TEAM)]) | {"beacon_on": on, "timesteps": t}
-    return {"conditions": out}
+    on_vs_off = {str(t): _paired_runs(out[f"beacon on, T={t}"], out[f"beacon off, T={t}"])
+                 for t in (LONG, SHORT)}
+    return {"conditions": out, "on_vs_off": on_vs_off}
 
 
 def templates(study: Study) -> dict:
-    """Table 3: template partitions 1, 4, 16 with 4 robots, held-out fitness in %."""
+    """Table 3: template partitions 1, 4, 16 with 4 robots, held-out fitness in %, with the
+    greedy baseline per layout and the partitions compared pairwise, paired by seed."""
     out = {}
     for p in PARTITIONS:
         c = _condition(study, [f"world.partitions={p}", *_robots(TEAM)])
@@ -172,12 +290,9 @@ def templates(study: Study) -> dict:
         out[str(p)] = c | {"fitness_percent": {"mean": 100 * f["mean"],
                                                "ci95": [100 * v for v in f["ci95"]]},
                            "paper_percent": PAPER_TABLE3[p]}
-    rows = ["| partitions | this project (%) | paper (%) |", "|---|---|---|"]
-    for p in PARTITIONS:
-        m, (lo, hi) = out[str(p)]["fitness_percent"]["mean"], out[str(p)]["fitness_percent"]["ci95"]
-        rows.append(f"| {p} | {m:.0f} [{lo:.0f}, {hi:.0f}] | {PAPER_TABLE3[p][0]} ± "
-                    f"{PAPER_TABLE3[p][1]} |")
-    return {"conditions": out, "markdown": "\n".join(rows)}
+    pairs = {f"{a} vs {b}": _paired_runs(out[str(a)], out[str(b)])
+             for a, b in itertools.combinations(PARTITIONS, 2)}
+    return {"conditions": out, "paired": pairs}
 
 
 def snapshots(study: Study, candidates: int = 20) -> dict:
@@ -202,20 +317,35 @@ def snapshots(study: Study, candidates: int = 20) -> dict:
             "handoff_events": events, "png": str(png), "gif": str(gif)}
 
 
+CUE_CONDITIONS = {  # condition label: overrides (4 robots; the episode length is added)
+    "fixed designed cues": [],
+    "co-evolved from random": ["cues.evolve=true"],
+    "co-evolved from designed": ["cues.evolve=true", 'cues.init="designed"'],
+    "fixed random layout": ["cues.evolve=true", "cues.layout_seed=1", "cues.p_mutation=0.0"],
+}
+
+
 def cues(study: Study) -> dict:
-    """Fixed cues vs co-evolved cues (beacon position and partition lines in the genome),
-    for long and short episodes; the champions' evolved layouts."""
-    out = {}
-    for evolve, t in itertools.product((False, True), (LONG, SHORT)):
-        key = f"{'co-evolved' if evolve else 'fixed'} cues, T={t}"
-        folders = study.runs([f"world.timesteps={t}", *_robots(TEAM)]
-                             + (["cues.evolve=true"] if evolve else []))
-        evals = _held_out(study, folders)
-        out[key] = _summary(study, folders, evals) | {
-            "evolved": evolve, "timesteps": t,
-            "layouts": [e["cues"] for e in evals] if evolve else None}
+    """Fixed designed cues vs cues co-evolved with the controller (beacon position and
+    partition lines in the genome) from random layouts and from the designed one, with one
+    fixed random layout as the control, for long and short episodes; the champions' layouts;
+    each condition paired by seed with the fixed designed cues."""
+    out, vs_fixed = {}, {}
+    for t in (LONG, SHORT):
+        base = None
+        for name, extra in CUE_CONDITIONS.items():
+            key = f"{name}, T={t}"
+            overrides = [f"world.timesteps={t}", *_robots(TEAM), *extra]
+            folders = study.runs(overrides)
+            evals = _held_out(study, folders)
+            out[key] = _summary(study, folders, evals, _baselines(study, overrides)) | {
+                "evolved": bool(extra), "timesteps": t,
+                "layouts": [e["cues"] for e in evals] if extra else None}
+            base = base or out[key]
+            if extra:
+                vs_fixed[key] = _paired_runs(out[key], base)
     w = study.base.world
-    return {"conditions": out, "grid": [w.width, w.height],
+    return {"conditions": out, "vs_fixed_designed": vs_fixed, "grid": [w.width, w.height],
             "dump": [*w.dump_origin, w.dump_size]}
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from antjax.config import RunConfig, load_run
 from antjax.evolve import champion as champions
 from antjax.evolve import folder as run_folder
+from antjax.evolve.baseline import evaluate_baseline
 from antjax.evolve.folder import Busy
 from antjax.experiments.common import enable_compilation_cache, run_or_resume
 from antjax.stats import t95
@@ -163,6 +164,21 @@ class Study:
         world (``n_robots``, ``beacon_on``, ``timesteps``); cached in the run folder."""
         generation = run_folder.last_generation(folder)
         key = {"scenarios": self.scale.held_out, "generation": generation,
+               "summary": champions.SUMMARY_VERSION,
                **{k: v for k, v in sorted(world.items()) if v is not None}}
         return run_folder.cached_evaluation(folder, key, lambda: champions.evaluate_champion(
             self.champion(folder, generation), self.scale.held_out, **world))
+
+    def baseline(self, name: str, overrides: list[str], seed: int, **world) -> dict:
+        """Hand-designed controller ``name`` (``antjax baseline``) on the held-out scenarios
+        of seed ``seed`` of a condition — the scenarios that seed's champion is scored on, so
+        the two pair exactly — optionally in another world; cached under
+        ``OUT/baselines/<condition>/seed-<k>``."""
+        folder = self.folder(overrides, seed)
+        cache = self.out / "baselines" / folder.parent.name / folder.name
+        cache.mkdir(parents=True, exist_ok=True)
+        key = {"baseline": name, "scenarios": self.scale.held_out,
+               "summary": champions.SUMMARY_VERSION,
+               **{k: v for k, v in sorted(world.items()) if v is not None}}
+        return run_folder.cached_evaluation(cache, key, lambda: evaluate_baseline(
+            name, self.config(overrides, seed), self.scale.held_out, **world))
