@@ -3,6 +3,7 @@ champion evaluations, summaries over seeds."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -287,3 +288,42 @@ def test_solution_probability_experiment(study, monkeypatch):
     assert json.loads((s.out / "fig7.json").read_text())["methods"] == r["methods"]
     with Image.open(s.out / "fig7.png") as png:
         assert png.size == (11 * 110, 4 * 110)  # two 5.5 x 4 in panels at 110 dpi
+
+
+def test_order_verdicts_hand_worked():
+    from antjax.experiments.report import NOT_REPRODUCED, REPRODUCED, WEAKER, order_verdict
+
+    clear = paired([0.5, 0.6, 0.55], [0.1, 0.2, 0.15])  # +0.4 every seed
+    noisy = paired([0.5, 0.1, 0.55], [0.1, 0.2, 0.15])  # +0.4, −0.1, +0.4
+    assert order_verdict(clear)[0] == REPRODUCED and order_verdict(noisy)[0] == WEAKER
+    assert order_verdict(clear, -1)[0] == NOT_REPRODUCED  # the paper said "lower"
+    assert order_verdict(None)[0] == NOT_REPRODUCED
+
+
+def test_report_renders_the_experiments_json(study, tmp_path):
+    from antjax.experiments import report
+
+    s, _ = study
+    results = {p.stem: json.loads(p.read_text()) for p in s.out.glob("*.json")}
+    assert "fig5" in results  # the fixture ran it; others when their tests ran first
+    text = report.render(results)
+    fig5 = results["fig5"]
+    for c in fig5["conditions"].values():  # every number is the JSON's, formatted
+        assert report.ci(c["fitness"]) in text and report.pair(c["vs_greedy"]) in text
+    assert f"optimum at {fig5['optimal_robots']} robots" in text
+    missing = set(report.SECTIONS) - set(results)
+    for name in missing:
+        assert f"`python scripts/experiment.py {name}`" in text
+    episodes = TINY.generations + 1
+    assert f"P 4 × ({TINY.generations} + 1) generations × S 2 = {4 * episodes * 2:,}" in text
+    # the script copies the JSON and figures, and writes the page from the copies
+    spec = importlib.util.spec_from_file_location(
+        "results_report", Path(__file__).parents[1] / "scripts" / "results_report.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    out, figures = tmp_path / "results.md", tmp_path / "figures"
+    assert script.main(["--results", str(s.out), "--scale", "custom", "--figures",
+                        str(figures), "--out", str(out)]) == 0
+    assert (figures / "fig5_custom.json").exists() and (figures / "fig5_custom.png").exists()
+    assert "![Fig. 5" in out.read_text() and report.ci(fig5["conditions"]["1"]["fitness"]) in \
+        out.read_text()

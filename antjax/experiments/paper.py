@@ -357,9 +357,13 @@ def run_experiment(name: str, study: Study) -> dict:
     """Run one experiment; writes OUT/NAME.json and OUT/NAME.png (Fig. 6 writes its own)."""
     if name not in EXPERIMENTS:
         raise ValueError(f"experiment {name!r} is not known: choose from {sorted(EXPERIMENTS)}")
+    base = study.base
     result = EXPERIMENTS[name](study) | {"scale": study.scale_name, "seeds": study.seeds,
                                          "generations": study.scale.generations,
                                          "held_out": study.scale.held_out,
+                                         "budget": {"population": base.ga.population,
+                                                    "scenarios": base.evaluation.scenarios,
+                                                    "timesteps": base.world.timesteps},
                                          "device": jax.devices()[0].platform}
     write_json(study.out / f"{name}.json", result)
     if name in FIGURES:

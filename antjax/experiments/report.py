@@ -1,0 +1,293 @@
+"""docs/results.md from the experiments' JSON: every number and every verdict is computed here.
+
+``render(results, scale)`` takes the JSON results of ``paper.run_experiment`` (a dict name →
+result; missing experiments are listed as not run) and returns the Markdown of
+docs/results.md. Nothing in the text is typed by hand: a claim of the paper is a rule on the
+JSON (a paired difference between conditions that share seeds, an ordering, a level), and its
+verdict follows from the numbers:
+
+- **reproduced** — the paired difference has the paper's sign and its 95 % t-interval
+  excludes 0 (for a level: the paper's value lies in our 95 % interval);
+- **weaker** — the paper's sign, but the interval includes 0 (or the level is below the
+  paper's interval);
+- **not reproduced** — the opposite sign (or nothing to compare, e.g. no run solves).
+"""
+
+from __future__ import annotations
+
+import math
+
+from antjax.experiments.study import SCALES
+
+PAPER_EPISODES_PER_RUN = 100 * (SCALES["paper"].generations + 1) * 100  # P × (G + 1) × S
+REPRODUCED, WEAKER, NOT_REPRODUCED = "reproduced", "weaker", "not reproduced"
+
+
+def _num(x: float, digits: int = 3) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    return f"{x:.{digits}f}".replace("-", "−")
+
+
+def ci(d: dict, digits: int = 3, scale: float = 1.0) -> str:
+    """``mean [lo, hi]`` of a ``stats.mean_ci`` dict."""
+    lo, hi = d["ci95"]
+    return (f"{_num(scale * d['mean'], digits)} [{_num(scale * lo, digits)}, "
+            f"{_num(scale * hi, digits)}]")
+
+
+def pair(d: dict | None) -> str:
+    """A ``stats.paired`` dict as text: difference, interval, t, p, sign-flip p."""
+    if d is None:
+        return "n/a (one seed)"
+    lo, hi = d["ci95"]
+    sign = "+" if d["mean_difference"] >= 0 else ""
+    return (f"{sign}{_num(d['mean_difference'])} [{_num(lo)}, {_num(hi)}], "
+            f"t{_sub(d['df'])} = {_num(d['t'], 2)}, p = {_num(d['p_t'], 3)}, "
+            f"sign-flip p = {_num(d['p_sign_flip'], 3)}")
+
+
+def _sub(n: int) -> str:
+    return str(n).translate(str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉"))
+
+
+def order_verdict(d: dict | None, direction: int = 1) -> tuple[str, str]:
+    """Verdict on "a > b" (``direction`` 1) or "a < b" (−1) from the paired a − b."""
+    if d is None:
+        return NOT_REPRODUCED, "fewer than two seeds: nothing to compare"
+    m, lo = direction * d["mean_difference"], min(direction * v for v in d["ci95"])
+    if m > 0 and lo > 0:
+        return REPRODUCED, "the paired 95 % interval excludes 0"
+    if m > 0:
+        return WEAKER, "the paper's direction, but the paired 95 % interval includes 0"
+    return NOT_REPRODUCED, "the paired mean difference has the opposite sign"
+
+
+def _claims(rows: list[tuple[str, str, str, tuple[str, str]]]) -> list[str]:
+    """A Markdown table of claims: (paper says, paper value, ours, (verdict, reason))."""
+    out = ["| the paper | paper | this project | verdict | why |", "|---|---|---|---|---|"]
+    out += [f"| {a} | {b} | {c} | **{v}** | {why} |" for a, b, c, (v, why) in rows]
+    return out
+
+
+def _baseline_cells(cond: dict) -> str:
+    b = cond.get("baselines", {})
+    return " · ".join(f"{name} {ci(b[name]['fitness'])}" for name in ("greedy", "random")
+                      if name in b)
+
+
+def _condition_table(conditions: dict, label: str) -> list[str]:
+    out = [f"| {label} | champions' held-out fitness [95 % CI] | per run | vs greedy (paired) "
+           "| baselines | still rising at the end? |", "|---|---|---|---|---|---|"]
+    for name, c in conditions.items():
+        runs = ", ".join(_num(v) for v in c["fitness_per_run"])
+        rising = "no (plateau)" if c["plateau"]["plateaued"] else \
+            f"yes (+{_num(c['plateau']['gain']['mean'])} over the last quarter)"
+        out.append(f"| {name} | {ci(c['fitness'])} | {runs} | {pair(c['vs_greedy'])} | "
+                   f"{_baseline_cells(c)} | {rising} |")
+    return out
+
+
+def _density(r: dict) -> list[str]:
+    cond, best = r["conditions"], str(r["optimal_robots"])
+    lo, hi = str(min(r["robots"])), str(max(r["robots"]))
+    rows = [("fitness rises with robots up to an optimal density", "optimum inside 1..16",
+             f"optimum at {best} robots; {best} − {lo}: {pair(r['optimum_vs'].get(lo))}",
+             order_verdict(r["optimum_vs"].get(lo)) if best != lo else
+             (NOT_REPRODUCED, "the optimum is one robot")),
+            ("beyond it, more robots reduce fitness (antagonism)", "falls after the optimum",
+             f"{best} − {hi}: {pair(r['optimum_vs'].get(hi))}",
+             order_verdict(r["optimum_vs"].get(hi)) if best != hi else
+             (NOT_REPRODUCED, "the optimum is the largest team"))]
+    rows += [(f"evolution beats a designer ({n} robots)", "—",
+              f"ANT − greedy: {pair(c['vs_greedy'])}", order_verdict(c["vs_greedy"]))
+             for n, c in cond.items()]
+    antagonism = ["| robots | units taken out of the dump / episode | blocked ratio |",
+                  "|---:|---:|---:|"]
+    antagonism += [f"| {n} | {ci(c['removed'], 1)} | {ci(c['blocked_ratio'])} |"
+                   for n, c in cond.items()]
+    return (_condition_table({f"{n} robots": c for n, c in cond.items()}, "robots")
+            + [""] + antagonism + [""] + _claims(rows))
+
+
+def _solutions(r: dict) -> list[str]:
+    methods = r["methods"]
+    table = ["| method | solved on held-out scenarios [95 % Wilson] | solved on training "
+             "scenarios | held-out fitness [95 % CI] |", "|---|---|---|---|"]
+    for name, m in methods.items():
+        lo, hi = m["held_out_solved_ci95"]
+        table.append(f"| {name} | {m['held_out_solved']}/{m['runs']} [{_num(lo, 2)}, "
+                     f"{_num(hi, 2)}] | {m['solved']}/{m['runs']} | "
+                     f"{ci(m['held_out_fitness'])} |")
+    best = max(methods, key=lambda k: methods[k]["held_out_fitness"]["mean"])
+    any_solved = any(m["held_out_solved"] for m in methods.values())
+    verdict = (REPRODUCED if best.startswith("ANT primitives") and any_solved else
+               WEAKER if best.startswith("ANT") else NOT_REPRODUCED,
+               f"best held-out fitness: {best}" + ("" if any_solved else "; no run solves"))
+    return table + [""] + _claims([(
+        "ANT, particularly with primitives, is the most likely to find a solution",
+        "ANT primitives highest", f"highest held-out fitness: {best}; greedy "
+        f"{ci(r['greedy'])}", verdict)])
+
+
+def _scalability(r: dict) -> list[str]:
+    robots = [str(m) for m in r["robots"]]
+    out = []
+    for title, key in (("basis behaviours", "trained"), ("behaviour primitives",
+                                                          "trained_primitives")):
+        out += [f"**{title}** (rows: trained with; columns: evaluated with)", "",
+                "| trained | " + " | ".join(f"{m} robots" for m in robots) + " |",
+                "|---|" + "---|" * len(robots)]
+        for label, row in r[key].items():
+            out.append(f"| {label} | " + " | ".join(ci(row[m]) for m in robots) + " |")
+        out.append("| greedy (baseline) | " + " | ".join(ci(r["greedy"][m]) for m in robots)
+                   + " |")
+        out.append("")
+    rows = []
+    for kind, claims in r["trained_n_alone_vs_trained_1"].items():
+        rows += [(f"teams trained with {n} robots do worse alone ({kind})", "worse",
+                  f"(trained {n}) − (trained 1), 1 robot: {pair(d)}", order_verdict(d, -1))
+                 for n, d in claims.items()]
+    hi = robots[-1]
+    for label, by_m in r["hybrid_vs_specialist"].items():
+        rows += [(f"{label} keeps the one-robot skill", "—",
+                  f"{label} − trained 1, at 1 robot: {pair(by_m[robots[0]])}",
+                  _not_worse(by_m[robots[0]])),
+                 (f"{label} vs trained {hi}, at {hi} robots", "—", pair(by_m[hi]),
+                  _not_worse(by_m[hi]))]
+    return out + _claims(rows)
+
+
+def _not_worse(d: dict | None) -> tuple[str, str]:
+    """A hybrid's claim "no worse than the specialist": the paired interval reaches 0."""
+    if d is None:
+        return NOT_REPRODUCED, "fewer than two seeds"
+    if d["ci95"][1] >= 0:
+        return REPRODUCED, "no worse: the paired 95 % interval reaches 0 or above"
+    return NOT_REPRODUCED, "worse: the whole paired 95 % interval is below 0"
+
+
+def _brigades(r: dict) -> list[str]:
+    out = ["| controller | robots | P(bucket-brigade champion) [95 % Wilson] | hand-offs "
+           "(any) / episode | random baseline | greedy baseline |", "|---|---:|---|---|---|---|"]
+    for label, per_n in r["controllers"].items():
+        for n, c in per_n.items():
+            b = c["baselines"]
+            out.append(f"| {label} | {n} | {c['brigade_runs']}/{c['runs']} "
+                       f"[{_num(c['ci95'][0], 2)}, {_num(c['ci95'][1], 2)}] | "
+                       f"{ci(c['handoffs'], 1)} | {ci(b['random']['handoffs'], 1)} | "
+                       f"{ci(b['greedy']['handoffs'], 1)} |")
+    ant = r["controllers"].get("ANT primitives") or next(iter(r["controllers"].values()))
+    ns = list(ant)
+    rise = ant[ns[-1]]["probability"] - ant[ns[0]]["probability"]
+    verdict = (REPRODUCED if rise > 0 else NOT_REPRODUCED,
+               f"P rises by {_num(rise, 2)} from {ns[0]} to {ns[-1]} robots")
+    return out + [""] + _claims([("more robots make bucket brigades more likely", "rising",
+                                  f"{ns[0]} → {ns[-1]} robots: {_num(rise, 2)}", verdict)])
+
+
+def _beacon(r: dict) -> list[str]:
+    rows = [(f"the beacon helps, T = {t}", "substantial when time is short" if i else "smaller",
+             f"on − off: {pair(d)}", order_verdict(d))
+            for i, (t, d) in enumerate(r["on_vs_off"].items())]
+    return _condition_table(r["conditions"], "condition") + [""] + _claims(rows)
+
+
+def _templates(r: dict) -> list[str]:
+    cond = r["conditions"]
+    table = ["| partitions | this project (%) [95 % CI] | per run (%) | greedy (%) | paper (%) |",
+             "|---|---|---|---|---|"]
+    for p, c in cond.items():
+        per_run = ", ".join(_num(100 * v, 0) for v in c["fitness_per_run"])
+        table.append(f"| {p} | {ci(c['fitness'], 0, 100)} | {per_run} | "
+                     f"{ci(c['baselines']['greedy']['fitness'], 0, 100)} | "
+                     f"{c['paper_percent'][0]} ± {c['paper_percent'][1]} |")
+    one = cond["1"]
+    lo, hi = (100 * v for v in one["fitness"]["ci95"])
+    level = (REPRODUCED if lo <= 71 <= hi else WEAKER if hi < 71 else NOT_REPRODUCED,
+             f"the paper's 71 % against our interval [{_num(lo, 0)}, {_num(hi, 0)}] %")
+    rows = [(f"{k}: fewer partitions, higher fitness", "71 > 59 > 49 %", pair(d), order_verdict(d))
+            for k, d in r["paired"].items()]
+    rows.append(("4 robots, 1 partition: 71 %", "71 ± 3 %", ci(one["fitness"], 0, 100), level))
+    return table + [""] + _claims(rows)
+
+
+def _cues(r: dict) -> list[str]:
+    rows = [(f"{k} vs fixed designed cues", "co-evolved cues help under time pressure",
+             pair(d), order_verdict(d)) for k, d in r["vs_fixed_designed"].items()]
+    layouts = []
+    for k, c in r["conditions"].items():
+        if c["layouts"]:
+            inside = sum(_beacon_inside(lay["beacon"], r["dump"]) for lay in c["layouts"])
+            lines = [len(lay["columns"]) + len(lay["rows"]) for lay in c["layouts"]]
+            layouts.append(f"- {k}: beacons {[lay['beacon'] for lay in c['layouts']]}, "
+                           f"{inside} of {len(c['layouts'])} inside the dumping area; lines per "
+                           f"champion {lines}")
+    return _condition_table(r["conditions"], "condition") + [""] + _claims(rows) + [""] + layouts
+
+
+def _beacon_inside(vertex, dump) -> bool:
+    x, y = vertex
+    ox, oy, size = dump
+    return ox < x < ox + size and oy < y < oy + size
+
+
+def _snapshots(r: dict) -> list[str]:
+    m = r["metrics"]
+    return [f"Champion `{r['run']}`, held-out scenario {r['scenario']}, snapshots at "
+            f"t = {', '.join(map(str, r['timesteps']))}: fitness {_num(m['fitness'])}, "
+            f"{m['handoffs']} hand-offs (any), {m['delivered']} units delivered, "
+            f"{len(r['handoff_events'])} located hand-off events."]
+
+
+SECTIONS = {  # name: (title, body)
+    "fig5": ("Fig. 5 — optimal density (1, 2, 4, 8, 16 robots, 30 units)", _density),
+    "fig7": ("Fig. 7 — probability of a solution per method", _solutions),
+    "fig8": ("Fig. 8 — scalability, and hybrid training", _scalability),
+    "fig9": ("Fig. 9 — bucket brigades", _brigades),
+    "fig10": ("Fig. 10 — beacon on / off, long and short episodes", _beacon),
+    "table3": ("Table 3 — template partitions (4 robots)", _templates),
+    "cues": ("Co-evolved task cues vs fixed cues (4 robots)", _cues),
+    "fig6": ("Fig. 6 — snapshots of a 4-robot champion", _snapshots),
+}
+
+
+def _budget(results: dict) -> list[str]:
+    any_r = next(iter(results.values()))
+    b = any_r.get("budget", {})
+    lines = [f"Scale `{any_r['scale']}`: {any_r['seeds']} seeds per condition × "
+             f"{any_r['generations']} generations, champions scored on {any_r['held_out']} "
+             f"held-out scenarios, device `{any_r['device']}`."]
+    if b:
+        per_run = b["population"] * (any_r["generations"] + 1) * b["scenarios"]
+        lines.append(f"A run evaluates P {b['population']} × ({any_r['generations']} + 1) "
+                     f"generations × S {b['scenarios']} = {per_run:,} episodes of "
+                     f"{b['timesteps']} steps: {_num(100 * per_run / PAPER_EPISODES_PER_RUN, 1)} "
+                     f"% of a paper-size run ({PAPER_EPISODES_PER_RUN:,}).")
+    return lines
+
+
+def render(results: dict[str, dict]) -> str:
+    """docs/results.md for the experiments in ``results`` (name → JSON result)."""
+    out = ["# What this project measured", "",
+           "Generated by `python scripts/results_report.py` from `docs/figures/*.json` (the "
+           "experiments' own output); do not edit by hand. Intervals are 95 % Student-t over "
+           "runs (one value per run: its champion's mean on the held-out scenarios), "
+           "proportions 95 % Wilson; conditions that share seeds are compared seed by seed "
+           "(paired t, and the exact sign-flip test, whose smallest two-sided p with 5 seeds "
+           "is 1/16). Verdicts: **reproduced** = the paper's direction with a paired interval "
+           "that excludes 0 (a level: the paper's value inside our interval); **weaker** = the "
+           "paper's direction, interval includes 0; **not reproduced** = the opposite "
+           "direction, or nothing to compare.", ""]
+    if results:
+        out += _budget(results) + [""]
+    for name, (title, body) in SECTIONS.items():
+        out += [f"## {title}", ""]
+        if name not in results:
+            out += [f"Not run at this scale yet: `python scripts/experiment.py {name}`.", ""]
+            continue
+        png = results[name].get("png_name")
+        if png:
+            out += [f"![{title}](figures/{png})", ""]
+        out += body(results[name]) + [""]
+    return "\n".join(out)
