@@ -121,6 +121,9 @@ class WorldConfig:
     capacity: int = _spec(1, lo=1, hi=1000, doc="units a scoop holds")
     timesteps: int = _spec(300, lo=1, hi=1_000_000)
     behaviours: str = _spec(BASIS, choices=(BASIS, PRIMITIVES))
+    handoffs: bool = _spec(True, doc="false: a robot cannot pick up units another robot dropped "
+                                     "outside the dumping area (the bucket-brigade ablation of "
+                                     "issue 13)")
 
     def __post_init__(self) -> None:
         _check_fields("world", self)

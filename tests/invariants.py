@@ -2,7 +2,8 @@
 
 * :func:`assert_rollout_invariants` — on every state of a trajectory (any leading batch / time
   axes): units conserved, no negative pile, loads within the scoop, robots inside the grid and
-  never overlapping; optionally finite, in-range episode metrics.
+  never overlapping, relay tracking consistent (relayed units are hand-offs and deliveries);
+  optionally finite, in-range episode metrics.
 * :func:`assert_trees_equal` — two pytrees equal bit for bit (structure, dtypes, shapes, bytes;
   PRNG keys by implementation and key data); a failure names the first differing leaf path.
 
@@ -29,7 +30,9 @@ def assert_rollout_invariants(traj, *, width: int, height: int, n_resources: int
     T + 1]). ``n_resources``: the units of every episode (default: each state's
     ``total_units``). ``capacity``: the scoop size, if loads are to be checked against it.
     ``metrics``: episode metrics (dict of arrays) that must be finite, fitness in [0, 1] and
-    ratios and counts ≥ 0.
+    ratios and counts ≥ 0. The relay checks (a relay load within the load, none and no origin
+    when empty, relayed ≤ hand-offs and ≤ delivered) assume episodes that start with no relay
+    loads and zero counters, as ``reset`` gives.
     """
     t = traj if isinstance(traj, dict) else state_dict(traj)
     res, carried, pos = (np.asarray(t[k]) for k in ("resources", "carried", "pos"))
@@ -48,6 +51,7 @@ def assert_rollout_invariants(traj, *, width: int, height: int, n_resources: int
     d = np.abs(pos[..., :, None, :] - pos[..., None, :, :]).max(-1)  # [..., N, N]
     overlap = (d < 2) & ~np.eye(n, dtype=bool)
     assert not overlap.any(), f"robots overlap at (state..., robot, robot) {_first(overlap)}"
+    _assert_relay_invariants(t)
     if metrics is not None:
         for name, value in metrics.items():
             v = np.asarray(value, np.float64)
@@ -55,6 +59,20 @@ def assert_rollout_invariants(traj, *, width: int, height: int, n_resources: int
             assert (v >= 0).all(), f"metric {name} negative at {_first(v < 0)}"
         f = np.asarray(metrics["fitness"])
         assert (f <= 1).all(), f"fitness above 1 at {_first(f > 1)}"
+
+
+def _assert_relay_invariants(t: dict) -> None:
+    """The relay tracking of docs/decisions.md on every state of a state dict ``t``."""
+    carried, relay_load, load_from = (np.asarray(t[k]) for k in
+                                      ("carried", "relay_load", "load_from"))
+    bad = (relay_load < 0) | (relay_load > carried)
+    assert not bad.any(), f"relay load outside [0, load] at {_first(bad)}"
+    bad = (carried == 0) & ((load_from != -1) | (relay_load != 0))
+    assert not bad.any(), f"an empty robot keeps a load origin or relay load at {_first(bad)}"
+    relayed = np.asarray(t["relayed"])
+    for bound in ("handoffs", "delivered"):
+        bad = relayed > np.asarray(t[bound])
+        assert not bad.any(), f"more relayed units than {bound} at state {_first(bad)}"
 
 
 def _leaf(x):

@@ -7,6 +7,8 @@ against both implementations.
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -31,6 +33,7 @@ def params_from_world(world: dict, n_robots: int, n_resources: int = 0,
         dump_box=jnp.asarray([xs.min(), ys.min(), xs.max() + 1, ys.max() + 1], jnp.int32),
         beacon=jnp.asarray(world["beacon"], jnp.int32),
         beacon_on=jnp.asarray(world["beacon_on"]),
+        handoffs_on=jnp.asarray(world["handoffs_on"]),
         fov_half=jnp.asarray(world["fov"] / 2, jnp.float32),
         center_half=jnp.asarray(world["center_halfwidth"], jnp.float32))
 
@@ -38,11 +41,11 @@ def params_from_world(world: dict, n_robots: int, n_resources: int = 0,
 def jax_state(state: dict) -> WorldState:
     """A reference state dict as a ``WorldState`` (counters and t carried over)."""
     s = state_from_arrays(state["resources"], state["pos"], state["heading"], state["carried"],
-                          state["memory"], state["last_dropper"])
+                          state["memory"], state["last_dropper"], state["offered"],
+                          state["load_from"], state["relay_load"])
     scalars = {name: jnp.asarray(state[name], jnp.int32)
                for name in (*COUNTERS, "t", "total_units")}
-    return WorldState(**{**{f: getattr(s, f) for f in ("cells", "pos", "heading", "carried",
-                                                        "memory")}, **scalars})
+    return dataclasses.replace(s, **scalars)
 
 
 def ref_state(state: WorldState) -> dict:

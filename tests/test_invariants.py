@@ -14,7 +14,9 @@ def _traj(**change):
     res[:, 3, 3] = 2
     t = {"resources": res, "carried": np.array([[1, 0], [1, 0]]),
          "pos": np.array([[[1, 1], [5, 5]], [[2, 1], [5, 6]]]),
-         "total_units": np.array([3, 3])}
+         "total_units": np.array([3, 3]), "load_from": np.array([[4, -1], [4, -1]]),
+         "relay_load": np.array([[0, 0], [1, 0]]), "relayed": np.array([0, 1]),
+         "handoffs": np.array([1, 1]), "delivered": np.array([0, 1])}
     return t | change
 
 
@@ -28,6 +30,11 @@ def test_rollout_invariants_accept_a_valid_trajectory():
     ({"pos": np.array([[[1, 1], [5, 5]], [[2, 1], [3, 2]]])}, "robots overlap"),
     ({"pos": np.array([[[1, 1], [5, 5]], [[2, 1], [9, 5]]])}, "outside the grid"),
     ({"carried": np.array([[2, -1], [1, 0]])}, "negative load"),
+    ({"relay_load": np.array([[0, 0], [2, 0]])}, r"relay load outside \[0, load\] at \(1, 0\)"),
+    ({"relay_load": np.array([[0, 0], [1, 1]])}, "relay load outside"),
+    ({"load_from": np.array([[4, 3], [4, -1]])}, "an empty robot keeps a load origin"),
+    ({"relayed": np.array([0, 2])}, r"more relayed units than handoffs at state \(1,\)"),
+    ({"delivered": np.array([0, 0])}, "more relayed units than delivered"),
 ])
 def test_rollout_invariants_catch_violations(change, message):
     with pytest.raises(AssertionError, match=message):

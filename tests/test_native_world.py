@@ -2,11 +2,12 @@
 
 The hand-worked world tests of tests/test_reference_world.py run against the native world too
 (``native`` in tests/conftest.py). Here: random episodes with explicit behaviour bits and robot
-orders (busy enough for dumps, pickups and hand-offs) must end in the same states as JAX's
-``step``; the native ANT / FC / PC control steps must give JAX's bits for random genomes on
-random inputs, including genomes built so that exact ties are everywhere (SPEC §6.8); and the
-hand-worked net inputs exactly at a threshold (tests/tissue_cases.py) must come out as worked.
-"""
+orders (busy enough for dumps, pickups and hand-offs; most from ``relay_starts.busy_starts``,
+for relays) must end in the same states as JAX's ``step``, and random-policy episodes keep
+relayed ≤ hand-offs and ≤ delivered; the native ANT / FC / PC control steps must give JAX's
+bits for random genomes on random inputs, including genomes built so that exact ties are
+everywhere (SPEC §6.8); and the hand-worked net inputs exactly at a threshold
+(tests/tissue_cases.py) must come out as worked."""
 
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from invariants import assert_rollout_invariants
+from relay_starts import busy_starts
 from test_tissue import FIRE, ON, build
 from tissue_cases import AT_THRESHOLD, COUNTS, OTHER_BITS, WEIGHT, WINDOW_BITS
 
@@ -30,14 +33,15 @@ from antjax.world.step import step
 
 STEPS = 40
 EPISODES = 24  # per configuration
+BUSY = 20  # of them start from busy_starts
 P_TRIGGER = np.array([0.35, 0.7, 0.3, 0.3] + [0.3] * 16)
 
 
-def _jax_final(params, key, bits, orders, behaviour_order):
+def _jax_final(params, start, bits, orders, behaviour_order):
     def body(s, x):
         return step(params, s, x[0], order=x[1], behaviour_order=behaviour_order), None
 
-    return jax.lax.scan(body, reset(params, key), (bits, orders))[0]
+    return jax.lax.scan(body, start, (bits, orders))[0]
 
 
 DEFAULT_CASES = {(1, 3, "primitives"), (4, 1, "basis"), (4, 3, "primitives"), (16, 1, "basis")}
@@ -59,14 +63,37 @@ def test_native_world_matches_jax(n_robots, capacity, behaviours):
                        for _ in range(EPISODES)]).astype(np.int32)
     order = rng.permutation(k).astype(np.int32) if behaviours == "primitives" else None
     keys = jax.random.split(jax.random.key(n_robots * 10 + capacity), EPISODES)
-    expected = jax.jit(jax.vmap(_jax_final, in_axes=(None, 0, 0, 0, None)))(
-        params, keys, jnp.asarray(bits), jnp.asarray(orders), order)
     start = jax.vmap(lambda key: reset(params, key))(keys)
+    busy = busy_starts(jax.tree_util.tree_map(lambda a: a[:BUSY], start), capacity, rng)
+    start = jax.tree_util.tree_map(lambda b, a: jnp.concatenate([b, a[BUSY:]]), busy, start)
+    expected = jax.jit(jax.vmap(_jax_final, in_axes=(None, 0, 0, 0, None)))(
+        params, start, jnp.asarray(bits), jnp.asarray(orders), order)
     got = native.rollout_given(params, start, bits, orders, order)
     want, have = state_dict(expected), state_dict(got)
     for name in want:
         np.testing.assert_array_equal(have[name], want[name], err_msg=name)
-    assert want["delivered"].sum() > 0 and (n_robots == 1 or want["handoffs"].sum() > 0)
+    assert want["delivered"].sum() > 0 and want["offered"].any()
+    assert n_robots == 1 or (want["handoffs"].sum() > 0 and want["relayed"].sum() > 0)
+
+
+@pytest.mark.parametrize("capacity", [1, 3])
+def test_random_policy_relays_are_handoffs_and_deliveries(capacity):
+    """Over whole random-policy episodes (every behaviour bit ½, 16 robots, 300 steps) from
+    ``reset``: relayed ≤ hand-offs and ≤ delivered and the other invariants, on the native
+    world (checked against JAX above); some units are relayed, so the check is not empty."""
+    cfg = WorldConfig(n_robots=16, capacity=capacity, behaviours="primitives")
+    params = WorldParams.from_config(cfg)
+    rng = np.random.default_rng(capacity)
+    episodes, n, t = 32, cfg.n_robots, cfg.timesteps
+    bits = rng.integers(0, 1 << cfg.n_behaviours, (episodes, t, n), dtype=np.uint32)
+    orders = np.argsort(rng.random((episodes, t, n)), axis=-1).astype(np.int32)
+    start = jax.vmap(lambda key: reset(params, key))(jax.random.split(jax.random.key(9),
+                                                                      episodes))
+    final = state_dict(native.rollout_given(params, start, bits, orders))
+    assert_rollout_invariants(final, width=cfg.width, height=cfg.height,
+                              n_resources=cfg.n_resources, capacity=capacity)
+    assert final["relayed"].sum() > 0
+    assert (final["relayed"] < final["handoffs"]).mean() > 0.9  # churn far exceeds relays
 
 
 def _random_masks(rng, n: int) -> np.ndarray:

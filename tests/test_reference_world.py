@@ -707,6 +707,222 @@ def test_step_returns_new_state(world_impl):
 
 
 # --------------------------------------------------------------------------------------------
+# Relays (issue 13, docs/decisions.md): offers, relay loads, relayed deliveries, the ablation
+# --------------------------------------------------------------------------------------------
+
+# Distances to the dumping area (x, y ∈ 7..12) along row 9: d(x) = 7 − x west of it, so
+# d(1..6) = 6, 5, 4, 3, 2, 1. An offer is a drop on a cell with d ≥ 2 and load_from − d ≥ 2.
+PARKED = (15, 2)  # a pose far from every case below, for robots that only stand by
+
+
+def drops(dropped_by: dict, offered=()) -> dict:
+    """``last_dropper`` [20, 20] from {(x, y): robot} and ``offered`` [20, 20] from cells."""
+    last = np.full((20, 20), -1)
+    flags = np.zeros((20, 20), bool)
+    for (x, y), robot in dropped_by.items():
+        last[y, x] = robot
+    for x, y in offered:
+        flags[y, x] = True
+    return {"last_dropper": last, "offered": flags}
+
+
+def run(impl, w, st, schedule):
+    """Steps ``schedule`` (a list of per-robot behaviour lists, one per step) in turn."""
+    for triggered in schedule:
+        st = act(impl, w, st, triggered)
+    return st
+
+
+def relay(st, robot) -> tuple[int, int, int]:
+    """(carried, load_from, relay_load) of a robot."""
+    return tuple(int(st[k][robot]) for k in ("carried", "load_from", "relay_load"))
+
+
+def totals(st) -> tuple[int, int, int]:
+    """(handoffs, relayed, delivered)."""
+    return tuple(int(st[k]) for k in ("handoffs", "relayed", "delivered"))
+
+
+def test_distance_to_dumping_area():
+    # Chebyshev distance to x, y ∈ 7..12: 0 inside, 1 on the ring around it (corners too).
+    d = world()["dump_distance"]
+    cells = {(7, 7): 0, (12, 12): 0, (9, 10): 0, (6, 9): 1, (6, 6): 1, (13, 6): 1, (5, 13): 2,
+             (13, 14): 2, (3, 9): 4, (9, 1): 6, (0, 0): 7, (19, 19): 7, (0, 13): 7}
+    assert {c: int(d[c[1], c[0]]) for c in cells} == cells
+    d = world(width=24, dump_origin=(3, 1), dump_size=4)["dump_distance"]  # x 3..6, y 1..4
+    assert (int(d[0, 0]), int(d[4, 23]), int(d[19, 5]), int(d[2, 2])) == (3, 17, 15, 1)
+
+
+@pytest.mark.parametrize("unit_x, offered, relayed", [
+    (2, True, 1),  # picked up at d = 5, dropped at d = 3: 2 cells nearer → a relay
+    (3, False, 0),  # picked up at d = 4, dropped at d = 3: only 1 cell nearer → churn
+])
+def test_two_robot_relay(world_impl, unit_x, offered, relayed):
+    # Robot 0 (the giver), E at (0, 9), walks east along row 9 (front cells (x + 1, 9) and
+    # (x + 1, 10)) and picks the unit at (unit_x, 9) on the way; at (3, 9) it dumps onto
+    # (4, 9) (d = 3), backs to (2, 9) and turns N. Robot 1 (the taker), S at (4, 5), comes
+    # down column 4..5 to (4, 7) meanwhile (rows 7..8: clear of the giver's rows 9..10); then
+    # forward to (4, 8) takes the unit from its front-right (4, 9) (front-left (5, 9) empty),
+    # turn left → E, two steps to (6, 8), and its dump lands on (7, 8), inside.
+    w = world()
+    st = state([(0, 9), (4, 5)], [E, S], {(unit_x, 9): 1})
+    st = run(world_impl, w, st, [[[FORWARD], []], [[FORWARD], [FORWARD]],
+                                 [[FORWARD], [FORWARD]]])
+    assert relay(st, 0) == (1, 7 - unit_x, 0) and pose(st, 0) == ((3, 9), E)
+    st = act(world_impl, w, st, [[DUMP], []])
+    assert (res(st, 4, 9), int(st["last_dropper"][9, 4]), bool(st["offered"][9, 4])) == \
+        (1, 0, offered)
+    assert relay(st, 0) == (0, -1, 0)  # the load is gone, and with it its origin
+    st = act(world_impl, w, st, [[], [FORWARD, LEFT]])
+    assert pose(st, 1) == ((4, 8), E) and relay(st, 1) == (1, 3, relayed)
+    assert totals(st) == (1, 0, 0)  # a hand-off either way
+    st = run(world_impl, w, st, [[[], [FORWARD]], [[], [FORWARD]], [[], [DUMP]]])
+    assert res(st, 7, 8) == 1 and totals(st) == (1, relayed, 1)
+    assert relay(st, 1) == (0, -1, 0)
+
+
+@pytest.mark.parametrize("x, load_from, offered", [
+    (5, 5, False),  # drop on (6, 9), d = 1: one cell outside the dump is never an offer
+    (4, 4, True),  # (5, 9), d = 2, load_from − d = 2: both bounds met exactly
+    (4, 3, False),  # (5, 9), d = 2, load_from − d = 1
+    (3, -1, False),  # (4, 9), d = 3, a load of unknown origin
+    (6, 7, False),  # (7, 9), inside the dump: a delivery, not an offer
+])
+def test_offer_needs_two_cells_out_and_two_nearer(world_impl, x, load_from, offered):
+    # E at (x, 9) carrying 1 dumps onto its front-left (x + 1, 9). Both front cells start
+    # flagged offered by robot 1: the drop rewrites the flag of its cell (and its dropper), the
+    # untouched front-right (x + 1, 10) keeps its own.
+    cells = [(x + 1, 9), (x + 1, 10)]
+    st = state([(x, 9), PARKED], [E, N], **drops(dict.fromkeys(cells, 1), cells),
+               carried=[1, 0], load_from=[load_from, -1])
+    new = act(world_impl, world(), st, [[DUMP], []])
+    assert (bool(new["offered"][9, x + 1]), int(new["last_dropper"][9, x + 1])) == (offered, 0)
+    assert (bool(new["offered"][10, x + 1]), int(new["last_dropper"][10, x + 1])) == (True, 1)
+    assert relay(new, 0) == (0, -1, 0)
+
+
+@pytest.mark.parametrize("taker, relay_load, handoffs", [(0, 0, 0), (1, 1, 1)])
+def test_picking_up_ones_own_offer_is_no_relay(world_impl, taker, relay_load, handoffs):
+    # An offer by robot 0 on (4, 9). The taker, E at (2, 9), steps to (3, 9) and takes it from
+    # its front-left, then walks to (6, 9) and dumps onto (7, 9), inside. Robot 0 taking back
+    # its own drop is neither a hand-off nor a relay.
+    poses = [PARKED, PARKED]
+    poses[taker] = (2, 9)
+    st = state(poses, [E, E], {(4, 9): 1}, **drops({(4, 9): 0}, [(4, 9)]))
+    moves = [[], []]
+    moves[taker] = [FORWARD]
+    st = act(world_impl, world(), st, moves)
+    assert relay(st, taker) == (1, 3, relay_load)
+    dump = [[], []]
+    dump[taker] = [DUMP]
+    st = run(world_impl, world(), st, [moves, moves, moves, dump])
+    assert res(st, 7, 9) == 1 and totals(st) == (handoffs, relay_load, 1)
+
+
+def test_unit_from_the_dump_is_never_offered(world_impl):
+    # W at (8, 9) steps to (7, 9) and takes the unit on its front-right (7, 9), inside the dump
+    # (a removal): load_from 0. Three steps west to (4, 9), then its dump lands on (4, 10),
+    # d = 3: 0 − 3 < 2, no offer however far the unit went.
+    w = world()
+    st = state([(8, 9)], [W], {(7, 9): 1})
+    st = act(world_impl, w, st, [[FORWARD]])
+    assert relay(st, 0) == (1, 0, 0) and int(st["removed"]) == 1
+    st = run(world_impl, w, st, [[[FORWARD]]] * 3 + [[[DUMP]]])
+    assert res(st, 4, 10) == 1 and not st["offered"].any()
+    assert int(st["last_dropper"][10, 4]) == 0
+
+
+def test_relay_dropped_outside_again_delivers_nothing(world_impl):
+    # Robot 1, E at (2, 9), takes robot 0's offer from (4, 9) (relay load 1, load_from 3),
+    # steps to (4, 9) and dumps onto (5, 9), d = 2, outside: 3 − 2 < 2 is no new offer, and
+    # no relayed delivery; the relay load goes with the load.
+    w = world()
+    st = state([PARKED, (2, 9)], [N, E], {(4, 9): 1}, **drops({(4, 9): 0}, [(4, 9)]))
+    st = run(world_impl, w, st, [[[], [FORWARD]], [[], [FORWARD]]])
+    assert relay(st, 1) == (1, 3, 1)
+    st = act(world_impl, w, st, [[], [DUMP]])
+    assert res(st, 5, 9) == 1 and not st["offered"][9, 5]
+    assert relay(st, 1) == (0, -1, 0) and totals(st) == (1, 0, 0)
+
+
+def test_multi_hop_relay(world_impl):
+    # A (0), E at (2, 9) with a unit picked up 6 cells out, dumps onto (3, 9) (d = 4: an
+    # offer), backs to (1, 9) and turns N. B (1), N at (3, 11), climbs to (3, 9) and takes the
+    # offer from its front-left (3, 9) (relay load 1, load_from 4), turns right → E, steps to
+    # (4, 9) and dumps onto (5, 9) (d = 2, 4 − 2 = 2: an offer again; its own dump delivers
+    # nothing). C (2), S at (5, 7), steps to (5, 8): front-left (6, 9) is empty, front-right
+    # (5, 9) holds B's offer (relay load 1, load_from 2); turn left → E, step to (6, 8), dump
+    # onto (7, 8) inside: one relayed delivery after two hand-offs.
+    w = world()
+    st = state([(2, 9), (3, 11), (5, 7)], [E, N, S], carried=[1, 0, 0], load_from=[6, -1, -1])
+    st = run(world_impl, w, st, [[[DUMP], [FORWARD], []], [[], [FORWARD, RIGHT], []]])
+    assert bool(st["offered"][9, 3]) and relay(st, 1) == (1, 4, 1)
+    assert pose(st, 1) == ((3, 9), E)
+    st = run(world_impl, w, st, [[[], [FORWARD], []], [[], [DUMP], []]])
+    assert bool(st["offered"][9, 5]) and int(st["last_dropper"][9, 5]) == 1
+    assert totals(st) == (1, 0, 0)
+    st = act(world_impl, w, st, [[], [], [FORWARD, LEFT]])
+    assert pose(st, 2) == ((5, 8), E) and relay(st, 2) == (1, 2, 1)
+    st = run(world_impl, w, st, [[[], [], [FORWARD]], [[], [], [DUMP]]])
+    assert res(st, 7, 8) == 1 and totals(st) == (2, 1, 1)
+
+
+def test_capacity_three_mixed_load(world_impl):
+    # Robot 1, S at (4, 8), carries 1 unit picked up 6 cells out. Forward to (4, 9): its
+    # front-left (5, 10) (d = 2) holds one of robot 0's offers, its front-right (4, 10)
+    # (d = 3) a unit nobody dropped. It takes both, left first: load 3, load_from
+    # min(6, 2, 3) = 2 (the nearest origin, conservatively), relay load 1, one hand-off.
+    # Turn left → E, two steps to (6, 9), dump: 2 units onto (7, 9), 1 onto (7, 10), all
+    # inside; only the relayed one counts.
+    w = world(capacity=3)
+    st = state([PARKED, (4, 8)], [N, S], {(5, 10): 1, (4, 10): 1},
+               **drops({(5, 10): 0}, [(5, 10)]), carried=[0, 1], load_from=[-1, 6])
+    st = act(world_impl, w, st, [[], [FORWARD, LEFT]])
+    assert relay(st, 1) == (3, 2, 1) and pose(st, 1) == ((4, 9), E)
+    st = run(world_impl, w, st, [[[], [FORWARD]], [[], [FORWARD]], [[], [DUMP]]])
+    assert (res(st, 7, 9), res(st, 7, 10)) == (2, 1)
+    assert totals(st) == (1, 1, 3) and relay(st, 1) == (0, -1, 0)
+
+
+@pytest.mark.parametrize("carried, relay_load, relayed", [
+    (3, 3, 1), (3, 2, 0), (3, 1, 0), (2, 2, 1), (2, 1, 0)])
+def test_partial_dump_counts_relayed_units_conservatively(world_impl, carried, relay_load,
+                                                          relayed):
+    # N at (6, 12): units 0, 2 go to the front-left (6, 12), outside (d = 1), unit 1 to the
+    # front-right (7, 12), inside. Of the relayed units, those beyond the ones left outside
+    # (⌈carried / 2⌉) count: max(0, relay_load − outside).
+    st = state([(6, 12)], [N], carried=[carried], load_from=[5], relay_load=[relay_load])
+    new = act(world_impl, world(capacity=3), st, [[DUMP]])
+    assert (res(new, 6, 12), res(new, 7, 12)) == ((carried + 1) // 2, carried // 2)
+    assert (int(new["delivered"]), int(new["relayed"])) == (carried // 2, relayed)
+    assert not new["offered"].any() and relay(new, 0) == (0, -1, 0)
+
+
+@pytest.mark.parametrize("handoffs_on, taken_from, handoffs", [
+    (True, (4, 9), 1),  # the front-left first: robot 1's drop, a hand-off
+    (False, (5, 9), 0),  # robot 1's drop is skipped; robot 0 takes its own from the right
+])
+def test_ablation_blocks_foreign_pickups_outside_the_dump(world_impl, handoffs_on, taken_from,
+                                                          handoffs):
+    # Robot 0, N at (4, 10), forward to (4, 9): front-left (4, 9) holds a unit robot 1
+    # dropped (an offer), front-right (5, 9) one robot 0 dropped itself. Capacity 1.
+    st = state([(4, 10), PARKED], [N, N], {(4, 9): 1, (5, 9): 1},
+               **drops({(4, 9): 1, (5, 9): 0}, [(4, 9)]))
+    new = act(world_impl, world(handoffs=handoffs_on), st, [[FORWARD], []])
+    assert int(new["carried"][0]) == 1 and res(new, *taken_from) == 0
+    assert int(new["handoffs"]) == handoffs and int(new["relay_load"][0]) == handoffs
+
+
+def test_ablation_allows_pickups_inside_the_dump(world_impl):
+    # N at (8, 11) → (8, 10): front-left (8, 10), inside, dropped on by robot 1: taken
+    # (a removal) even with hand-offs off.
+    st = state([(8, 11), PARKED], [N, N], {(8, 10): 1}, **drops({(8, 10): 1}))
+    new = act(world_impl, world(handoffs=False), st, [[FORWARD], []])
+    assert int(new["carried"][0]) == 1 and counts(new)[2:] == (0, 0, 1)
+    assert relay(new, 0) == (1, 0, 0)
+
+
+# --------------------------------------------------------------------------------------------
 # Reference-only: metrics, reset, rollout
 # --------------------------------------------------------------------------------------------
 
@@ -714,15 +930,17 @@ def test_metrics():
     # 2 units on (9, 9) (inside the dump), 1 on (2, 2), 1 carried → total 4, fitness 2/4.
     w = world()
     st = state([(2, 3)], [N], {(9, 9): 2, (2, 2): 1}, carried=[1])
-    st.update(handoffs=3, delivered=6, removed=1, attempted=8, blocked=2)
+    st.update(handoffs=3, delivered=6, removed=1, attempted=8, blocked=2, relayed=2)
     m = metrics(st, w)
+    assert (m["relayed"], m["relay_share"]) == (2, pytest.approx(1 / 3))  # 2 / 6
     assert m["fitness"] == pytest.approx(0.5)
     assert m["brigade_ratio"] == pytest.approx(0.5)  # 3 / 6
     assert m["blocked_ratio"] == pytest.approx(0.25)  # 2 / 8
     assert (m["handoffs"], m["delivered"], m["removed"], m["attempted"], m["blocked"]) == \
         (3, 6, 1, 8, 2)
     empty = metrics(state([(2, 3)], [N]), w)  # 0 / max(1, 0) everywhere
-    assert (empty["fitness"], empty["brigade_ratio"], empty["blocked_ratio"]) == (0, 0, 0)
+    assert (empty["fitness"], empty["brigade_ratio"], empty["blocked_ratio"],
+            empty["relay_share"]) == (0, 0, 0, 0)
 
 
 def test_reset_follows_placement_rules():
@@ -743,7 +961,8 @@ def test_reset_follows_placement_rules():
         assert all(r[cy, cx] == 0 for cx, cy in occupied)
         assert set(st["heading"].tolist()) <= {0, 1, 2, 3}
         assert not st["memory"].any() and not st["carried"].any()
-        assert (st["last_dropper"] == -1).all()
+        assert (st["last_dropper"] == -1).all() and not st["offered"].any()
+        assert (st["load_from"] == -1).all() and not st["relay_load"].any()
         assert st["total_units"] == 30 and st["t"] == 0
     a = reset(w, 4, 30, np.random.default_rng(7))
     b = reset(w, 4, 30, np.random.default_rng(7))

@@ -2,9 +2,11 @@
 
 216 random episodes: 1, 4 and 16 robots; capacity 1 and 3; basis behaviours (static execution
 order) and behaviour primitives (a random evolved order per episode); partitions 1, 4, 16;
-beacon on and off. Initial states come from the JAX ``reset``; behaviour bits and robot orders
-are drawn here and fed to both implementations. Invariants (units conserved, robots inside the
-grid and never overlapping) are checked on every state too.
+beacon on and off. Initial states come from the JAX ``reset`` (two of every three given busy
+loads and floors by ``relay_starts.busy_starts``, so that the relay tracking is exercised);
+behaviour bits and robot orders are drawn here and fed to both implementations. Invariants
+(units conserved, robots inside the grid and never overlapping, relays consistent) are checked
+on every state too.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from invariants import assert_rollout_invariants
+from relay_starts import busy_starts
 
 from antjax.config import WorldConfig
 from antjax.reference import world as ref
@@ -27,6 +30,7 @@ from antjax.world.step import step
 STEPS = 40
 LAYOUTS = list(itertools.product((1, 4, 16), (True, False)))  # partitions x beacon_on
 SEEDS = 3
+BUSY_SEEDS = 2  # of the SEEDS per layout start from busy_starts
 # Per-behaviour trigger probabilities: busy enough for pickups, dumps and hand-offs.
 P_TRIGGER = np.array([0.35, 0.7, 0.3, 0.3] + [0.3] * 8 + [0.3] * 8)
 
@@ -38,10 +42,8 @@ def _episode_inputs(rng, n_robots, k, primitives):
     return bits, orders, behaviour_order
 
 
-def _jax_episode(params, key, bits, orders, behaviour_order):
+def _jax_episode(params, s0, bits, orders, behaviour_order):
     """Initial state, then the states and observations of every step (leading axis T + 1)."""
-    s0 = reset(params, key)
-
     def body(s, x):
         s = step(params, s, x[0], order=x[1], behaviour_order=behaviour_order)
         return s, s
@@ -70,22 +72,29 @@ def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
     stacked = [WorldParams.from_config(c) for c, _ in episodes]
     params = jax.tree_util.tree_map(lambda *a: jnp.stack(a), *stacked)
     keys = jax.random.split(jax.random.key(n_robots * 10 + capacity), len(episodes))
+    start = jax.jit(jax.vmap(reset))(params, keys)
+    busy = busy_starts(start, capacity, rng)
+    pick = np.array([seed < BUSY_SEEDS for _, seed in episodes])
+    start = jax.tree_util.tree_map(lambda b, s: np.where(
+        pick.reshape((-1,) + (1,) * (np.ndim(s) - 1)), b, s), busy, start)
     bits = jnp.asarray(np.stack([i[0] for i in inputs]))
     orders = jnp.asarray(np.stack([i[1] for i in inputs]))
     run = jax.jit(jax.vmap(_jax_episode, in_axes=(0, 0, 0, 0, 0 if primitives else None)))
     border = jnp.asarray(np.stack([i[2] for i in inputs])) if primitives else None
-    traj, obs = run(params, keys, bits, orders, border)
+    traj, obs = run(params, start, bits, orders, border)
     traj, obs = state_dict(traj), np.asarray(obs)
 
-    handoffs = delivered = 0
+    handoffs = delivered = relayed = 0
     for e, (cfg, _) in enumerate(episodes):
         world = ref.world_from_config(cfg)
         jax_traj = {name: v[e] for name, v in traj.items()}
         assert_rollout_invariants(jax_traj, width=cfg.width, height=cfg.height,
-                                  n_resources=cfg.n_resources, capacity=cfg.capacity)
+                                  capacity=cfg.capacity)  # busy starts add carried units
+        assert (jax_traj["total_units"] == cfg.n_resources + jax_traj["carried"][0].sum()).all()
         at = lambda t: {name: v[t] for name, v in jax_traj.items()}  # noqa: B023, E731
         state = ref.make_state(**{f: at(0)[f] for f in
-                                  ("resources", "pos", "heading", "carried", "memory")})
+                                  ("resources", "pos", "heading", "carried", "memory",
+                                   "last_dropper", "offered", "load_from", "relay_load")})
         order = inputs[e][2] if primitives else np.arange(k)
         for t in range(STEPS):
             np.testing.assert_array_equal(obs[e, t], ref.observe(world, state),
@@ -97,10 +106,12 @@ def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
                     expected[name], value, err_msg=f"{name}, episode {e}, after step {t}")
         handoffs += state["handoffs"]
         delivered += state["delivered"]
+        relayed += state["relayed"]
     # The episodes must exercise the interesting paths, not only wander about.
-    assert delivered > 0
+    offers = (traj["offered"][:, 1:] & ~traj["offered"][:, :-1]).sum()
+    assert delivered > 0 and offers > 0
     if n_robots > 1:
-        assert handoffs > 0
+        assert handoffs > 0 and relayed > 0
 
 
 LAYOUT_CASES = [(20, 20, (7, 7), 6, p) for p in (1, 4, 16)] + [
@@ -111,7 +122,7 @@ LAYOUT_CASES = [(20, 20, (7, 7), 6, p) for p in (1, 4, 16)] + [
 @pytest.mark.parametrize("width, height, origin, size, partitions", LAYOUT_CASES)
 def test_floor_layout_matches_reference_painter(width, height, origin, size, partitions):
     """Two painters (reference cell by cell, JAX side with array slices) agree, and the
-    simulator's params carry that layout."""
+    simulator's params carry that layout and the same distances to the dumping area."""
     from antjax.world import layout
 
     cfg = WorldConfig(width=width, height=height, dump_origin=origin, dump_size=size,
@@ -121,8 +132,11 @@ def test_floor_layout_matches_reference_painter(width, height, origin, size, par
         layout.paint_colours(width, height, origin, size, partitions), world["colour"])
     np.testing.assert_array_equal(layout.dump_mask(width, height, origin, size),
                                   world["in_dump"])
-    np.testing.assert_array_equal(np.asarray(WorldParams.from_config(cfg).colour),
-                                  world["colour"])
+    params = WorldParams.from_config(cfg)
+    np.testing.assert_array_equal(np.asarray(params.colour), world["colour"])
+    ys, xs = np.mgrid[0:height, 0:width]
+    np.testing.assert_array_equal(np.asarray(params.dump_distance_xy(xs, ys)),
+                                  world["dump_distance"])
     cols, rows = layout.partition_lines(width, height, partitions)
     assert (cols, rows) == (ref.line_positions(width, partitions),
                             ref.line_positions(height, partitions))

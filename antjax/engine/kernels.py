@@ -5,9 +5,10 @@ Every numba function of the engine lives in this one file on purpose: numba's on
 (``cache=True``) is invalidated only by changes to the file of the cached function itself, so a
 kernel split over several files could load stale machine code after an edit of a helper file.
 
-World state: one flat int32 buffer per world (see ``layout``) — packed cells (units << 8 |
-last dropper + 1, as ``antjax.world.state.pack_cells``), an occupancy grid (robot + 1 under
-each block, 0 free), per-robot x, y, heading, carried, memory (4-bit mask), and the counters.
+World state: one flat int32 buffer per world (see ``layout``) — packed cells (units << 9 |
+offered << 8 | last dropper + 1, as ``antjax.world.state.pack_cells``), an occupancy grid
+(robot + 1 under each block, 0 free), per-robot x, y, heading, carried, memory (4-bit mask),
+load_from and relay_load (the relay tracking of docs/decisions.md), and the counters.
 A controller input is a uint64 mask of the 41 input bits (bit i = input i, SPEC §6.4); its
 output a uint32 mask of the K behaviour bits.
 
@@ -30,13 +31,16 @@ import numpy as np
 
 # -- layout of the world buffer and the tables ------------------------------------------------
 
-HANDOFFS, DELIVERED, REMOVED, ATTEMPTED, BLOCKED = range(5)
-N_COUNTERS = 5
+HANDOFFS, DELIVERED, REMOVED, ATTEMPTED, BLOCKED, RELAYED = range(6)
+N_COUNTERS = 6
+N_ROBOT_FIELDS = 7  # x, y, heading, carried, memory, load_from, relay_load
+UNIT_SHIFT, OFFERED, MAX_ROBOTS = 9, 256, 255  # the cell packing of antjax.world.state
+NO_LOAD, RELAY_MIN = -1, 2  # as antjax.world.state / step
 # columns of the geometry table geo[h, :]: forward, right, row ahead (4 cells), front row
 # (2 cells), sonar cells (2 · range) — each an (dx, dy) pair from the block's north-west cell.
 G_FORWARD, G_RIGHT, G_AHEAD, G_FRONT, G_SONAR = 0, 2, 4, 12, 16
-# columns of the world constants wc[:]
-W_WIDTH, W_HEIGHT, W_ROBOTS, W_CAPACITY, W_SONAR, W_X0, W_Y0, W_X1, W_Y1 = range(9)
+# columns of the world constants wc[:] (W_HANDOFFS: 1 when hand-offs are allowed)
+W_WIDTH, W_HEIGHT, W_ROBOTS, W_CAPACITY, W_SONAR, W_X0, W_Y0, W_X1, W_Y1, W_HANDOFFS = range(10)
 ORANGE = 3
 # the input layout (SPEC §6.4, ``antjax.world.sensors.INPUT``; native.py checks they agree)
 N_INPUTS, BIAS_BIT, MEMORY_BIT, SONAR_BIT, COLOUR_BIT = 41, 40, 36, 20, 4
@@ -46,10 +50,19 @@ BIG = 1 << 30  # stands for ±∞ thresholds of the activation encoding (|net| <
 
 @nb.njit(cache=True)
 def layout(hw, n):
-    """Offsets (occ, x, y, heading, carried, memory, counters, length) of the world buffer."""
+    """Offsets (occ, x, y, heading, carried, memory, load_from, relay_load, counters, length)
+    of the world buffer."""
     occ = hw
     rx = 2 * hw
-    return occ, rx, rx + n, rx + 2 * n, rx + 3 * n, rx + 4 * n, rx + 5 * n, rx + 5 * n + N_COUNTERS
+    cnt = rx + N_ROBOT_FIELDS * n
+    return (occ, rx, rx + n, rx + 2 * n, rx + 3 * n, rx + 4 * n, rx + 5 * n, rx + 6 * n, cnt,
+            cnt + N_COUNTERS)
+
+
+@nb.njit(cache=True, inline="always")
+def dump_distance(cx, cy, x0, y0, x1, y1):
+    """Chebyshev distance of cell (cx, cy) to the dumping area [x0, x1) × [y0, y1)."""
+    return max(x0 - cx, cx - (x1 - 1), y0 - cy, cy - (y1 - 1), 0)
 
 
 @nb.njit(cache=True, inline="always")
@@ -59,7 +72,7 @@ def sense(ws, wc, geo, colour, light, bx, by, masks):
     ``colour`` uint8[H, W]; ``light`` uint64[4, 2H + 1, 2W + 1]: the LP / LD bits for heading h
     and beacon − centre = (vx, vy) at ``[h, vy + H, vx + W]``; (bx, by) the beacon vertex."""
     w, h, n, sonar = wc[W_WIDTH], wc[W_HEIGHT], wc[W_ROBOTS], wc[W_SONAR]
-    occ, rx, ry, rh, _, rm, _, _ = layout(w * h, n)
+    occ, rx, ry, rh, _, rm, _, _, _, _ = layout(w * h, n)
     for i in range(n):
         x, y, hd = ws[rx + i], ws[ry + i], ws[rh + i]
         m = np.uint64(1) << np.uint64(BIAS_BIT)
@@ -69,7 +82,7 @@ def sense(ws, wc, geo, colour, light, bx, by, masks):
             c = ORANGE
             if cx >= 0 and cx < w and cy >= 0 and cy < h:
                 c = colour[cy, cx]
-                if ws[cy * w + cx] >> 8 > 0:
+                if ws[cy * w + cx] >> UNIT_SHIFT > 0:
                     m |= np.uint64(1) << np.uint64(k)
             m |= np.uint64(1) << np.uint64(COLOUR_BIT + 4 * k + c)
         for k in range(2 * sonar):
@@ -90,32 +103,42 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
     another, each running its triggered behaviours (``bits`` uint32[N]) in the execution order
     of ``rows`` int32[M, 5] (behaviour, lateral, forward, turn, pickup; the first ``n_rows``
     are used); then memory bits are written, the later in execution order winning where a bit
-    is both set and cleared (``set_last`` bool[4]: set runs after clear).
+    is both set and cleared (``set_last`` bool[4]: set runs after clear). Drops and pickups
+    keep the relay tracking (``antjax.world.step``'s ``_dump`` / ``_pickup``).
 
     One function body on purpose (small helpers taking arrays cost a reference count per call
     and are not inlined): collisions read the occupancy grid, moves rewrite it."""
     w, h, n, cap = wc[W_WIDTH], wc[W_HEIGHT], wc[W_ROBOTS], wc[W_CAPACITY]
     x0, y0, x1, y1 = wc[W_X0], wc[W_Y0], wc[W_X1], wc[W_Y1]
-    occ, rx, ry, rh, rc, rm, cnt, _ = layout(w * h, n)
+    handoffs_on = wc[W_HANDOFFS] != 0
+    occ, rx, ry, rh, rc, rm, rf, rr, cnt, _ = layout(w * h, n)
     for j in range(n):
         i = order[j]
         b = bits[i]
         x, y, hd, load = ws[rx + i], ws[ry + i], ws[rh + i], ws[rc + i]
+        load_from, relay_load = ws[rf + i], ws[rr + i]
         for q in range(n_rows):
             beh = rows[q, 0]
             if (b >> np.uint32(beh)) & np.uint32(1) == 0:
                 continue
             lateral, forward, turn, pickup = rows[q, 1], rows[q, 2], rows[q, 3], rows[q, 4]
             if beh == 0 and load > 0:  # Dump: alternate front-left, front-right
+                outside = 0
                 for c in range(2):
                     amount = (load + 1 - c) // 2
                     if amount > 0:
                         cx, cy = x + geo[hd, G_FRONT + 2 * c], y + geo[hd, G_FRONT + 2 * c + 1]
                         k = cy * w + cx
-                        ws[k] = (((ws[k] >> 8) + amount) << 8) | (i + 1)
-                        if cx >= x0 and cx < x1 and cy >= y0 and cy < y1:
+                        d = dump_distance(cx, cy, x0, y0, x1, y1)
+                        offer = d >= RELAY_MIN and load_from - d >= RELAY_MIN
+                        ws[k] = (((ws[k] >> UNIT_SHIFT) + amount) << UNIT_SHIFT) | (
+                            OFFERED * offer) | (i + 1)
+                        if d == 0:
                             ws[cnt + DELIVERED] += amount
-                load = 0
+                        else:
+                            outside += amount
+                ws[cnt + RELAYED] += max(relay_load - outside, 0)
+                load, load_from, relay_load = 0, NO_LOAD, 0
             moved = False
             translates = lateral != 0 or forward != 0
             if translates:  # branch-free below: whether a move is free is unpredictable
@@ -147,17 +170,26 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                         break
                     cx, cy = x + geo[hd, G_FRONT + 2 * c], y + geo[hd, G_FRONT + 2 * c + 1]
                     k = cy * w + cx
-                    take = min(ws[k] >> 8, room)
-                    if take > 0:
-                        ws[k] -= take << 8
-                        load += take
-                        if cx >= x0 and cx < x1 and cy >= y0 and cy < y1:
-                            ws[cnt + REMOVED] += take
-                        else:
-                            last = (ws[k] & 255) - 1
-                            if last >= 0 and last != i:
-                                ws[cnt + HANDOFFS] += take
+                    units = ws[k] >> UNIT_SHIFT
+                    if units == 0:
+                        continue
+                    d = dump_distance(cx, cy, x0, y0, x1, y1)
+                    last = (ws[k] & MAX_ROBOTS) - 1
+                    handed = d > 0 and last >= 0 and last != i
+                    if handed and not handoffs_on:
+                        continue
+                    take = min(units, room)
+                    ws[k] -= take << UNIT_SHIFT
+                    load_from = d if load == 0 else min(load_from, d)
+                    load += take
+                    if d == 0:
+                        ws[cnt + REMOVED] += take
+                    elif handed:
+                        ws[cnt + HANDOFFS] += take
+                        if ws[k] & OFFERED:
+                            relay_load += take
         ws[rx + i], ws[ry + i], ws[rh + i], ws[rc + i] = x, y, hd, load
+        ws[rf + i], ws[rr + i] = load_from, relay_load
     last = 0  # set_last as a 4-bit mask
     for bit in range(4):
         last |= int(set_last[bit]) << bit
@@ -309,8 +341,8 @@ def memo_slot(keys, shift, mask):
 @nb.njit(cache=True, parallel=True)
 def episodes(kind, ant, fixed, given, wc, geo, colour, light, beacon, start, orders, rows,
              n_rows, set_last, groups, table_bits, scratch_len, counts, final):
-    """Every episode of P individuals × S scenarios, written to ``counts`` int32[P, S, 6]
-    (units on the dumping area at the end, then the counters HANDOFFS..BLOCKED) and, when
+    """Every episode of P individuals × S scenarios, written to ``counts`` int32[P, S, 7]
+    (units on the dumping area at the end, then the counters HANDOFFS..RELAYED) and, when
     ``final`` has P rows, the final world buffers to ``final`` int32[P, S, L].
 
     ``kind``: ANT or FIXED (the controller tuple ``ant`` / ``fixed``; the other holds empty
@@ -360,7 +392,7 @@ def episodes(kind, ant, fixed, given, wc, geo, colour, light, beacon, start, ord
             inside = 0
             for y in range(wc[W_Y0], wc[W_Y1]):
                 for x in range(wc[W_X0], wc[W_X1]):
-                    inside += ws[y * w + x] >> 8
+                    inside += ws[y * w + x] >> UNIT_SHIFT
             counts[p, s, 0] = inside
             for c in range(N_COUNTERS):
                 counts[p, s, 1 + c] = ws[length - N_COUNTERS + c]

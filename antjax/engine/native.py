@@ -27,17 +27,22 @@ from antjax.engine import kernels
 from antjax.tissue.develop import Phenotype
 from antjax.world import behaviours, geometry
 from antjax.world.sensors import INPUT, light_of
-from antjax.world.state import WorldParams, WorldState
-from antjax.world.step import robot_order_from
+from antjax.world.state import MAX_ROBOTS, NO_LOAD, OFFERED, UNIT_SHIFT, WorldParams, WorldState
+from antjax.world.step import RELAY_MIN, robot_order_from
 
 ANT_SCALE = 128  # SPEC §6.8: tissue genes are multiples of 1/128
 TABLE_BITS = 12  # memo table of 4096 inputs per work unit
 UNITS_PER_THREAD = 4  # work units per thread when individuals are few (load balance)
-COUNTER_NAMES = ("handoffs", "delivered", "removed", "attempted", "blocked")  # kernels' order
+COUNTER_NAMES = ("handoffs", "delivered", "removed", "attempted", "blocked",
+                 "relayed")  # kernels' order
 if (kernels.N_INPUTS, kernels.BIAS_BIT, kernels.MEMORY_BIT, kernels.SONAR_BIT,
         kernels.COLOUR_BIT) != (INPUT.size, INPUT.BIAS, INPUT.M.start, INPUT.S.start,
                                 INPUT.C.start):
     raise ImportError("antjax.engine.kernels' input bits disagree with sensors.INPUT")
+if (kernels.UNIT_SHIFT, kernels.OFFERED, kernels.MAX_ROBOTS, kernels.NO_LOAD,
+        kernels.RELAY_MIN) != (UNIT_SHIFT, OFFERED, MAX_ROBOTS, NO_LOAD, RELAY_MIN):
+    raise ImportError("antjax.engine.kernels' cell packing or relay rule disagrees with the "
+                      "JAX world's")
 
 
 def _scaled(x, scale: float):
@@ -115,20 +120,23 @@ def world_buffer(params: WorldParams, state: WorldState):
     memory = jnp.sum(state.memory.astype(jnp.int32) << jnp.arange(4), axis=-1)
     counters = jnp.stack([getattr(state, name) for name in COUNTER_NAMES]).astype(jnp.int32)
     return jnp.concatenate([cells, occ.reshape(-1), state.pos[:, 0], state.pos[:, 1],
-                            state.heading, state.carried, memory, counters]).astype(jnp.int32)
+                            state.heading, state.carried, memory, state.load_from,
+                            state.relay_load, counters]).astype(jnp.int32)
 
 
 def state_from_buffers(params: WorldParams, buffers: np.ndarray, t, total_units) -> WorldState:
     """The ``WorldState`` [B] of kernel buffers int32[B, L] after ``t`` steps (NumPy leaves)."""
     h, w = params.height, params.width
     b = np.asarray(buffers)
-    hw, n = h * w, (b.shape[-1] - 2 * h * w - kernels.N_COUNTERS) // 5
-    robots = b[:, 2 * hw:2 * hw + 5 * n].reshape(-1, 5, n)
-    c = {name: b[:, 2 * hw + 5 * n + k] for k, name in enumerate(COUNTER_NAMES)}
+    fields = kernels.N_ROBOT_FIELDS
+    hw, n = h * w, (b.shape[-1] - 2 * h * w - kernels.N_COUNTERS) // fields
+    robots = b[:, 2 * hw:2 * hw + fields * n].reshape(-1, fields, n)
+    c = {name: b[:, 2 * hw + fields * n + k] for k, name in enumerate(COUNTER_NAMES)}
     return WorldState(
         cells=b[:, :hw].reshape(-1, h, w), pos=robots[:, :2].transpose(0, 2, 1),
         heading=robots[:, 2], carried=robots[:, 3],
-        memory=(robots[:, 4, :, None] >> np.arange(4)) & 1 == 1,
+        memory=(robots[:, 4, :, None] >> np.arange(4)) & 1 == 1, load_from=robots[:, 5],
+        relay_load=robots[:, 6],
         t=np.broadcast_to(np.asarray(t, np.int32), b.shape[:1]),
         total_units=np.broadcast_to(np.asarray(total_units, np.int32), b.shape[:1]), **c)
 
@@ -180,15 +188,16 @@ def _scratch(ant: tuple, fixed: tuple) -> np.ndarray:
 
 
 def world_constants(params: WorldParams):
-    """int32[9]: the ``kernels.W_*`` columns (jit-compatible)."""
+    """int32[10]: the ``kernels.W_*`` columns (jit-compatible)."""
     return jnp.concatenate([jnp.asarray([params.width, params.height, params.n_robots,
                                          params.capacity, params.sonar_range], jnp.int32),
-                            params.dump_box.astype(jnp.int32)])
+                            params.dump_box.astype(jnp.int32),
+                            jnp.asarray(params.handoffs_on, jnp.int32)[None]])
 
 
 def run_host(kind, ant, fixed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
              final: bool = False, given=None):
-    """The kernels on NumPy arrays: counts int32[P, S, 6] (and final buffers [P, S, L] when
+    """The kernels on NumPy arrays: counts int32[P, S, 7] (and final buffers [P, S, L] when
     ``final``). ``given``: behaviour bits for ``kind`` = GIVEN, bool[S, T, N, K] or packed
     (``pack_bits``) uint32[S, T, N]."""
     rows, n_rows, set_last = motion_rows(behaviour_orders)

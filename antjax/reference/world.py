@@ -31,6 +31,8 @@ from antjax.config import N_INPUTS, WorldConfig
 
 FLOOR, BLUE, RED, ORANGE = 0, 1, 2, 3  # floor colour codes, SPEC §1.1
 NO_DROPPER = -1
+NO_LOAD = -1  # load_from of a robot that carries nothing (or a load of unknown origin)
+RELAY_MIN = 2  # a relay offer lies ≥ 2 cells outside the dump and ≥ 2 cells nearer its origin
 N_MEMORY = 4
 LD_LEVELS = 10
 ANGLE_TOLERANCE = 1e-4  # degrees, in favour of "inside" for |φ| ≤ limit comparisons
@@ -59,7 +61,7 @@ MOTIONS = {
     PIVOT_RIGHT_REAR: (1, 0, 1),
 }
 
-COUNTERS = ("handoffs", "delivered", "removed", "attempted", "blocked")
+COUNTERS = ("handoffs", "delivered", "removed", "attempted", "blocked", "relayed")
 
 
 # --------------------------------------------------------------------------------------------
@@ -70,6 +72,15 @@ def in_dumping_area(x: int, y: int, origin: tuple[int, int], size: int) -> bool:
     """Whether cell (x, y) is one of the ``size × size`` dumping-area cells, rings included."""
     ox, oy = origin
     return ox <= x < ox + size and oy <= y < oy + size
+
+
+def distance_to_dumping_area(x: int, y: int, origin: tuple[int, int], size: int) -> int:
+    """How many cells (x, y) lies outside the dumping area, counting diagonal steps as one:
+    0 inside, 1 on the ring of cells around it, 2 on the ring around that, ..."""
+    ox, oy = origin
+    beyond_x = max(ox - x, 0, x - (ox + size - 1))
+    beyond_y = max(oy - y, 0, y - (oy + size - 1))
+    return max(beyond_x, beyond_y)
 
 
 def on_perimeter(x: int, y: int, width: int, height: int) -> bool:
@@ -116,13 +127,18 @@ def dumping_area(width: int, height: int, origin: tuple[int, int], size: int) ->
 
 
 def world_from_config(cfg: WorldConfig) -> dict:
-    """The constants of a world (floor layout, beacon, sensor and scoop parameters)."""
+    """The constants of a world (floor layout, beacon, sensor and scoop parameters, whether
+    hand-offs are allowed)."""
     return {
         "width": cfg.width,
         "height": cfg.height,
         "colour": paint_floor(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size,
                               cfg.partitions),
         "in_dump": dumping_area(cfg.width, cfg.height, cfg.dump_origin, cfg.dump_size),
+        "dump_distance": np.array([[distance_to_dumping_area(x, y, cfg.dump_origin,
+                                                             cfg.dump_size)
+                                    for x in range(cfg.width)] for y in range(cfg.height)]),
+        "handoffs_on": bool(cfg.handoffs),
         "beacon": (int(cfg.beacon_vertex[0]), int(cfg.beacon_vertex[1])),
         "beacon_on": bool(cfg.beacon_on),
         "fov": float(cfg.fov),
@@ -133,12 +149,17 @@ def world_from_config(cfg: WorldConfig) -> dict:
     }
 
 
-def make_state(resources, pos, heading, carried=None, memory=None, last_dropper=None) -> dict:
+def make_state(resources, pos, heading, carried=None, memory=None, last_dropper=None,
+               offered=None, load_from=None, relay_load=None) -> dict:
     """A state built from explicit arrays; counters start at 0, ``t`` at 0.
 
     ``resources`` int[H, W], ``pos`` int[N, 2] as (x, y), ``heading`` int[N]; ``carried``
     defaults to zeros, ``memory`` to all-False bool[N, 4], ``last_dropper`` to -1 everywhere.
-    ``total_units`` (the fitness denominator) is floor plus carried units.
+    Relay tracking (docs/decisions.md): ``offered`` bool[H, W] (the cell's last drop was a
+    relay offer) defaults to False, ``load_from`` int[N] (the least dump distance of the cells
+    a robot's load came from) to ``NO_LOAD`` (unknown: no offers), ``relay_load`` int[N] (units
+    of the load taken from offers) to zeros. ``total_units`` (the fitness denominator) is
+    floor plus carried units.
     """
     resources = np.array(resources, dtype=np.int64)
     pos = np.array(pos, dtype=np.int64).reshape(-1, 2)
@@ -147,12 +168,19 @@ def make_state(resources, pos, heading, carried=None, memory=None, last_dropper=
     memory = np.zeros((n, N_MEMORY), bool) if memory is None else np.array(memory, bool)
     if last_dropper is None:
         last_dropper = np.full(resources.shape, NO_DROPPER, np.int64)
+    offered = np.zeros(resources.shape, bool) if offered is None else np.array(offered, bool)
+    load_from = np.full(n, NO_LOAD, np.int64) if load_from is None else np.array(load_from,
+                                                                                np.int64)
+    relay_load = np.zeros(n, np.int64) if relay_load is None else np.array(relay_load, np.int64)
     state = {
         "resources": resources,
         "last_dropper": np.array(last_dropper, np.int64),
+        "offered": offered,
         "pos": pos,
         "heading": np.array(heading, np.int64).reshape(n),
         "carried": carried.reshape(n),
+        "load_from": load_from.reshape(n),
+        "relay_load": relay_load.reshape(n),
         "memory": memory.reshape(n, N_MEMORY),
         "t": 0,
         "total_units": int(resources.sum() + carried.sum()),
@@ -393,19 +421,38 @@ def translate(world: dict, state: dict, robot: int, lateral: int, forward: int) 
     return True
 
 
+def dropped_by_another(world: dict, state: dict, robot: int, x: int, y: int) -> bool:
+    """Whether cell (x, y) lies outside the dumping area and another robot dropped on it last:
+    a pickup from it is a hand-off (SPEC §1.7)."""
+    return not world["in_dump"][y, x] and int(state["last_dropper"][y, x]) not in (NO_DROPPER,
+                                                                                   robot)
+
+
 def pick_up_from(world: dict, state: dict, robot: int, cell) -> None:
-    """Take units from one cell until the scoop is full; count removals and hand-offs."""
+    """Take units from one cell until the scoop is full; count removals and hand-offs, and
+    track where the load came from and how much of it came through relay offers. With
+    hand-offs off (the ablation of issue 13) another robot's drop outside the dump is left."""
     x, y = cell
+    handed = dropped_by_another(world, state, robot, x, y)
+    if handed and not world["handoffs_on"]:
+        return
     free = max(0, world["capacity"] - int(state["carried"][robot]))
     taken = min(free, int(state["resources"][y, x]))
     if taken == 0:
         return
+    distance = int(world["dump_distance"][y, x])
+    if state["carried"][robot] == 0:
+        state["load_from"][robot] = distance
+    else:
+        state["load_from"][robot] = min(int(state["load_from"][robot]), distance)
     state["resources"][y, x] -= taken
     state["carried"][robot] += taken
     if world["in_dump"][y, x]:
         state["removed"] += taken
-    elif int(state["last_dropper"][y, x]) not in (NO_DROPPER, robot):
+    elif handed:
         state["handoffs"] += taken
+        if state["offered"][y, x]:
+            state["relay_load"][robot] += taken
 
 
 def pick_up(world: dict, state: dict, robot: int) -> None:
@@ -424,17 +471,39 @@ def motion(world: dict, state: dict, robot: int, behaviour: int) -> None:
         pick_up(world, state, robot)
 
 
+def is_relay_offer(world: dict, state: dict, robot: int, x: int, y: int) -> bool:
+    """Whether ``robot`` dropping its load on (x, y) offers it for a relay: the cell lies at
+    least 2 cells outside the dumping area and at least 2 cells nearer to it than the nearest
+    cell the load was picked up from."""
+    distance = int(world["dump_distance"][y, x])
+    return (not world["in_dump"][y, x] and distance >= RELAY_MIN
+            and int(state["load_from"][robot]) - distance >= RELAY_MIN)
+
+
 def dump(world: dict, state: dict, robot: int) -> None:
     """Drop every carried unit on the front row (unit u to front-left if u is even, else
-    front-right), then move back (no pickup, may be blocked), then turn left regardless."""
+    front-right), then move back (no pickup, may be blocked), then turn left regardless.
+
+    Each drop marks its cell offered or not (``is_relay_offer``). Of the relayed units in the
+    load, those beyond the units that landed outside the dumping area count as relayed
+    deliveries (conservative: the relayed ones are taken to be the ones left outside)."""
     pos, heading = state["pos"][robot], int(state["heading"][robot])
     targets = (front_left_cell(pos, heading), front_right_cell(pos, heading))
-    for unit in range(int(state["carried"][robot])):
+    load = int(state["carried"][robot])
+    outside = 0
+    for unit in range(load):
         x, y = targets[unit % 2]
         state["resources"][y, x] += 1
         state["last_dropper"][y, x] = robot
+        state["offered"][y, x] = is_relay_offer(world, state, robot, x, y)
         if world["in_dump"][y, x]:
             state["delivered"] += 1
+        else:
+            outside += 1
+    if load > 0:
+        state["relayed"] += max(0, int(state["relay_load"][robot]) - outside)
+        state["load_from"][robot] = NO_LOAD
+        state["relay_load"][robot] = 0
     state["carried"][robot] = 0
     translate(world, state, robot, 0, -1)
     turn(state, robot, -1)
@@ -495,7 +564,8 @@ def metrics(state: dict, world: dict) -> dict:
 
     ``world`` is needed for the dumping area: fitness = floor units on dumping-area cells /
     ``total_units`` (0 when the world holds no units); brigade ratio = hand-offs /
-    max(1, delivered); blocked ratio = blocked / max(1, attempted).
+    max(1, delivered); blocked ratio = blocked / max(1, attempted); relay share = relayed
+    deliveries / max(1, delivered).
     """
     in_dump_units = int(state["resources"][world["in_dump"]].sum())
     return {
@@ -507,6 +577,8 @@ def metrics(state: dict, world: dict) -> dict:
         "blocked_ratio": state["blocked"] / max(1, state["attempted"]),
         "attempted": state["attempted"],
         "blocked": state["blocked"],
+        "relayed": state["relayed"],
+        "relay_share": state["relayed"] / max(1, state["delivered"]),
     }
 
 

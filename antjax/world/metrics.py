@@ -6,7 +6,8 @@ import jax.numpy as jnp
 
 from antjax.world.state import WorldParams, WorldState
 
-COUNTS = ("inside", "total_units", "handoffs", "delivered", "removed", "attempted", "blocked")
+COUNTS = ("inside", "total_units", "handoffs", "delivered", "removed", "attempted", "blocked",
+          "relayed")
 
 
 def episode_counts(params: WorldParams, state: WorldState) -> dict:
@@ -15,12 +16,13 @@ def episode_counts(params: WorldParams, state: WorldState) -> dict:
     inside = jnp.sum(jnp.where(params.in_dump, state.resources, 0))
     return {"inside": inside, "total_units": state.total_units, "handoffs": state.handoffs,
             "delivered": state.delivered, "removed": state.removed,
-            "attempted": state.attempted, "blocked": state.blocked}
+            "attempted": state.attempted, "blocked": state.blocked, "relayed": state.relayed}
 
 
 def metrics_from_counts(c: dict) -> dict:
-    """Fitness, hand-offs, brigade ratio, antagonism (units removed), blocked ratio from the
-    integer totals of ``episode_counts`` (any engine: the floats are computed here only)."""
+    """Fitness, hand-offs (any), brigade ratio, antagonism (units removed), blocked ratio,
+    relayed deliveries and their share of all deliveries (issue 13, docs/decisions.md) from
+    the integer totals of ``episode_counts`` (any engine: the floats are computed here only)."""
     as_f = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
     return {
         "fitness": c["inside"] / jnp.maximum(c["total_units"], 1).astype(jnp.float32),
@@ -31,6 +33,8 @@ def metrics_from_counts(c: dict) -> dict:
         "blocked_ratio": as_f(c["blocked"]) / jnp.maximum(c["attempted"], 1),
         "attempted": c["attempted"],
         "blocked": c["blocked"],
+        "relayed": c["relayed"],
+        "relay_share": as_f(c["relayed"]) / jnp.maximum(c["delivered"], 1),
     }
 
 
@@ -40,5 +44,5 @@ def fitness(params: WorldParams, state: WorldState):
 
 
 def episode_metrics(params: WorldParams, state: WorldState) -> dict:
-    """Fitness, hand-offs, brigade ratio, antagonism (units removed), blocked ratio."""
+    """The metrics of ``metrics_from_counts`` for a final state."""
     return metrics_from_counts(episode_counts(params, state))

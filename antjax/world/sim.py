@@ -14,7 +14,7 @@ import numpy as np
 
 from antjax.world.metrics import episode_metrics
 from antjax.world.sensors import observe
-from antjax.world.state import NO_DROPPER, WorldParams, WorldState, pack_cells
+from antjax.world.state import NO_DROPPER, NO_LOAD, WorldParams, WorldState, pack_cells
 from antjax.world.step import step
 
 Policy = Callable[[jax.Array, jax.Array], jax.Array]  # (obs bool[N, 41], key) -> bool[N, K]
@@ -62,9 +62,10 @@ def reset(params: WorldParams, key) -> WorldState:
     return WorldState(
         cells=pack_cells(resources, NO_DROPPER), pos=pos,
         heading=jax.random.randint(k_head, (n,), 0, 4, jnp.int32),
-        carried=jnp.zeros(n, jnp.int32), memory=jnp.zeros((n, 4), bool), t=zero,
+        carried=jnp.zeros(n, jnp.int32), load_from=jnp.full(n, NO_LOAD, jnp.int32),
+        relay_load=jnp.zeros(n, jnp.int32), memory=jnp.zeros((n, 4), bool), t=zero,
         total_units=jnp.asarray(params.n_resources, jnp.int32), handoffs=zero, delivered=zero,
-        removed=zero, attempted=zero, blocked=zero)
+        removed=zero, attempted=zero, blocked=zero, relayed=zero)
 
 
 _THREEFRY_ROTATIONS = ((13, 15, 26, 6), (17, 29, 16, 24))

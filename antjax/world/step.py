@@ -12,7 +12,13 @@ a [worlds, N, 2] array with tiny minor dimensions; the acting robot is chosen by
 selects over the static robot index and heading tables are select chains (no gathers). Motion
 never depends on the grid, so a robot first moves through all its behaviours and records its
 dumps and pickups as events; these are then applied with one gather and one scatter of all
-their front-row cells (units and last dropper share an int32, see ``state.pack_cells``).
+their front-row cells (units, offered flag and last dropper share an int32, see
+``state.pack_cells``).
+
+Relays (docs/decisions.md, issue 13): each robot keeps ``load_from``, the least dump distance
+of the cells its load was picked from, and ``relay_load``, the units of its load taken from
+relay offers; a drop outside the dump is an offer when it lies ≥ 2 cells out and ≥ 2 cells
+nearer than ``load_from``; a Dump into the dump delivers its relayed units (``relayed``).
 """
 
 from __future__ import annotations
@@ -25,9 +31,18 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.world import behaviours, geometry
-from antjax.world.state import DROPPER_BITS, MAX_ROBOTS, WorldParams, WorldState
+from antjax.world.state import (
+    DROP_MASK,
+    MAX_ROBOTS,
+    NO_LOAD,
+    OFFERED,
+    UNIT_SHIFT,
+    WorldParams,
+    WorldState,
+)
 
-DELIVERED, HANDOFFS, REMOVED, ATTEMPTED, BLOCKED = range(5)
+DELIVERED, HANDOFFS, REMOVED, ATTEMPTED, BLOCKED, RELAYED = range(6)
+RELAY_MIN = 2  # cells: an offer lies this far outside the dump and this much nearer its origin
 ROBOT_UNROLL = 4  # robots per unrolled loop iteration: faster, longer compile
 
 
@@ -36,18 +51,20 @@ ROBOT_UNROLL = 4  # robots per unrolled loop iteration: faster, longer compile
 class _Acting:
     """The world while robots act: flat grid, per-robot scalars, counters (tuples of int32[])."""
 
-    cells: jax.Array  # int32[H·W] packed units / last dropper
+    cells: jax.Array  # int32[H·W] packed units / offered flag / last dropper
     x: tuple  # N × int32[]: north-west cell of each robot's block
     y: tuple  # N × int32[]
     heading: tuple  # N × int32[]
     carried: tuple  # N × int32[]
-    counters: tuple  # 5 × int32[]: delivered, handoffs, removed, attempted, blocked
+    load_from: tuple  # N × int32[]
+    relay_load: tuple  # N × int32[]
+    counters: tuple  # 6 × int32[]: delivered, handoffs, removed, attempted, blocked, relayed
 
 
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass(frozen=True)
 class _Robot:
-    """The acting robot: its index, one-hot over robots, and its pose and load (int32[])."""
+    """The acting robot: its index, one-hot over robots, its pose and load (int32[])."""
 
     i: jax.Array  # int32[]
     sel: tuple  # N × bool[]: sel[r] = (r == i)
@@ -55,6 +72,8 @@ class _Robot:
     y: jax.Array
     heading: jax.Array
     carried: jax.Array
+    load_from: jax.Array
+    relay_load: jax.Array
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,6 +84,7 @@ class _Event:
     active: jax.Array  # bool[]: whether it happens
     idx: tuple  # 2 × int32[]: flat indices y·W + x of the front-left and front-right cells
     in_dump: tuple  # 2 × bool[]: whether those cells lie in the dumping area
+    dist: tuple  # 2 × int32[]: their distances to the dumping area
 
 
 def _materialise(tree):
@@ -120,52 +140,71 @@ def _block_free(params: WorldParams, a: _Acting, me: _Robot, dx, dy):
 def _front_row(params: WorldParams, me: _Robot) -> _Event:
     """The front-left and front-right cells of the acting robot (``active`` and ``dump`` unset)."""
     off = geometry.FRONT_ROW_OFFSETS  # [4 headings, 2 cells, (dx, dy)]
-    idx, in_dump = [], []
+    idx, in_dump, dist = [], [], []
     for c in range(2):
         x = me.x + _by_heading(me.heading, off[:, c, 0])
         y = me.y + _by_heading(me.heading, off[:, c, 1])
         idx.append(y * params.width + x)
         in_dump.append(params.in_dump_xy(x, y))
-    return _Event(dump=False, active=None, idx=tuple(idx), in_dump=tuple(in_dump))
+        dist.append(params.dump_distance_xy(x, y))
+    return _Event(dump=False, active=None, idx=tuple(idx), in_dump=tuple(in_dump),
+                  dist=tuple(dist))
 
 
-def _dump(params: WorldParams, e: _Event, i, carried, old):
+def _dump(params: WorldParams, e: _Event, i, load, old):
     """Drop the load (if ``e.active``) on the front row, alternating from the left.
 
-    ``old``: the two cells' packed values. Returns (new values, carried, units delivered)."""
-    load = jnp.where(e.active, carried, 0)
-    new, delivered = [], 0
-    for amount, o, in_dump in zip(((load + 1) // 2, load // 2), old, e.in_dump, strict=True):
-        dropper = jnp.where(amount > 0, i + 1, o & MAX_ROBOTS)
-        new.append((((o >> DROPPER_BITS) + amount) << DROPPER_BITS) | dropper)
+    ``load``: the robot's (carried, load_from, relay_load); ``old``: the two cells' packed
+    values. A drop outside the dump is marked offered when it is a relay offer. Returns (new
+    values, load, counter increments); the relayed units delivered are those of
+    ``relay_load`` beyond the units that landed outside (conservative)."""
+    carried, load_from, relay_load = load
+    amount_all = jnp.where(e.active, carried, 0)
+    new, delivered, outside = [], 0, 0
+    for amount, o, in_dump, d in zip(((amount_all + 1) // 2, amount_all // 2), old, e.in_dump,
+                                     e.dist, strict=True):
+        offer = (~in_dump) & (d >= RELAY_MIN) & (load_from - d >= RELAY_MIN)
+        drop = jnp.where(amount > 0, jnp.where(offer, OFFERED, 0) | (i + 1), o & DROP_MASK)
+        new.append((((o >> UNIT_SHIFT) + amount) << UNIT_SHIFT) | drop)
         delivered = delivered + jnp.where(in_dump, amount, 0)
-    return new, carried - load, {DELIVERED: delivered}
+        outside = outside + jnp.where(in_dump, 0, amount)
+    dropped = amount_all > 0
+    relayed = jnp.maximum(jnp.where(dropped, relay_load, 0) - outside, 0)
+    load = (carried - amount_all, jnp.where(dropped, NO_LOAD, load_from),
+            jnp.where(dropped, 0, relay_load))
+    return new, load, {DELIVERED: delivered, RELAYED: relayed}
 
 
-def _pickup(params: WorldParams, e: _Event, i, carried, old):
+def _pickup(params: WorldParams, e: _Event, i, load, old):
     """Fill the scoop (if ``e.active``) from the front-left cell, then the front-right (§6.5).
 
-    ``old``: the two cells' packed values. Returns (new values, carried, counter increments)."""
+    ``load``: the robot's (carried, load_from, relay_load); ``old``: the two cells' packed
+    values. With hand-offs off (``params.handoffs_on``) a cell outside the dump that another
+    robot dropped on last is skipped. Returns (new values, load, counter increments)."""
+    carried, load_from, relay_load = load
     room = jnp.where(e.active, params.capacity - carried, 0)
     new, handoffs, removed = [], 0, 0
-    for o, in_dump in zip(old, e.in_dump, strict=True):
-        take = jnp.minimum(o >> DROPPER_BITS, room)
+    for o, in_dump, d in zip(old, e.in_dump, e.dist, strict=True):
         last = (o & MAX_ROBOTS) - 1
         handed = (~in_dump) & (last >= 0) & (last != i)
-        new.append(o - (take << DROPPER_BITS))
+        take = jnp.minimum(jnp.where(handed & ~params.handoffs_on, 0, o >> UNIT_SHIFT), room)
+        new.append(o - (take << UNIT_SHIFT))
         handoffs = handoffs + jnp.where(handed, take, 0)
+        relay_load = relay_load + jnp.where(handed & ((o & OFFERED) != 0), take, 0)
         removed = removed + jnp.where(in_dump, take, 0)
+        load_from = jnp.where(take > 0, jnp.where(carried == 0, d, jnp.minimum(load_from, d)),
+                              load_from)
         room, carried = room - take, carried + take
-    return new, carried, {HANDOFFS: handoffs, REMOVED: removed}
+    return new, (carried, load_from, relay_load), {HANDOFFS: handoffs, REMOVED: removed}
 
 
-def _apply_events(params: WorldParams, cells, i, carried, counters, events):
+def _apply_events(params: WorldParams, cells, i, load, counters, events):
     """Apply a robot's grid accesses in order with one gather and one scatter of all their cells.
 
     Between the gather and the scatter, each access sees the values written by the earlier
     ones (matched by cell). Flat indices behave exactly as in ``cells[idx]`` (negative ones
     count from the end, then clamped) and ``cells.at[idx].set`` (out of range: dropped).
-    Returns (cells, carried, counters).
+    ``load``: the robot's (carried, load_from, relay_load). Returns (cells, load, counters).
     """
     size = cells.shape[0]
     raw = [q for e in events for q in e.idx]  # 2 cells per access
@@ -175,13 +214,13 @@ def _apply_events(params: WorldParams, cells, i, carried, counters, events):
     vals = list(cells[jnp.stack(raw)])
     for k, e in enumerate(events):
         slots = (2 * k, 2 * k + 1)
-        new, carried, inc = (_dump if e.dump else _pickup)(
-            params, e, i, carried, [vals[s] for s in slots])
+        new, load, inc = (_dump if e.dump else _pickup)(
+            params, e, i, load, [vals[s] for s in slots])
         counters = _add(counters, inc)
         for s, v in zip(slots, new, strict=True):  # later slots on the same cell see it
             for t in range(2 * k, len(vals)):
                 vals[t] = v if t == s else jnp.where(writes[s] & (cell[t] == cell[s]), v, vals[t])
-    vals, carried, counters = _materialise((vals, carried, counters))
+    vals, load, counters = _materialise((vals, load, counters))
     # Write each cell once, from its last slot; every other slot goes out of range (dropped).
     target = []
     for s in range(len(vals)):
@@ -189,7 +228,7 @@ def _apply_events(params: WorldParams, cells, i, carried, counters, events):
         keep = writes[s] & ~functools.reduce(jnp.logical_or, later, jnp.bool_(False))
         target.append(jnp.where(keep, norm[s], size))
     cells = cells.at[jnp.stack(target)].set(jnp.stack(vals), mode="drop")
-    return cells, carried, counters
+    return cells, load, counters
 
 
 def _add(counters, increments: dict):
@@ -324,9 +363,11 @@ def explicit_order(order, n_robots: int):
 def _acting_robot(a: _Acting, i) -> _Robot:
     """The robot ``i`` (int32[]) picked out of ``a``."""
     sel = tuple(i == r for r in range(len(a.x)))
+    load_from, relay_load = _materialise((_select(sel, a.load_from), _select(sel, a.relay_load)))
     return _materialise_pose(_Robot(i=i, sel=sel, x=_select(sel, a.x), y=_select(sel, a.y),
                                     heading=_select(sel, a.heading),
-                                    carried=_select(sel, a.carried)))
+                                    carried=_select(sel, a.carried), load_from=load_from,
+                                    relay_load=relay_load))
 
 
 def _put_back(a: _Acting, me: _Robot) -> _Acting:
@@ -334,17 +375,19 @@ def _put_back(a: _Acting, me: _Robot) -> _Acting:
     put = lambda old, v: tuple(jnp.where(s, v, o) for s, o in zip(me.sel, old, strict=True))  # noqa: E731
     return dataclasses.replace(a, x=put(a.x, me.x), y=put(a.y, me.y),
                                heading=put(a.heading, me.heading),
-                               carried=put(a.carried, me.carried))
+                               carried=put(a.carried, me.carried),
+                               load_from=put(a.load_from, me.load_from),
+                               relay_load=put(a.relay_load, me.relay_load))
 
 
 def _grid(params: WorldParams, a: _Acting, me: _Robot, events) -> tuple[_Acting, _Robot]:
     """``a`` and ``me`` after the acting robot's grid accesses ``events`` (in order)."""
     if not events:
         return a, me
-    cells, carried, counters = _apply_events(params, a.cells, me.i, me.carried, a.counters,
-                                             events)
+    load = (me.carried, me.load_from, me.relay_load)
+    cells, load, counters = _apply_events(params, a.cells, me.i, load, a.counters, events)
     return (dataclasses.replace(a, cells=cells, counters=counters),
-            dataclasses.replace(me, carried=carried))
+            dataclasses.replace(me, carried=load[0], load_from=load[1], relay_load=load[2]))
 
 
 def step(params: WorldParams, state: WorldState, bits, *, key=None, order=None,
@@ -394,10 +437,12 @@ def step(params: WorldParams, state: WorldState, bits, *, key=None, order=None,
             a, me = jax.lax.fori_loop(0, motion.shape[0], body, (a, me))
         return _put_back(a, me)
 
-    counters = (state.delivered, state.handoffs, state.removed, state.attempted, state.blocked)
+    counters = (state.delivered, state.handoffs, state.removed, state.attempted, state.blocked,
+                state.relayed)
     a = _Acting(cells=state.cells.reshape(-1), x=tuple(state.pos[:, 0]),
                 y=tuple(state.pos[:, 1]), heading=tuple(state.heading),
-                carried=tuple(state.carried),
+                carried=tuple(state.carried), load_from=tuple(state.load_from),
+                relay_load=tuple(state.relay_load),
                 counters=tuple(jnp.asarray(c, jnp.int32) for c in counters))
     a = jax.lax.fori_loop(0, n, act, a, unroll=min(n, ROBOT_UNROLL))
     c = a.counters
@@ -405,6 +450,7 @@ def step(params: WorldParams, state: WorldState, bits, *, key=None, order=None,
         state, cells=a.cells.reshape(state.cells.shape),
         pos=jnp.stack([jnp.stack(a.x), jnp.stack(a.y)], axis=-1),
         heading=jnp.stack(a.heading), carried=jnp.stack(a.carried),
+        load_from=jnp.stack(a.load_from), relay_load=jnp.stack(a.relay_load),
         memory=_memory_after(state.memory, bits, behaviour_order), t=state.t + 1,
         delivered=c[DELIVERED], handoffs=c[HANDOFFS], removed=c[REMOVED],
-        attempted=c[ATTEMPTED], blocked=c[BLOCKED])
+        attempted=c[ATTEMPTED], blocked=c[BLOCKED], relayed=c[RELAYED])
