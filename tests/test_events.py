@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import jax
 import numpy as np
+import pytest
 
 from antjax.config import WorldConfig
 from antjax.world.behaviours import DUMP, NAMES
@@ -31,14 +32,19 @@ def trajectory(state, *steps):
     return jax.tree_util.tree_map(lambda *a: np.stack(a), *states)
 
 
-def test_handoff_within_one_step_is_found_with_giver_and_taker():
+@pytest.mark.parametrize("origin, offer", [(-1, False), (3, False), (4, True)])
+def test_handoff_within_one_step_is_found_with_giver_and_taker(origin, offer):
     # SPEC §6.6 case: robot 1 (W at (8, 4), loaded) dumps onto (8, 5) and backs off; robot 0
     # (E at (6, 5)) then moves to (7, 5) and picks that unit up from its front-left cell.
-    st = state_from_arrays(np.zeros((20, 20)), [(6, 5), (8, 4)], [E, W], carried=[0, 1])
+    # (8, 5) lies 2 rows north of the dumping area (y 7..12): a relay offer when the load was
+    # picked up at least 4 cells out (an unknown origin, −1, never offers).
+    st = state_from_arrays(np.zeros((20, 20)), [(6, 5), (8, 4)], [E, W], carried=[0, 1],
+                           load_from=[-1, origin])
     traj = trajectory(st, (bits([FORWARD], [DUMP]), [1, 0]))
     assert int(traj.handoffs[-1]) == 1
     assert handoff_events(PARAMS, traj) == [
-        {"t": 1, "count": 1, "x": 8, "y": 5, "giver": 1, "taker": 0}]
+        {"t": 1, "count": 1, "x": 8, "y": 5, "giver": 1, "taker": 0, "offer": offer}]
+    assert int(traj.relay_load[-1, 0]) == offer
 
 
 def test_pickup_of_own_drop_or_fresh_unit_is_no_event():
