@@ -13,6 +13,7 @@ import pytest
 from antjax import cli
 from antjax.config import WorldConfig, load_run
 from antjax.evolve.baseline import evaluate_baseline
+from antjax.evolve.champion import summarise
 from antjax.world.behaviours import NAMES
 from antjax.world.layout import BLUE, FLOOR, RED
 from antjax.world.scripted import baseline_policy, greedy_policy
@@ -126,8 +127,29 @@ def test_baseline_command_prints_the_evaluate_json(capsys):
                      "--set", "world.timesteps=20"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["baseline"] == "random" and out["scenarios"] == 5
-    assert out["world"] == {"n_robots": 2, "beacon_on": True, "timesteps": 20}
+    assert out["world"] == {"n_robots": 2, "beacon_on": True, "timesteps": 20, "handoffs": True}
     assert set(out) >= {"fitness", "handoffs", "brigade_ratio", "removed", "bucket_brigade"}
     with pytest.raises(SystemExit) as err:
         cli.main(["baseline", "smart"])
     assert err.value.code == 2
+
+
+def test_churn_passes_the_handoff_rule_but_no_null_controller_passes_the_relay_rule():
+    run = load_run(None)
+    churn = evaluate_baseline("random", run, 32, n_robots=16)
+    assert churn["handoffs"]["mean"] > 50 and churn["handoff_brigade"]  # SPEC §1.7 is fooled
+    assert not churn["bucket_brigade"] and churn["relayed"]["mean"] < 0.2
+    assert not evaluate_baseline("greedy", run, 32, n_robots=8)["bucket_brigade"]
+
+
+def test_brigade_verdicts_follow_the_thresholds():
+    run = load_run(None)  # relay_units 1, relay_share 0.05
+    zeros = {k: np.zeros(4) for k in ("fitness", "handoffs", "brigade_ratio", "delivered",
+                                      "removed", "blocked_ratio")}
+    table = zeros | {"relayed": np.array([1.0, 1.0, 2.0, 0.0]),
+                     "relay_share": np.full(4, 0.05)}
+    assert summarise(table, run)["bucket_brigade"]
+    assert not summarise(table | {"relay_share": np.full(4, 0.049)}, run)["bucket_brigade"]
+    assert not summarise(table | {"relayed": np.array([1.0, 1.0, 1.0, 0.0])},
+                         run)["bucket_brigade"]
+    assert not summarise(table, run)["handoff_brigade"]  # no hand-offs at all

@@ -18,6 +18,8 @@ from antjax.world.state import WorldParams, to_numpy
 
 HELD_OUT_STREAM = 2  # fold_in tag: held-out scenarios never overlap the training ones
 SUMMARY_VERSION = 2  # bumped when ``summarise``'s fields change: cached evaluations are redone
+SUMMARY_METRICS = ("handoffs", "brigade_ratio", "relayed", "relay_share", "delivered", "removed",
+                   "blocked_ratio")
 # One compiled program per (controller, world shape): evaluating many champions of a study
 # with the same settings traces and compiles once.
 _episode_table = jax.jit(episode_table, static_argnums=0, static_argnames="engine")
@@ -95,19 +97,23 @@ def evaluate_champion(source: str | Path | Champion, scenarios: int | None = Non
 
 def summarise(table: dict, run: RunConfig) -> dict:
     """The JSON summary of per-scenario metrics ``table`` (arrays [S]) scored in ``run``'s
-    world: means with 95 % CIs, the fraction of solved scenarios, the bucket-brigade verdict
-    (thresholds of ``run.evaluation``). One form for champions and hand-designed baselines."""
+    world: means with 95 % CIs, the fraction of solved scenarios, and two bucket-brigade
+    verdicts (thresholds of ``run.evaluation``): ``bucket_brigade`` on relays (mean relayed
+    deliveries and their share of deliveries, docs/decisions.md), and ``handoff_brigade``, the
+    rule of SPEC §1.7 on hand-offs of any kind (which churn also passes). One form for
+    champions and hand-designed baselines."""
     ev = run.evaluation
-    brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
+    relay = bool(table["relayed"].mean() >= ev.relay_units
+                 and table["relay_share"].mean() >= ev.relay_share)
+    handoff = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
                    and table["handoffs"].mean() >= ev.brigade_handoffs)
     return {"scenarios": len(table["fitness"]),
             "world": {"n_robots": run.world.n_robots, "beacon_on": run.world.beacon_on,
-                      "timesteps": run.world.timesteps},
+                      "timesteps": run.world.timesteps, "handoffs": run.world.handoffs},
             "fitness": mean_ci(table["fitness"]),
             "solved_fraction": float((table["fitness"] > ev.solution_threshold).mean()),
-            **{k: mean_ci(table[k]) for k in ("handoffs", "brigade_ratio", "delivered",
-                                               "removed", "blocked_ratio")},
-            "bucket_brigade": brigade}
+            **{k: mean_ci(table[k]) for k in SUMMARY_METRICS},
+            "bucket_brigade": relay, "handoff_brigade": handoff}
 
 
 def champion_episode(source: str | Path | Champion, scenario: int = 0):

@@ -247,24 +247,38 @@ def _greedy(study: Study, n: int) -> dict:
 
 
 def brigades(study: Study) -> dict:
-    """Fig. 9: probability that a run's champion is a bucket-brigade solution (SPEC §1.7, the
-    thresholds of ``evaluation``) per robot count, for each of ``BRIGADE_CONTROLLERS``; the
-    hand-designed baselines' hand-off figures as the null reference."""
+    """Fig. 9: probability that a run's champion is a bucket-brigade solution per robot count,
+    for each of ``BRIGADE_CONTROLLERS``: on relays (``bucket_brigade``: relayed deliveries,
+    docs/decisions.md) and, for reference, by SPEC §1.7's rule on hand-offs of any kind, which
+    churn passes; the baselines as the null reference (neither may qualify on relays); and the
+    ablation: every champion re-scored in a world where no robot can pick up units another
+    robot dropped outside the dump (``world.handoffs = false``), whose fitness loss (paired by
+    seed) is what the hand-offs were worth."""
     out = {}
     for label, extra in BRIGADE_CONTROLLERS.items():
         per_n = {}
         for n in ROBOTS:
-            c = _condition(study, [*_robots(n), *extra])
-            k, runs = c["bucket_brigade_runs"], len(c["folders"])
-            per_n[str(n)] = {"brigade_runs": k, "runs": runs, "probability": k / runs,
-                             "ci95": list(wilson(k, runs)),
-                             **{m: c[m] for m in c if m in c["per_run"] and m != "fitness"},
-                             "fitness": c["fitness"], "per_run": c["per_run"],
-                             "baselines": c["baselines"]}
+            overrides = [*_robots(n), *extra]
+            folders = study.runs(overrides)
+            evals = _held_out(study, folders)
+            c = _summary(study, folders, evals, _baselines(study, overrides))
+            k, runs = c["bucket_brigade_runs"], len(folders)
+            k_any = int(sum(e["handoff_brigade"] for e in evals))
+            ablated = [e["fitness"]["mean"] for e in _held_out(study, folders, handoffs=False)]
+            per_n[str(n)] = {
+                "brigade_runs": k, "runs": runs, "probability": k / runs,
+                "ci95": list(wilson(k, runs)),
+                "handoff_brigade_runs": k_any, "handoff_probability": k_any / runs,
+                "handoff_ci95": list(wilson(k_any, runs)),
+                **{m: c[m] for m in c["per_run"]}, "per_run": c["per_run"],
+                "baselines": c["baselines"],
+                "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
+                "handoffs_worth": _compare(c["per_run"]["fitness"], ablated)}
         out[label] = per_n
     ev = study.base.evaluation
     return {"robots": list(ROBOTS), "controllers": out,
-            "thresholds": {"brigade_ratio": ev.brigade_ratio, "handoffs": ev.brigade_handoffs}}
+            "thresholds": {"relay_units": ev.relay_units, "relay_share": ev.relay_share,
+                           "brigade_ratio": ev.brigade_ratio, "handoffs": ev.brigade_handoffs}}
 
 
 def beacon(study: Study) -> dict:

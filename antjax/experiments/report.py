@@ -167,23 +167,62 @@ def _not_worse(d: dict | None) -> tuple[str, str]:
     return NOT_REPRODUCED, "worse: the whole paired 95 % interval is below 0"
 
 
+def _wilson_cell(k: int, n: int, interval) -> str:
+    return f"{k}/{n} [{_num(interval[0], 2)}, {_num(interval[1], 2)}]"
+
+
 def _brigades(r: dict) -> list[str]:
-    out = ["| controller | robots | P(bucket-brigade champion) [95 % Wilson] | hand-offs "
-           "(any) / episode | random baseline | greedy baseline |", "|---|---:|---|---|---|---|"]
+    t = r["thresholds"]
+    out = [f"A champion is a bucket-brigade solution when its mean relayed deliveries per episode "
+           f"≥ {t['relay_units']} and their share of deliveries ≥ {t['relay_share']} "
+           "(docs/decisions.md); SPEC §1.7's rule on hand-offs of any kind (ratio ≥ "
+           f"{t['brigade_ratio']}, hand-offs ≥ {t['handoffs']}) is shown beside it.", "",
+           "| controller | robots | P(brigade), relays [95 % Wilson] | P(brigade), any hand-off "
+           "| relayed / episode | relay share | hand-offs (any) / episode | random: hand-offs, "
+           "relayed | fitness lost without hand-offs (paired) |",
+           "|---|---:|---|---|---|---|---|---|---|"]
     for label, per_n in r["controllers"].items():
         for n, c in per_n.items():
-            b = c["baselines"]
-            out.append(f"| {label} | {n} | {c['brigade_runs']}/{c['runs']} "
-                       f"[{_num(c['ci95'][0], 2)}, {_num(c['ci95'][1], 2)}] | "
-                       f"{ci(c['handoffs'], 1)} | {ci(b['random']['handoffs'], 1)} | "
-                       f"{ci(b['greedy']['handoffs'], 1)} |")
-    ant = r["controllers"].get("ANT primitives") or next(iter(r["controllers"].values()))
-    ns = list(ant)
-    rise = ant[ns[-1]]["probability"] - ant[ns[0]]["probability"]
-    verdict = (REPRODUCED if rise > 0 else NOT_REPRODUCED,
-               f"P rises by {_num(rise, 2)} from {ns[0]} to {ns[-1]} robots")
-    return out + [""] + _claims([("more robots make bucket brigades more likely", "rising",
-                                  f"{ns[0]} → {ns[-1]} robots: {_num(rise, 2)}", verdict)])
+            rnd = c["baselines"]["random"]
+            out.append(f"| {label} | {n} | {_wilson_cell(c['brigade_runs'], c['runs'], c['ci95'])}"
+                       f" | {_wilson_cell(c['handoff_brigade_runs'], c['runs'], c['handoff_ci95'])}"
+                       f" | {ci(c['relayed'], 2)} | {ci(c['relay_share'])} | "
+                       f"{ci(c['handoffs'], 1)} | {_num(rnd['handoffs']['mean'], 1)}, "
+                       f"{_num(rnd['relayed']['mean'], 2)} | {pair(c['handoffs_worth'])} |")
+    nulls = [(label, n, name) for label, per_n in r["controllers"].items()
+             for n, c in per_n.items() for name, b in c["baselines"].items()
+             if any(b["bucket_brigade"])]
+    out += ["", "Null controllers that pass the relay rule: "
+            + (", ".join(f"{name} with {n} robots" for _, n, name in nulls) or "none") + "."]
+    rows = []
+    ctrl = r["controllers"]
+    for label in ctrl:
+        per_n = ctrl[label]
+        ns = [n for n in per_n if int(n) > 1]
+        lo, hi = per_n[ns[0]], per_n[ns[-1]]
+        rise = hi["probability"] - lo["probability"]
+        apart = hi["ci95"][0] > lo["ci95"][1]
+        rows.append((f"more robots, more brigades ({label})", "rising",
+                     f"{ns[0]} robots {_wilson_cell(lo['brigade_runs'], lo['runs'], lo['ci95'])}"
+                     f" → {ns[-1]} robots "
+                     f"{_wilson_cell(hi['brigade_runs'], hi['runs'], hi['ci95'])}",
+                     (REPRODUCED, "the Wilson intervals separate") if rise > 0 and apart else
+                     (WEAKER, "rising, intervals overlap") if rise > 0 else
+                     (NOT_REPRODUCED, "not rising")))
+    totals = {label: sum(c["brigade_runs"] for c in per_n.values())
+              for label, per_n in ctrl.items()}
+    if {"ANT primitives", "ANT basis"} <= set(totals):
+        p_, b_ = totals["ANT primitives"], totals["ANT basis"]
+        rows.append(("ANT with primitives forms more brigades than with basis behaviours",
+                     "more", f"{p_} vs {b_} brigade champions over all counts",
+                     (REPRODUCED if p_ > b_ else NOT_REPRODUCED, "counts over all team sizes")))
+    if "FC" in totals:
+        ant = max(v for k, v in totals.items() if k.startswith("ANT"))
+        rows.append(("fixed networks do not form brigades", "FC fewer than ANT",
+                     f"FC {totals['FC']} vs best ANT {ant}",
+                     (REPRODUCED if totals["FC"] < ant else NOT_REPRODUCED,
+                      "counts over all team sizes")))
+    return out + [""] + _claims(rows)
 
 
 def _beacon(r: dict) -> list[str]:
