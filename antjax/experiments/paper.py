@@ -310,14 +310,16 @@ def templates(study: Study) -> dict:
 
 
 def snapshots(study: Study, candidates: int = 20) -> dict:
-    """Fig. 6: the best 4-robot champion's held-out episode with the most hand-offs, as
-    snapshots at 0, T/6, T/2 and T with trajectories and hand-off cells marked."""
+    """Fig. 6: the best 4-robot champion's held-out episode with the most relayed deliveries
+    (then hand-offs, then fitness), as snapshots at 0, T/6, T/2 and T with trajectories and
+    hand-off cells marked; which of the located hand-offs took a relay offer."""
     folders = study.runs(_robots(TEAM))
     evals = _held_out(study, folders)
     folder = folders[int(np.argmax([e["fitness"]["mean"] for e in evals]))]
     champ = champions.load_champion(folder)
     table = champions.scenario_table(champ, candidates)
-    score = table["handoffs"] * 1000.0 + table["fitness"]  # most hand-offs, then fitness
+    score = (table["relayed"] * 1e6 + table["handoffs"] * 1000.0
+             + table["fitness"])  # most relays, then hand-offs, then fitness
     scenario = int(np.argmax(score))
     params, traj, metrics = champions.champion_episode(champ, scenario)
     events = handoff_events(params, traj)
@@ -328,7 +330,8 @@ def snapshots(study: Study, candidates: int = 20) -> dict:
                                                           for e in events])
     gif = render.render_gif(params, traj, study.out / "fig6.gif", every=2)
     return {"run": str(folder), "scenario": scenario, "timesteps": steps, "metrics": metrics,
-            "handoff_events": events, "png": str(png), "gif": str(gif)}
+            "handoff_events": events, "relay_offer_events": sum(e["offer"] for e in events),
+            "png": str(png), "gif": str(gif)}
 
 
 CUE_CONDITIONS = {  # condition label: overrides (4 robots; the episode length is added)

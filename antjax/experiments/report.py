@@ -275,8 +275,9 @@ def _snapshots(r: dict) -> list[str]:
     m = r["metrics"]
     return [f"Champion `{r['run']}`, held-out scenario {r['scenario']}, snapshots at "
             f"t = {', '.join(map(str, r['timesteps']))}: fitness {_num(m['fitness'])}, "
-            f"{m['handoffs']} hand-offs (any), {m['delivered']} units delivered, "
-            f"{len(r['handoff_events'])} located hand-off events."]
+            f"{m['handoffs']} hand-offs (any), {m['relayed']} relayed deliveries of "
+            f"{m['delivered']} delivered; of {len(r['handoff_events'])} located hand-off "
+            f"events {r['relay_offer_events']} took a relay offer."]
 
 
 SECTIONS = {  # name: (title, body)
