@@ -5,6 +5,9 @@ from __future__ import annotations
 import os
 import shutil
 import signal
+import sys
+import time
+import types
 from dataclasses import dataclass
 
 import jax
@@ -15,13 +18,6 @@ import pytest
 from antjax.config import load_run
 from antjax.evolve import run as runs
 from antjax.evolve.checkpoint import CheckpointError, CheckpointStore, GracefulExit
-
-# When one array of a corrupted checkpoint fails to read, orbax closes its asyncio loop while
-# tensorstore still holds callbacks for the other arrays; they later hit the closed loop and
-# Python reports "Exception ignored in: None ... Event loop is closed" (harmless).
-pytestmark = pytest.mark.filterwarnings(
-    "ignore:Exception ignored in:pytest.PytestUnraisableExceptionWarning"
-)
 
 
 @jax.tree_util.register_dataclass
@@ -146,6 +142,26 @@ def test_corrupted_data_falls_back_with_warning(tmp_path):
             step, restored, meta = store.restore_latest(make_state(0))
     assert (step, meta["generation"]) == (2, 2)
     assert_bit_identical(make_state(2), restored)
+
+
+def test_falling_back_prints_no_event_loop_tracebacks(tmp_path, monkeypatch):
+    """A corrupted manifest fails one array's read; orbax then closes its asyncio loop while
+    tensorstore still holds the other reads' callbacks, which hit the closed loop ("Event
+    loop is closed", through sys.unraisablehook, a traceback each). Those are dropped; other
+    unraisable exceptions still reach the hook."""
+    save_steps(tmp_path, [1, 2])
+    for manifest in (tmp_path / "2" / "state").rglob("manifest.ocdbt"):
+        manifest.write_bytes(b"x")
+    seen = []
+    monkeypatch.setattr(sys, "unraisablehook", seen.append)
+    with CheckpointStore(tmp_path) as store:
+        with pytest.warns(UserWarning, match="step 2"):
+            assert store.restore_latest(make_state(0))[0] == 1
+    time.sleep(1.0)  # the stragglers' callbacks run on tensorstore's threads
+    assert seen == []
+    sys.unraisablehook(types.SimpleNamespace(exc_value=RuntimeError("other"),
+                                             exc_traceback=None))
+    assert len(seen) == 1
 
 
 def test_tampered_leaf_fails_checksum(tmp_path, monkeypatch):

@@ -103,8 +103,8 @@ def test_neat_resumes_equal_to_uninterrupted_through_the_run_loop(tmp_path):
     run = load_run(None, NEAT_TINY)
     straight = runs.start(run, tmp_path / "a", 4, progress=None)
     runs.start(run, tmp_path / "b", 1, progress=None)
-    assert [p.name for p in sorted((tmp_path / "b" / "checkpoints").iterdir())] == [
-        "gen-000001.pkl", "gen-000002.pkl"]  # generation 0 and the end, as for the GA
+    # generation 0 and the end, as for the GA, in the GA's store
+    assert runs.open_run(tmp_path / "b").store.steps() == [0, 1]
     resumed = runs.resume(tmp_path / "b", 4, progress=None)
     assert lines(tmp_path / "a") == lines(tmp_path / "b")
     assert [r["generation"] for r in lines(tmp_path / "a")] == [0, 1, 2, 3, 4]

@@ -14,6 +14,7 @@ from antjax.config import WorldConfig
 from antjax.controllers import neat as nj
 from antjax.evolve import folder as run_folder
 from antjax.evolve import neat as neat_runs
+from antjax.evolve.checkpoint import CheckpointStore, Document
 from antjax.world.state import WorldParams
 
 GROW = {"initial_connection": "partial_direct 0.3", "node_add_prob": 0.7,
@@ -166,7 +167,7 @@ def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
         assert all(key in m for m in a)
     assert all(m["best_neurons"] >= 12 for m in a)
     assert run.generation == 5 and run.best_fitness == max(m["best_fitness"] for m in a)
-    assert neat_runs.latest_checkpoint(tmp_path / "a").name == "gen-000005.pkl"
+    assert CheckpointStore(tmp_path / "a" / run_folder.CHECKPOINTS).steps() == [0, 2, 4]
     # same seed: same metrics; interrupted after generation 1 and resumed: same metrics
     neat_runs.neat_evolve(TINY, tmp_path / "b", generations=1, **kw)
     assert len(metrics(tmp_path / "b")) == 2
@@ -176,8 +177,9 @@ def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
     assert metrics(tmp_path / "b") == a
     with pytest.raises(ValueError, match="resuming with other settings"):
         neat_runs.neat_evolve(TINY, tmp_path / "b", generations=5, **(kw | {"seed": 4}))
-    best = neat_runs.load_checkpoint(neat_runs.latest_checkpoint(tmp_path / "b"))["best_genome"]
-    assert best.fitness == run.best_fitness
+    document = CheckpointStore(tmp_path / "b" / run_folder.CHECKPOINTS).restore_latest(
+        Document)[1]
+    assert document["best_fitness"] == run.best_fitness
 
 
 def test_neat_improves_fitness(tmp_path):

@@ -50,7 +50,7 @@ This module is the controller only (neat-python config, packing, the jittable ``
 runs breed with neat-python through :class:`antjax.evolve.neat.NEAT` (ask: pack the
 population; tell: neat-python's reproduction) in the same loop as the GA, not through
 :class:`antjax.evolve.ga.GA`: ``NEATController.init / mutate / crossover`` raise
-``NotImplementedError``. Its checkpoints are pickles (``antjax/evolve/neat.py``).
+``NotImplementedError``. Its checkpoints are JSON documents (``antjax/evolve/neat_data.py``).
 """
 
 from __future__ import annotations

@@ -4,9 +4,11 @@
 step directory holds two items: ``state`` (the pytree's leaves, flattened to a dict of numpy
 arrays; typed PRNG keys are stored as their raw key data) and ``meta`` (JSON: the caller's meta
 dict plus an integrity record — a SHA-256 over every leaf's dtype, shape and bytes, the leaves'
-tree paths and the PRNG implementation of each key leaf). :meth:`CheckpointStore.restore_latest`
-walks back from the newest step until one restores *and* passes the integrity check, warning
-about each bad step it skips.
+tree paths and the PRNG implementation of each key leaf). A state that is a :class:`Document`
+(JSON data, e.g. NEAT's host-side population) is stored as a third item, ``document``, with a
+SHA-256 over its canonical JSON in the integrity record; nothing in a checkpoint is ever code.
+:meth:`CheckpointStore.restore_latest` walks back from the newest step until one restores *and*
+passes the integrity check, warning about each bad step it skips.
 
 :class:`GracefulExit` turns SIGINT / SIGTERM into a flag that the run loop polls between
 generation chunks, so that an interrupted run saves and exits cleanly.
@@ -15,7 +17,9 @@ generation chunks, so that an interrupted run saves and exits cleanly.
 from __future__ import annotations
 
 import hashlib
+import json
 import signal
+import sys
 import threading
 import warnings
 from pathlib import Path
@@ -30,6 +34,15 @@ _FORMAT = 1
 
 class CheckpointError(RuntimeError):
     """No readable checkpoint could be restored."""
+
+
+class Document(dict):
+    """A checkpoint state that is JSON data (str keys; lists, numbers, strings, bools, None;
+    floats round-trip exactly, ±inf and NaN included) instead of a pytree of arrays."""
+
+    def canonical(self) -> bytes:
+        """The bytes its digest covers: sorted keys, no whitespace."""
+        return json.dumps(self, sort_keys=True, separators=(",", ":")).encode()
 
 
 def _is_key(x) -> bool:
@@ -51,6 +64,10 @@ def _digest(arrays: list[np.ndarray], impls: list[str | None]) -> str:
     return h.hexdigest()
 
 
+def _sha256(document: Document) -> str:
+    return hashlib.sha256(document.canonical()).hexdigest()
+
+
 def _reason(e: Exception) -> str:
     """One short line describing an exception."""
     lines = str(e).strip().splitlines()
@@ -63,6 +80,33 @@ def _leaf_spec(x) -> tuple[tuple[int, ...], np.dtype]:
         x = jax.eval_shape(jax.random.key_data, x)
     dtype = x.dtype if hasattr(x, "dtype") else np.asarray(x).dtype
     return tuple(np.shape(x)), np.dtype(dtype)
+
+
+def _is_closed_loop_straggler(unraisable) -> bool:
+    """Whether an unraisable exception is a straggler of a failed orbax restore: orbax runs
+    the reads of all arrays in one asyncio loop and closes it as soon as one read fails; the
+    other reads' tensorstore callbacks then call ``call_soon_threadsafe`` on the closed loop
+    (``RuntimeError: Event loop is closed``, reported through ``sys.unraisablehook``)."""
+    err, tb = unraisable.exc_value, unraisable.exc_traceback
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    return (isinstance(err, RuntimeError) and str(err) == "Event loop is closed"
+            and tb is not None and tb.tb_frame.f_code.co_name == "_check_closed")
+
+
+def _silence_closed_loop_stragglers() -> None:
+    """Drop :func:`_is_closed_loop_straggler` reports from now on (a failed step is reported
+    as one warning instead); every other unraisable goes to the previous hook."""
+    previous = sys.unraisablehook
+    if getattr(previous, "drops_closed_loop_stragglers", False):
+        return
+
+    def hook(unraisable):
+        if not _is_closed_loop_straggler(unraisable):
+            previous(unraisable)
+
+    hook.drops_closed_loop_stragglers = True
+    sys.unraisablehook = hook
 
 
 UNSAFE_PATH_CHARACTERS = "[]"  # tensorstore reads them as index syntax: saves would not load
@@ -106,9 +150,11 @@ class CheckpointStore:
         return sorted(int(s) for s in self._manager.all_steps())
 
     def save(self, step: int, state, meta: dict) -> None:
-        """Write ``state`` and ``meta`` as ``step``; durable when this returns."""
+        """Write ``state`` (a pytree of arrays, or a :class:`Document`) and ``meta`` as
+        ``step``; durable when this returns."""
         step = int(step)
-        paths, leaves, _ = _flatten(state)
+        document = state if isinstance(state, Document) else None
+        paths, leaves, _ = _flatten(() if document is not None else state)
         impls = [str(jax.random.key_impl(x)) if _is_key(x) else None for x in leaves]
         arrays = [
             np.asarray(jax.random.key_data(x) if impl else x)
@@ -123,36 +169,43 @@ class CheckpointStore:
                 "key_impls": impls,
             },
         }
+        items = {}
+        if document is not None:
+            record["integrity"]["document_sha256"] = _sha256(document)
+            items["document"] = ocp.args.JsonSave(dict(document))
+        if arrays:  # orbax refuses an empty item
+            items["state"] = ocp.args.StandardSave(
+                {f"leaf_{i:05d}": a for i, a in enumerate(arrays)})
         for s in self.steps():
             if s >= step:
                 self._manager.delete(s)
-        items = {f"leaf_{i:05d}": a for i, a in enumerate(arrays)}
         self._manager.save(
-            step,
-            args=ocp.args.Composite(
-                state=ocp.args.StandardSave(items), meta=ocp.args.JsonSave(record)
-            ),
-            force=True,
-        )
+            step, args=ocp.args.Composite(meta=ocp.args.JsonSave(record), **items), force=True)
         self._manager.wait_until_finished()
         for s in self.steps()[: -self.keep]:
             self._manager.delete(s)
 
     def _restore(self, step: int, like):
         """(state, meta) of ``step``, or raise if it is unreadable or fails its checks."""
-        paths, leaves, treedef = _flatten(like)
+        document = like is Document or isinstance(like, Document)
+        paths, leaves, treedef = _flatten(() if document else like)
         specs = [_leaf_spec(x) for x in leaves]
         target = {f"leaf_{i:05d}": np.zeros(s, d) for i, (s, d) in enumerate(specs)}
-        out = self._manager.restore(
-            step,
-            args=ocp.args.Composite(
-                state=ocp.args.StandardRestore(target), meta=ocp.args.JsonRestore()
-            ),
-        )
+        items = {"meta": ocp.args.JsonRestore()}
+        if target:
+            items["state"] = ocp.args.StandardRestore(target)
+        if document:
+            items["document"] = ocp.args.JsonRestore()
+        out = self._manager.restore(step, args=ocp.args.Composite(**items))
         record = out["meta"]
         integrity = record["integrity"]
         if integrity["paths"] != paths:
             raise ValueError("tree structure differs from `like`")
+        if document:
+            data = Document(out["document"])
+            if _sha256(data) != integrity.get("document_sha256"):
+                raise ValueError("document checksum mismatch")
+            return data, record["meta"]
         arrays = [np.asarray(out["state"][k]) for k in target]
         for a, (shape, dtype) in zip(arrays, specs, strict=True):
             if a.shape != shape or a.dtype != dtype:
@@ -176,13 +229,14 @@ class CheckpointStore:
         """(step, state, meta) of the newest checkpoint that restores and checks out.
 
         ``like`` is a pytree (arrays or ``jax.ShapeDtypeStruct``) with the saved structure,
-        shapes and dtypes. Bad steps are skipped with a warning; if none is readable, raise
-        :class:`CheckpointError`.
+        shapes and dtypes, or :class:`Document` for a document checkpoint. Bad steps are
+        skipped with a warning; if none is readable, raise :class:`CheckpointError`.
         """
         steps = self.steps()
         if not steps:
             raise CheckpointError(f"no checkpoints found in {self.directory}")
         failures = []
+        _silence_closed_loop_stragglers()  # before the reads: stragglers come at once
         for step in reversed(steps):
             try:
                 state, meta = self._restore(step, like)

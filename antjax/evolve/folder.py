@@ -4,7 +4,7 @@ A run folder holds::
 
     config.toml       the resolved config (every value, defaults included)
     metrics.jsonl     one JSON line per generation (0 = the initial population)
-    checkpoints/      the algorithm's checkpoints (GA / ES: orbax steps; NEAT: gen-XXXXXX.pkl)
+    checkpoints/      the algorithm's checkpoints (orbax steps: arrays for GA / ES, JSON for NEAT)
                       every ga.checkpoint_every generations, at the end, and on SIGINT / SIGTERM
     evaluations.json  champion evaluations on held-out scenarios (experiments), by settings
     fitness.png       fitness curves and tissue size (``antjax plot``)

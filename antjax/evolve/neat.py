@@ -15,22 +15,21 @@ neat-python's global ``random`` is seeded from the run's seed and its state is k
 run (saved in checkpoints; the caller's ``random`` state is left untouched). The loop, metrics
 log and checkpoint cadence are :class:`antjax.evolve.loop.Run`'s, as for the GA.
 
-Checkpoints are ``checkpoints/gen-XXXXXX.pkl``: the pickled population ready to evaluate
-generation ``XXXXXX`` (neat-python's count, so the state after scoring generation
-``XXXXXX − 1``) with its species, innovation tracker, indexers, ``random`` state, best genome,
-capacity and the NEAT settings; a run resumes from the newest readable one bit-for-bit, and
-refuses to resume with other settings.
+Checkpoints are the GA's store (:class:`antjax.evolve.checkpoint.CheckpointStore`: steps are
+scored generations, integrity-checked, with fallback to the previous good step) holding a JSON
+document (:mod:`antjax.evolve.neat_data`): the population ready to evaluate the next
+generation with its species, innovation tracker, indexers, ``random`` state, best genome,
+capacity and the NEAT settings. Nothing is unpickled: a folder with the pickles
+(``gen-XXXXXX.pkl``) of older releases is refused, never read. A run resumes from the newest
+readable checkpoint bit-for-bit, and refuses to resume with other settings.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
-import pickle
 import random
-import warnings
 from dataclasses import dataclass
-from itertools import count
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -50,8 +49,9 @@ from antjax.controllers.neat import (
     pad_population,
     round_up,
 )
+from antjax.evolve import neat_data
 from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm, Calls, generation_metrics
-from antjax.evolve.checkpoint import CheckpointError
+from antjax.evolve.checkpoint import CheckpointStore, Document
 from antjax.evolve.evaluate import scenario_keys
 from antjax.evolve.loop import Run
 from antjax.world.state import WorldParams
@@ -68,11 +68,6 @@ def _neat_random(holder: dict):
     finally:
         holder["state"] = random.getstate()
         random.setstate(outer)
-
-
-def _peek(counter) -> int:
-    """The next value of an ``itertools.count`` (the caller replaces the counter)."""
-    return next(counter)
 
 
 @dataclass
@@ -208,109 +203,59 @@ class NEAT(Algorithm):
         return NEATCheckpoints(self, directory, keep)
 
     def like(self):
-        return None
+        return Document
 
-    def restore(self, data: dict) -> NEATState:
-        """The state saved in a checkpoint's ``data``."""
-        config = self._config()
-        species_set = config.species_set_type(config.species_set_config,
-                                              neat.reporting.ReporterSet())
-        species_set.species = data["species"]
-        species_set.genome_to_species = data["genome_to_species"]
-        species_set.indexer = count(data["species_next"])
-        pop = neat.Population(config, (data["population"], species_set, data["generation"]))
-        tracker = data["innovation_tracker"]
-        pop.reproduction.innovation_tracker = tracker
-        config.genome_config.innovation_tracker = tracker
-        pop.reproduction.genome_indexer = count(data["genome_next"])
-        node_next = data["node_next"]
-        config.genome_config.node_indexer = None if node_next is None else count(node_next)
-        return NEATState(pop, {"state": data["random_state"]}, data["best_genome"],
-                         data["best_fitness"], tuple(data["capacity"]),
+    def encode(self, state: NEATState) -> Document:
+        """A checkpoint document of ``state`` (with the settings it must be resumed with)."""
+        data = neat_data.encode(state.population, state.rng["state"], state.best_genome,
+                                state.best_fitness, state.capacity)
+        return Document(data, settings=self.settings)
+
+    def decode(self, document: dict) -> NEATState:
+        """The state of a checkpoint document (``ValueError`` when it is malformed or was
+        written with other NEAT settings)."""
+        if document.get("settings") != self.settings:
+            raise ValueError(f"NEAT run was started with {document.get('settings')}, not "
+                             f"{self.settings}; resuming with other settings is refused")
+        pop, rng, best, best_fitness, capacity = neat_data.decode(document, self._config())
+        return NEATState(pop, {"state": rng}, best, best_fitness, capacity,
                          self._scenarios(jax.random.key(self.seed)))
 
 
-def _path(directory: Path, next_generation: int) -> Path:
-    return directory / f"gen-{next_generation:06d}.pkl"
-
-
-def _files(directory: str | Path) -> list[Path]:
-    return sorted(Path(directory).glob("gen-*.pkl"))
-
-
-def latest_checkpoint(folder: str | Path) -> Path | None:
-    """The newest checkpoint file of a NEAT run folder, or None."""
-    files = _files(Path(folder) / "checkpoints")
-    return files[-1] if files else None
-
-
-def load_checkpoint(path: str | Path) -> dict:
-    """The raw checkpoint dict (``best_genome``, ``best_fitness``, ``generation``, …)."""
-    with open(path, "rb") as fh:
-        return pickle.load(fh)
+PICKLES = "gen-*.pkl"  # NEAT checkpoints of releases before issue 12: never read
 
 
 class NEATCheckpoints:
-    """The last ``keep`` checkpoints of a NEAT run in ``directory``, with the interface of
-    :class:`antjax.evolve.checkpoint.CheckpointStore` (steps are scored generations)."""
+    """The checkpoints of a NEAT run: a :class:`CheckpointStore` of JSON documents, with the
+    store's interface for NEAT states (steps are scored generations)."""
 
     def __init__(self, algorithm: NEAT, directory: str | Path, keep: int = 3):
-        self.algorithm, self.directory, self.keep = algorithm, Path(directory), keep
+        self.algorithm, self.store = algorithm, CheckpointStore(directory, keep)
 
     def steps(self) -> list[int]:
-        return [int(p.stem.removeprefix("gen-")) - 1 for p in _files(self.directory)]
+        """The steps on disk; ``ValueError`` for a folder that holds only the pickles of an
+        older release (resuming it would silently start the run over)."""
+        steps = self.store.steps()
+        if not steps and any(self.store.directory.glob(PICKLES)):
+            raise ValueError(f"{self.store.directory} holds NEAT checkpoints as pickles from "
+                             "an older antjax, which could run code when read; they are not "
+                             "read: start the run again in a new folder")
+        return steps
 
     def save(self, step: int, state: NEATState, meta: dict) -> None:
-        pop = state.population
-        gc = pop.config.genome_config
-        node_next = None
-        if gc.node_indexer is not None:
-            node_next = _peek(gc.node_indexer)
-            gc.node_indexer = count(node_next)
-        genome_next = _peek(pop.reproduction.genome_indexer)
-        pop.reproduction.genome_indexer = count(genome_next)
-        species_next = _peek(pop.species.indexer)
-        pop.species.indexer = count(species_next)
-        data = {"generation": pop.generation, "population": pop.population,
-                "species": pop.species.species,
-                "genome_to_species": pop.species.genome_to_species,
-                "species_next": species_next, "genome_next": genome_next,
-                "node_next": node_next, "innovation_tracker": pop.reproduction.innovation_tracker,
-                "random_state": state.rng["state"], "best_genome": state.best_genome,
-                "best_fitness": state.best_fitness, "capacity": state.capacity,
-                "meta": self.algorithm.settings, "run": meta}
-        self.directory.mkdir(parents=True, exist_ok=True)
-        for old in _files(self.directory):  # a timeline abandoned by resuming earlier
-            if int(old.stem.removeprefix("gen-")) >= pop.generation:
-                old.unlink()
-        path = _path(self.directory, pop.generation)
-        tmp = path.with_suffix(".tmp")
-        with open(tmp, "wb") as fh:
-            pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
-        tmp.replace(path)
-        for old in _files(self.directory)[:-self.keep]:
-            old.unlink()
+        self.store.save(step, self.algorithm.encode(state), meta)
 
     def restore_latest(self, like=None) -> tuple[int, NEATState, dict]:
-        """(step, state, meta) of the newest checkpoint that unpickles (bad ones are skipped
-        with a warning); ``ValueError`` when it was written with other NEAT settings."""
-        files = _files(self.directory)
-        if not files:
-            raise CheckpointError(f"no checkpoints found in {self.directory}")
-        for path in reversed(files):
-            try:
-                data = load_checkpoint(path)
-            except Exception as e:  # any failure at all means "not readable"
-                warnings.warn(f"checkpoint {path} is unreadable ({type(e).__name__}); falling "
-                              "back to an earlier one", stacklevel=2)
-                continue
-            if data["meta"] != self.algorithm.settings:
-                raise ValueError(f"NEAT run in {self.directory.parent} was started with "
-                                 f"{data['meta']}, not {self.algorithm.settings}; resuming "
-                                 "with other settings is refused")
-            state = self.algorithm.restore(data)
-            return state.generation, state, data.get("run", {})
-        raise CheckpointError(f"no readable checkpoint in {self.directory}")
+        """(step, state, meta) of the newest readable checkpoint (bad ones are skipped with a
+        warning); ``ValueError`` when it is malformed, was written with other NEAT settings,
+        or the folder holds only the pickles of an older release."""
+        directory = self.store.directory
+        self.steps()
+        step, document, meta = self.store.restore_latest(Document)
+        try:
+            return step, self.algorithm.decode(document), meta
+        except ValueError as err:
+            raise ValueError(f"NEAT checkpoint {step} in {directory}: {err}") from None
 
 
 def neat_evolve(params: WorldParams, folder: str | Path, generations: int, seed: int = 0,
