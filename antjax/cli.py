@@ -8,14 +8,18 @@
     antjax episode [CONFIG] [--set ...] [--out DIR]     (a random-policy episode)
 
 Bad input (config values, folders, checkpoints) ends with one clear ``antjax: error:`` line and
-exit status 2, never a traceback.
+exit status 2, never a traceback; a run folder another process is writing, with one line
+naming it and exit status 75. SIGINT / SIGTERM stop ``evolve`` after the current generation,
+saved, with exit status 130 / 143 (a second one stops at once, also 130 / 143).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import warnings
 from pathlib import Path
 
 import jax
@@ -24,6 +28,8 @@ import numpy as np
 from antjax.config import load_run
 from antjax.evolve import champion, plot
 from antjax.evolve import run as runs
+from antjax.evolve.folder import Busy
+from antjax.evolve.loop import Stopped
 from antjax.world import render
 from antjax.world.sim import random_policy, rollout
 from antjax.world.state import WorldParams, to_numpy
@@ -34,13 +40,13 @@ def cmd_evolve(args) -> dict:
         if args.config:
             raise ValueError("give either CONFIG (a new run) or --resume DIR, not both")
         folder = Path(args.resume)
-        runs.resume(folder, args.generations, args.set, args.force)
+        runs.resume(folder, args.generations, args.set, args.force, on_stop=Stopped.raise_for)
     else:
         if not args.config:
             raise ValueError("evolve needs a CONFIG file (or --resume DIR)")
         cfg = load_run(args.config, args.set)
         folder = Path(args.out or Path("runs") / Path(args.config).stem)
-        runs.start(cfg, folder, args.generations)
+        runs.start(cfg, folder, args.generations, on_stop=Stopped.raise_for)
     champ = champion.load_champion(folder)
     out = {"run": str(folder), "generation": champ.generation,
            "best_fitness": champ.training_fitness, "plot": str(plot.plot_run(folder))}
@@ -132,12 +138,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"antjax: warning: {message}", file=sys.stderr if file is None else file)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        result = args.run(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning
+            result = args.run(args)
     except (ValueError, FileNotFoundError) as err:  # bad input: one clear line
         print(f"antjax: error: {err}", file=sys.stderr)
         return 2
+    except Busy as err:  # another writer holds the run folder: try again later
+        print(f"antjax: error: {err}", file=sys.stderr)
+        return 75
+    except Stopped as err:  # saved; the progress stream has said how to resume
+        return 128 + err.signum
+    except KeyboardInterrupt as err:  # a second signal, or Ctrl-C outside the generations
+        print("antjax: interrupted: stopped at once; a run folder keeps its last checkpoint "
+              "(a new run stopped before its first one is removed)", file=sys.stderr)
+        return 128 + getattr(err, "signum", signal.SIGINT)
     print(json.dumps(result, indent=2))
     return 0

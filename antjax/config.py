@@ -13,6 +13,7 @@ checked by each section's ``check`` method after the per-field checks.
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 import types
 import typing
@@ -64,7 +65,13 @@ def _coerce(section: str, name: str, value: Any, annotation: Any) -> Any:
     if annotation is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise _fail(section, name, value, "must be a number")
-        return float(value)
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond any float
+            raise _fail(section, name, value, "must be a finite number") from None
+        if not math.isfinite(value):  # NaN passes every bound check, inf is never meant
+            raise _fail(section, name, value, "must be a finite number")
+        return value
     if annotation is str:
         if not isinstance(value, str):
             raise _fail(section, name, value, "must be a string")
@@ -357,6 +364,10 @@ NO_CUE_COEVOLUTION = {  # why cues.evolve is refused, by trainer
 }
 
 
+# jax.random.key(seed) keeps 32 bits of the seed (x64 off): larger seeds would alias smaller ones
+MAX_SEED = 2**32 - 1
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """A whole run: every section plus the controller kind and the seed."""
@@ -385,8 +396,9 @@ class RunConfig:
         if self.trainer == "es" and self.ga.population % 2:
             raise _fail("ga", "population", self.ga.population,
                         "must be even for ES (antithetic pairs)")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise _fail("run", "seed", self.seed, "must be an integer >= 0")
+        if (isinstance(self.seed, bool) or not isinstance(self.seed, int)
+                or not 0 <= self.seed <= MAX_SEED):
+            raise _fail("run", "seed", self.seed, f"must be an integer in [0, {MAX_SEED}]")
         self._check_robot_counts()
         self._check_cues()
 
@@ -465,11 +477,19 @@ def build_section(name: str, values: dict[str, Any]) -> Any:
 
 def load_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file into a dict, with the file named in any syntax error."""
+    if Path(path).is_dir():
+        raise ValueError(f"{path} is a folder, not a TOML config file")
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"{path}: invalid TOML: {err}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path} is not a TOML text file (not UTF-8 text)") from None
+    except OSError as err:
+        if isinstance(err, FileNotFoundError):
+            raise
+        raise ValueError(f"{path}: cannot be read ({err.strerror})") from None
 
 
 def load_world(path: str | Path) -> WorldConfig:
@@ -500,6 +520,10 @@ def load_run(path: str | Path | None, overrides: list[str] = ()) -> RunConfig:
     ``run.algorithm`` and ``run.seed`` (or plain ``controller=...``, ``seed=...``).
     """
     raw = dict(load_toml(path)) if path is not None else {}
+    for name in SECTIONS:
+        if not isinstance(raw.get(name, {}), dict):
+            raise ValueError(f"{name} = {raw[name]!r} is not allowed: [{name}] must be a "
+                             "table of settings")
     tables = {name: dict(raw.pop(name, {})) for name in SECTIONS}
     top = {k: raw.pop(k) for k in TOP_LEVEL if k in raw}
     if raw:

@@ -9,6 +9,7 @@ import jax
 import numpy as np
 
 from antjax.config import RunConfig
+from antjax.evolve import memory
 from antjax.evolve.evaluate import episode_table, scenario_keys
 from antjax.evolve.run import open_run
 from antjax.stats import mean_ci
@@ -25,7 +26,25 @@ _episode_table = jax.jit(episode_table, static_argnums=0, static_argnames="engin
 def held_out_keys(run: RunConfig, n: int | None = None):
     """The run's held-out scenario keys (``evaluation.held_out`` of them by default)."""
     key = jax.random.fold_in(jax.random.key(run.seed), HELD_OUT_STREAM)
-    return scenario_keys(key, n or run.evaluation.held_out)
+    return scenario_keys(key, run.evaluation.held_out if n is None else n)
+
+
+def check_scenarios(run: RunConfig, scenarios: int | None) -> None:
+    """Refuse a number of held-out scenarios that is not a positive integer, or whose
+    episodes cannot fit in memory (None: the run's ``evaluation.held_out``)."""
+    if scenarios is None:
+        return
+    if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 1:
+        raise ValueError(f"scenarios = {scenarios!r} is not allowed: must be an integer >= 1")
+    memory.check_evaluation(run, scenarios, "scenarios")
+
+
+def check_scenario_index(run: RunConfig, scenario: int) -> None:
+    """Refuse a held-out scenario index outside the run's ``evaluation.held_out`` ones."""
+    n = run.evaluation.held_out
+    if isinstance(scenario, bool) or not isinstance(scenario, int) or not 0 <= scenario < n:
+        raise ValueError(f"scenario = {scenario!r} is not allowed: must be in [0, {n - 1}], "
+                         f"the run's evaluation.held_out = {n} held-out scenarios")
 
 
 def with_world(run: RunConfig, **changes) -> RunConfig:
@@ -73,7 +92,9 @@ def scenario_table(source: str | Path | Champion, scenarios: int | None = None,
     ``champion_episode(source, i)``), optionally in another world like
     :func:`evaluate_champion`."""
     champ = _loaded(source)
-    return _scenario_table(champ, with_world(champ.run, **world), scenarios)
+    run = with_world(champ.run, **world)
+    check_scenarios(run, scenarios)
+    return _scenario_table(champ, run, scenarios)
 
 
 def evaluate_champion(source: str | Path | Champion, scenarios: int | None = None,
@@ -85,6 +106,7 @@ def evaluate_champion(source: str | Path | Champion, scenarios: int | None = Non
     effect, its ``beacon_on`` does. ``source``: the champion, or its run folder."""
     champ = _loaded(source)
     run = with_world(champ.run, **world)
+    check_scenarios(run, scenarios)
     table = _scenario_table(champ, run, scenarios)
     ev = run.evaluation
     brigade = bool(table["brigade_ratio"].mean() >= ev.brigade_ratio
@@ -108,6 +130,7 @@ def champion_episode(source: str | Path | Champion, scenario: int = 0):
     held-out scenario ``scenario``; the params are the champion's own world (its cue layout
     when cues co-evolve)."""
     champ = _loaded(source)
+    check_scenario_index(champ.run, scenario)
     controller = champ.controller
     params = controller.world(WorldParams.from_config(champ.run.world), champ.genome)
     key = held_out_keys(champ.run, scenario + 1)[scenario]

@@ -29,6 +29,8 @@ import jax.numpy as jnp
 import numpy as np
 import orbax.checkpoint as ocp
 
+from antjax.evolve.faults import fault_point
+
 _FORMAT = 1
 
 
@@ -181,6 +183,7 @@ class CheckpointStore:
                 self._manager.delete(s)
         self._manager.save(
             step, args=ocp.args.Composite(meta=ocp.args.JsonSave(record), **items), force=True)
+        fault_point("checkpoint", self.directory)  # tests: killed with the write in flight
         self._manager.wait_until_finished()
         for s in self.steps()[: -self.keep]:
             self._manager.delete(s)
@@ -263,18 +266,31 @@ class CheckpointStore:
         self.close()
 
 
-class GracefulExit:
-    """Context manager: SIGINT / SIGTERM set :attr:`requested` instead of interrupting.
+class StopNow(KeyboardInterrupt):
+    """A second SIGINT / SIGTERM inside :class:`GracefulExit`: stop at once."""
 
-    The previous handlers are restored on exit. Outside the main thread (where Python cannot
-    install signal handlers) it installs nothing and :attr:`requested` stays False.
+    def __init__(self, signum: int):
+        super().__init__(f"signal {signum} again")
+        self.signum = signum
+
+
+class GracefulExit:
+    """Context manager: SIGINT / SIGTERM set :attr:`requested` instead of interrupting; a
+    second one raises :class:`StopNow` (a ``KeyboardInterrupt``: stop at once, without
+    waiting for the generation).
+
+    ``notice``: a stream that is told, at the first signal, that the run stops after the
+    current generation. The previous handlers are restored on exit. Outside the main thread
+    (where Python cannot install signal handlers) it installs nothing and :attr:`requested`
+    stays False.
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-    def __init__(self):
+    def __init__(self, notice=None):
         self._requested = False
         self.signum: int | None = None
+        self.notice = notice
         self._previous: dict[int, object] = {}
 
     @property
@@ -283,8 +299,14 @@ class GracefulExit:
         return self._requested
 
     def _handle(self, signum, frame) -> None:
+        if self._requested:
+            raise StopNow(signum)
         self._requested = True
         self.signum = signum
+        if self.notice is not None:
+            print(f"{signal.Signals(signum).name}: stopping after the current generation and "
+                  "saving it (send it again to stop at once, without saving)",
+                  file=self.notice, flush=True)
 
     def __enter__(self) -> GracefulExit:
         if threading.current_thread() is threading.main_thread():

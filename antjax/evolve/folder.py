@@ -9,9 +9,12 @@ A run folder holds::
     evaluations.json  champion evaluations on held-out scenarios (experiments), by settings
     fitness.png       fitness curves and tissue size (``antjax plot``)
 
-and beside it ``<folder>.lock``, which experiment processes hold while they evolve it. Every
-other module reads and writes these through this one (no matplotlib here: reading the metrics
-of a study must not import a plotting library).
+and beside it ``<folder>.lock``, which every writer of the folder holds (:func:`locked`):
+evolve, resume, the cached evaluations. Everything in it is data (TOML, JSON, arrays), never
+code. ``config.toml`` and ``evaluations.json`` are replaced atomically; a crash can tear only
+the last line of ``metrics.jsonl``, which readers skip and a resume cuts back, with a warning
+naming the file. Every other module reads and writes these through this one (no matplotlib
+here: reading the metrics of a study must not import a plotting library).
 """
 
 from __future__ import annotations
@@ -20,11 +23,17 @@ import contextlib
 import fcntl
 import hashlib
 import json
+import os
+import socket
+import sys
+import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from antjax.config import RunConfig, load_run, to_toml
+from antjax.evolve.faults import fault_point
 
 CONFIG_FILE, METRICS_FILE, CHECKPOINTS = "config.toml", "metrics.jsonl", "checkpoints"
 # meta["tissue_arithmetic"] of every checkpoint written since SPEC §6.8 (genes on the grid)
@@ -33,7 +42,7 @@ EVALUATIONS_FILE, PLOT_FILE = "evaluations.json", "fitness.png"
 
 
 class Busy(Exception):
-    """Another process holds the run folder's lock."""
+    """Another process holds the run folder's lock (the message names it)."""
 
 
 NOT_IDENTITY = {"ga": ("generations",), "evaluation": ("engine", "batch_size")}
@@ -61,9 +70,20 @@ def config_hash(run: RunConfig) -> str:
     return hashlib.sha256(to_toml(d).encode()).hexdigest()[:16]
 
 
+def _replace(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (a temporary sibling, fsynced, renamed over it):
+    a crash leaves the old file or the new one, never a torn one."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    tmp.replace(path)
+
+
 def write_config(folder: str | Path, run: RunConfig) -> None:
-    """Write ``run`` as the folder's ``config.toml``."""
-    (Path(folder) / CONFIG_FILE).write_text(to_toml(run.to_dict()))
+    """Write ``run`` as the folder's ``config.toml`` (atomically)."""
+    _replace(Path(folder) / CONFIG_FILE, to_toml(run.to_dict()))
 
 
 def is_run(folder: str | Path) -> bool:
@@ -94,24 +114,66 @@ def _metrics_path(path: str | Path) -> Path:
 
 def append_metrics(path: str | Path, metrics: dict, seconds: float) -> None:
     """Append one generation's record (scalars) and its wall time as a line of
-    ``metrics.jsonl`` (``path``: the file or its run folder)."""
+    ``metrics.jsonl`` (``path``: the file or its run folder), in one write."""
     line = {k: np.asarray(v).item() for k, v in metrics.items()} | {"seconds": seconds}
-    with open(_metrics_path(path), "a") as fh:
+    path = _metrics_path(path)
+    fault_point("metrics", path)
+    with open(path, "a") as fh:
         fh.write(json.dumps(line) + "\n")
 
 
-def _rows(path: Path) -> list[dict]:
-    return [json.loads(line) for line in path.read_text().splitlines() if line]
+def _records(path: Path) -> tuple[list[dict], bool]:
+    """(records, torn) of a metrics.jsonl: a last line cut short by a crash (no newline, or
+    not a JSON record) is left out and reported as torn; a bad line before it is an error
+    naming the file and the line."""
+    text = path.read_text()
+    lines = text.split("\n")
+    complete, tail = lines[:-1], lines[-1]  # tail: after the last newline ("" when none)
+    rows = []
+    for n, line in enumerate(complete, 1):
+        row = _record(line)
+        if row is None:
+            if n == len(complete) and not tail:
+                return rows, True
+            raise ValueError(f"{path}, line {n}: not a metrics record (a JSON object with an "
+                             "integer generation); repair or remove the line")
+        rows.append(row)
+    return rows, bool(tail)
 
 
-def read_metrics(path: str | Path) -> dict[str, np.ndarray]:
+def _record(line: str) -> dict | None:
+    try:
+        row = json.loads(line)
+    except ValueError:
+        return None
+    ok = isinstance(row, dict) and type(row.get("generation")) is int
+    return row if ok else None
+
+
+def _warn_torn(path: Path) -> None:
+    warnings.warn(f"{path}: its last line is torn (cut short by a crash or a full disk); "
+                  "it is left out", stacklevel=3)
+
+
+def read_metrics(path: str | Path, require: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """Columns of a metrics.jsonl file (or of its run folder's) as arrays, one entry per
-    generation."""
+    generation; a torn last line is skipped with a warning. ``require``: columns that must be
+    there (``ValueError`` naming the file and the missing ones)."""
     path = _metrics_path(path)
-    rows = _rows(path)
+    rows, torn = _records(path)
+    if torn:
+        _warn_torn(path)
     if not rows:
         raise ValueError(f"{path} holds no generations yet")
-    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+    columns = list(rows[0])
+    missing = [k for k in require if k not in columns]
+    if missing:
+        raise ValueError(f"{path} lacks the column(s) {', '.join(missing)}: not the metrics "
+                         "of an antjax run")
+    for n, row in enumerate(rows, 1):
+        if list(row) != columns:
+            raise ValueError(f"{path}, line {n}: its columns differ from line 1's")
+    return {k: np.array([r[k] for r in rows]) for k in columns}
 
 
 def last_generation(path: str | Path) -> int:
@@ -119,18 +181,22 @@ def last_generation(path: str | Path) -> int:
     path = _metrics_path(path)
     if not path.exists():
         return -1
-    return max((r["generation"] for r in _rows(path)), default=-1)
+    return max((r["generation"] for r in _records(path)[0]), default=-1)
 
 
 def truncate_metrics(path: str | Path, generation: int) -> None:
-    """Drop the lines of a metrics.jsonl past ``generation`` (written after the checkpoint a
-    run resumes from), so a resumed run's log equals the uninterrupted run's."""
+    """Cut a metrics.jsonl back to ``generation`` (the checkpoint a run resumes from): lines
+    past it, and a torn last line (with a warning naming the file), are dropped, so a resumed
+    run's log equals the uninterrupted run's. Atomic: a crash here loses nothing."""
     path = _metrics_path(path)
     if not path.exists():
         return
-    keep = [line for line in path.read_text().splitlines()
-            if line and json.loads(line)["generation"] <= generation]
-    path.write_text("".join(line + "\n" for line in keep))
+    rows, torn = _records(path)
+    if torn:
+        _warn_torn(path)
+    keep = [r for r in rows if r["generation"] <= generation]
+    if torn or len(keep) < len(rows):
+        _replace(path, "".join(json.dumps(r) + "\n" for r in keep))
 
 
 def clear_metrics(path: str | Path) -> None:
@@ -152,33 +218,113 @@ def progress_line(metrics: dict, generations: int, seconds: float, eta: float) -
 
 def cached_evaluation(folder: str | Path, key: dict, evaluate) -> dict:
     """``evaluate()``'s result, cached in the folder's ``evaluations.json`` under ``key`` (the
-    evaluation settings, JSON-serialisable)."""
+    evaluation settings, JSON-serialisable). The cache is re-read and replaced under the
+    folder's lock (:func:`locked`), so evaluations written at once by several processes are
+    all kept; ``evaluate`` itself runs unlocked."""
     path = Path(folder) / EVALUATIONS_FILE
     name = json.dumps(key)
     cache = json.loads(path.read_text()) if path.exists() else {}
-    if name not in cache:
-        cache[name] = evaluate()
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(cache, indent=1) + "\n")
-        tmp.replace(path)  # atomic: an interrupted study never leaves a torn cache
+    if name in cache:
+        return cache[name]
+    result = evaluate()
+    with locked(folder):
+        cache = json.loads(path.read_text()) if path.exists() else {}
+        cache.setdefault(name, result)
+        _replace(path, json.dumps(cache, indent=1) + "\n")
     return cache[name]
 
 
 # -------------------------------------------------------------------------------- lock
 
+_HELD: dict[str, int] = {}  # lock files this process holds, with their nesting depth
+
+
+def lock_path(folder: str | Path) -> Path:
+    """The lock file of a run folder: ``<folder>.lock`` beside it (``.`` and ``..``
+    resolved first, so every spelling of a folder names one lock)."""
+    folder = Path(os.path.abspath(folder))
+    if not folder.name:
+        raise ValueError(f"{folder} cannot be a run folder (it has no name)")
+    return folder.with_name(folder.name + ".lock")
+
+
+def _holder(fd: int) -> str:
+    """Who holds a lock, as written in its file by :func:`locked` ("another process" if it
+    has not written yet)."""
+    try:
+        info = json.loads(os.pread(fd, 4096, 0).decode())
+        return (f"pid {info['pid']} on {info['host']} ({info['command']}, since "
+                f"{time.strftime('%Y-%m-%d %H:%M', time.localtime(info['since']))})")
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError):
+        return "another process"
+
+
+class Lock:
+    """A held run-folder lock; :meth:`discard` removes its file when it is released (a new
+    run that failed before its first checkpoint leaves nothing behind)."""
+
+    def __init__(self, outermost: bool):
+        self.outermost, self.discarded = outermost, False
+
+    def discard(self) -> None:
+        self.discarded = self.outermost  # an inner holder's caller still holds the file
+
+
+def _acquire(path: Path, folder, wait: bool) -> int:
+    """An open descriptor of ``path`` holding its flock (checked to be the file that is at
+    ``path`` now: a holder that discarded it may have unlinked the one we waited on)."""
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)  # no truncation: holder's info
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            holder = _holder(fd)
+            os.close(fd)
+            raise Busy(f"run folder {folder} is in use by {holder}; wait for it to finish "
+                       "or stop it") from None
+        try:
+            if os.stat(path).st_ino == os.fstat(fd).st_ino:
+                return fd
+        except FileNotFoundError:
+            pass
+        os.close(fd)
+
+
 @contextlib.contextmanager
 def locked(folder: str | Path, wait: bool = True):
-    """Hold an exclusive lock on ``folder`` (a sibling ``.lock`` file, released when the
-    process dies), so two experiment processes that share a run never evolve it at once.
-    ``wait`` False: raise :class:`Busy` at once instead of waiting for the other process."""
-    folder = Path(folder)
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    with open(folder.with_name(folder.name + ".lock"), "w") as fh:
+    """Hold the exclusive lock of run folder ``folder`` (``flock`` on ``<folder>.lock``,
+    released when the process dies, so a crash never leaves a stale lock); yields a
+    :class:`Lock`. Every writer of a run folder holds it: evolve and resume for the whole
+    run, the cached evaluations while they are replaced. The holder writes its pid, host and
+    command into the lock file.
+
+    Re-entrant within a process (an experiment that holds it can resume the run). ``wait``
+    False: raise :class:`Busy`, naming the holder, at once instead of waiting for it."""
+    path = lock_path(folder)
+    name = str(path)
+    if name in _HELD:
+        _HELD[name] += 1
         try:
-            fcntl.flock(fh, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
-        except BlockingIOError:
-            raise Busy(str(folder)) from None
-        try:
-            yield
+            yield Lock(outermost=False)
         finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+            _HELD[name] -= 1
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = _acquire(path, folder, wait)
+    lock = Lock(outermost=True)
+    try:
+        info = {"pid": os.getpid(), "host": socket.gethostname(),
+                "command": " ".join(sys.argv)[:200], "since": time.time()}
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(info).encode(), 0)
+        _HELD[name] = 1
+        try:
+            yield lock
+        finally:
+            del _HELD[name]
+            if lock.discarded:
+                path.unlink(missing_ok=True)
+            else:
+                os.ftruncate(fd, 0)
+    finally:
+        os.close(fd)  # releases the flock

@@ -4,9 +4,11 @@
 folder (:mod:`antjax.evolve.folder`): generation 0 is drawn, scored, logged and checkpointed;
 every later generation is asked, scored and told, logged as one line of ``metrics.jsonl``,
 reported on one progress line, and checkpointed every ``checkpoint_every`` generations, at the
-end, and on SIGINT / SIGTERM (the current generation finishes first). GA and ES compile each
-of their calls once for the whole run; a resumed run continues from the newest readable
-checkpoint and is bit-for-bit the run that was never interrupted.
+end, and on SIGINT / SIGTERM (the current generation finishes first, generation 0 included;
+``on_stop(signum)`` is then called, e.g. to exit 128 + signum; a second signal stops at once
+with ``KeyboardInterrupt``). GA and ES compile each of their calls once for the whole run; a
+resumed run continues from the newest readable checkpoint and is bit-for-bit the run that was
+never interrupted.
 """
 
 from __future__ import annotations
@@ -20,6 +22,20 @@ import jax
 from antjax.config import RunConfig
 from antjax.evolve import folder as run_folder
 from antjax.evolve.checkpoint import CheckpointError, GracefulExit
+
+
+class Stopped(Exception):
+    """A run stopped by a signal once its checkpoint was saved (raise it from ``on_stop`` to
+    end the command with exit status 128 + signum)."""
+
+    def __init__(self, signum: int):
+        super().__init__(f"stopped by signal {signum}")
+        self.signum = signum
+
+    @classmethod
+    def raise_for(cls, signum: int):
+        """An ``on_stop`` callback."""
+        raise cls(signum)
 
 
 class Run:
@@ -77,50 +93,66 @@ class Run:
         return self.calls.tell(pending, population,
                                self.calls.score(population, pending.scenarios))
 
-    def start(self, generations: int, progress=sys.stderr):
+    def start(self, generations: int, progress=sys.stderr, on_stop=None):
         """Score the initial population, checkpoint it as generation 0, then evolve."""
         run_folder.clear_metrics(self.metrics_path)
-        t0 = time.perf_counter()
-        state, metrics = self.generation(self.calls.ask_init(jax.random.key(self.seed)))
-        jax.block_until_ready(state)
-        self.log(metrics, time.perf_counter() - t0)
-        self.save(state)
-        return self.evolve(state, generations, progress)
+        with GracefulExit(progress) as stop:
+            t0 = time.perf_counter()
+            state, metrics = self.generation(self.calls.ask_init(jax.random.key(self.seed)))
+            jax.block_until_ready(state)
+            self.log(metrics, time.perf_counter() - t0)
+            self.save(state)
+            return self._evolve(state, generations, progress, stop, on_stop)
 
-    def resume(self, generations: int, progress=sys.stderr):
-        """Continue from the newest readable checkpoint until ``generations`` (metrics lines
-        past it dropped); from generation 0 when there is no checkpoint yet."""
-        if not self.store.steps():  # stopped before its first checkpoint: nothing to lose
+    def restore(self):
+        """The state a resume continues from: the newest readable checkpoint's, or None when
+        there is no checkpoint yet (nothing is written)."""
+        return self.load_latest() if self.store.steps() else None
+
+    def continue_from(self, state, generations: int, progress=sys.stderr, on_stop=None):
+        """Continue from :meth:`restore`'s ``state`` until ``generations`` (metrics lines
+        past it dropped); from generation 0 when it is None (stopped before its first
+        checkpoint: nothing to lose)."""
+        if state is None:
             if progress is not None:
                 print(f"{self.folder} has no checkpoint yet: starting it from generation 0",
                       file=progress)
-            return self.start(generations, progress)
-        state = self.load_latest()
+            return self.start(generations, progress, on_stop)
         run_folder.truncate_metrics(self.metrics_path, int(state.generation))
-        return self.evolve(state, generations, progress)
+        return self.evolve(state, generations, progress, on_stop)
 
-    def evolve(self, state, generations: int, progress=sys.stderr):
+    def resume(self, generations: int, progress=sys.stderr, on_stop=None):
+        """Continue from the newest readable checkpoint until ``generations``."""
+        return self.continue_from(self.restore(), generations, progress, on_stop)
+
+    def evolve(self, state, generations: int, progress=sys.stderr, on_stop=None):
         """Run until ``state.generation == generations``; checkpoint every k and at the end.
-        SIGINT / SIGTERM: finish the current generation, save, return."""
+        SIGINT / SIGTERM: finish the current generation, save, call ``on_stop``, return."""
+        with GracefulExit(progress) as stop:
+            return self._evolve(state, generations, progress, stop, on_stop)
+
+    def _evolve(self, state, generations: int, progress, stop: GracefulExit, on_stop):
         every = self.checkpoint_every
         start, t_start = int(state.generation), time.perf_counter()
         state = self.algorithm.place(state)
-        with GracefulExit() as stop:
-            while int(state.generation) < generations:
-                t0 = time.perf_counter()
-                state, metrics = self.generation(self.calls.ask(state))
-                jax.block_until_ready(state)
-                seconds = time.perf_counter() - t0
-                self.log(metrics, seconds)
-                gen = int(state.generation)
-                if progress is not None:
-                    eta = (time.perf_counter() - t_start) / (gen - start) * (generations - gen)
-                    print(run_folder.progress_line(metrics, generations, seconds, eta),
-                          file=progress, flush=True)
-                if gen % every == 0 or gen == generations or stop.requested:
-                    self.save(state)
-                if stop.requested:
-                    print(f"stopped by signal at generation {gen}; checkpoint saved, resume with "
-                          f"`antjax evolve --resume {self.folder}`", file=progress)
-                    break
+        while int(state.generation) < generations and not stop.requested:
+            t0 = time.perf_counter()
+            state, metrics = self.generation(self.calls.ask(state))
+            jax.block_until_ready(state)
+            seconds = time.perf_counter() - t0
+            self.log(metrics, seconds)
+            gen = int(state.generation)
+            if progress is not None:
+                eta = (time.perf_counter() - t_start) / (gen - start) * (generations - gen)
+                print(run_folder.progress_line(metrics, generations, seconds, eta),
+                      file=progress, flush=True)
+            if gen % every == 0 or gen == generations or stop.requested:
+                self.save(state)
+        if stop.requested:
+            if progress is not None:
+                print(f"stopped by signal at generation {int(state.generation)}; checkpoint "
+                      f"saved, resume with `antjax evolve --resume {self.folder}`",
+                      file=progress, flush=True)
+            if on_stop is not None:
+                on_stop(stop.signum)
         return state

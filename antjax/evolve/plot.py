@@ -11,6 +11,9 @@ from matplotlib.figure import Figure
 from antjax.evolve.folder import PLOT_FILE, read_config, read_metrics
 
 __all__ = ["fitness_figure", "plot_run", "read_metrics"]  # read_metrics: the notebook's import
+# the columns fitness_figure draws (best_decision too, where the controller has it)
+PLOTTED = ("generation", "best_fitness", "mean_fitness", "median_fitness", "best_neurons",
+           "mean_neurons")
 
 
 def fitness_figure(metrics: dict[str, np.ndarray], title: str = "",
@@ -41,5 +44,6 @@ def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
     folder = Path(folder)
     out = Path(out) if out else folder / PLOT_FILE
     threshold = read_config(folder).evaluation.solution_threshold
-    fitness_figure(read_metrics(folder), folder.name, threshold).savefig(out)
+    metrics = read_metrics(folder, require=PLOTTED)
+    fitness_figure(metrics, folder.name, threshold).savefig(out)
     return out

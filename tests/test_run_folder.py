@@ -1,0 +1,357 @@
+"""Run folders under crashes, races and hostile input (issue 12 items 2-6): torn metrics
+logs, the writers' lock, refused commands that leave no trace, exit codes on signals, and one
+clear line (exit 2, no traceback) for every bad input that used to crash or mislead."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import pytest
+
+from antjax import cli
+from antjax.config import load_run, to_toml
+from antjax.evolve import champion, loop
+from antjax.evolve import folder as run_folder
+from antjax.evolve import run as runs
+
+TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
+        "ga.checkpoint_every=2", "evaluation.held_out=4", "world.n_resources=20"]
+
+
+def tiny_toml(tmp_path, *extra) -> Path:
+    path = tmp_path / "tiny.toml"
+    path.write_text(to_toml(load_run(None, TINY + list(extra)).to_dict()))
+    return path
+
+
+@pytest.fixture(scope="module")
+def done(tmp_path_factory):
+    """A finished 3-generation run (checkpoints 0, 2, 3)."""
+    folder = tmp_path_factory.mktemp("runs") / "done"
+    runs.start(load_run(None, TINY), folder, 3, progress=None)
+    return folder
+
+
+def copy(done, tmp_path) -> Path:
+    folder = tmp_path / "run"
+    shutil.copytree(done, folder)
+    return folder
+
+
+def one_error_line(capsys, *needles) -> str:
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("antjax: error:") and "\n" not in err, err
+    assert "Traceback" not in err
+    for needle in needles:
+        assert needle in err, (needle, err)
+    return err
+
+
+def files(path: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(path)): p.read_bytes() for p in sorted(path.rglob("*"))
+            if p.is_file()}
+
+
+# --- item 2: a torn metrics.jsonl ----------------------------------------------------------
+
+def test_torn_last_metrics_line_is_skipped_and_cut_with_a_warning_naming_the_file(tmp_path):
+    for g in range(3):
+        run_folder.append_metrics(tmp_path, {"generation": g, "best_fitness": g / 4}, 0.1)
+    path = tmp_path / run_folder.METRICS_FILE
+    whole = path.read_text()
+    path.write_text(whole + '{"generation": 3, "best_fi')  # a full disk, mid-line
+    with pytest.warns(UserWarning, match=f"{path}: its last line is torn"):
+        cols = run_folder.read_metrics(tmp_path)
+    assert cols["generation"].tolist() == [0, 1, 2]
+    assert run_folder.last_generation(tmp_path) == 2
+    with pytest.warns(UserWarning, match="torn"):
+        run_folder.truncate_metrics(tmp_path, 1)
+    assert path.read_text() == "".join(whole.splitlines(keepends=True)[:2])
+    path.write_text(whole.replace('"generation": 1', '"generation": 1.5'))  # not the last line
+    with pytest.raises(ValueError, match=f"{path}, line 2: not a metrics record"):
+        run_folder.read_metrics(tmp_path)
+
+
+def test_plot_and_resume_get_past_a_torn_last_line(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    path = folder / run_folder.METRICS_FILE
+    before = path.read_text()
+    path.write_text(before + '{"generation": 4, "best_fitness": 0.')
+    assert cli.main(["plot", str(folder)]) == 0
+    assert f"antjax: warning: {path}: its last line is torn" in capsys.readouterr().err
+    with pytest.warns(UserWarning, match="torn"):
+        runs.resume(folder, 3, progress=None)  # nothing to do, but the log is cut back
+    assert path.read_text() == before
+
+
+def test_plot_of_metrics_without_the_expected_columns_is_one_line(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    (folder / run_folder.METRICS_FILE).write_text('{"generation": 0, "loss": 1.0}\n')
+    assert cli.main(["plot", str(folder)]) == 2
+    one_error_line(capsys, "metrics.jsonl lacks the column(s) best_fitness")
+
+
+# --- item 3: one writer at a time ----------------------------------------------------------
+
+HOLD = ("import sys, time; from antjax.evolve.folder import locked\n"
+        "with locked(sys.argv[1], wait=False):\n"
+        "    print('held', flush=True); time.sleep(60)\n")
+
+
+def test_a_second_writer_is_refused_with_one_line_naming_the_holder(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    before = files(folder)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    holder = subprocess.Popen([sys.executable, "-c", HOLD, str(folder)], env=env,
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        assert cli.main(["evolve", "--resume", str(folder), "--generations", "5"]) == 75
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("antjax: error: run folder") and "\n" not in err
+        assert f"in use by pid {holder.pid} on {os.uname().nodename}" in err
+        assert "-c" in err  # the holder's command line
+        with pytest.raises(run_folder.Busy):
+            runs.resume(folder, 5, progress=None)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert files(folder) == before
+    with run_folder.locked(folder, wait=False), run_folder.locked(folder, wait=False):
+        pass  # released when the holder died; re-entrant within a process
+
+
+def test_cached_evaluations_written_at_once_are_all_kept(tmp_path):
+    """The cache is re-read under the lock before it is replaced: an evaluation that another
+    process cached while this one was evaluating is kept."""
+    def evaluate_while_another_process_caches():
+        path = tmp_path / run_folder.EVALUATIONS_FILE
+        path.write_text(json.dumps({json.dumps({"n": 2}): {"fitness": 2}}))
+        return {"fitness": 1}
+
+    assert run_folder.cached_evaluation(tmp_path, {"n": 1},
+                                        evaluate_while_another_process_caches) == {"fitness": 1}
+    cache = json.loads((tmp_path / run_folder.EVALUATIONS_FILE).read_text())
+    assert sorted(cache) == [json.dumps({"n": 1}), json.dumps({"n": 2})]
+
+
+# --- item 4: a refused command leaves no trace ---------------------------------------------
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--set", "evaluation.batch_size=3"], "evaluation.batch_size"),
+    (["--generations", "-1"], "ga.generations"),
+    (["--set", "ga.tournament=nan"], "ga.tournament"),
+    (["--set", f"seed={2**64}"], "run.seed"),
+    (["--set", f"ga.population={10**12}"], "ga.population"),
+    (["--set", f"evaluation.scenarios={10**12}"], "evaluation.scenarios"),
+])
+def test_a_refused_new_run_leaves_nothing(tmp_path, capsys, extra, needle):
+    config = tiny_toml(tmp_path)
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(config), "--out", str(out), "--no-render", *extra]) == 2
+    one_error_line(capsys, needle)
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["tiny.toml"]
+
+
+def test_memory_refusal_gives_the_figure(capsys, tmp_path):
+    config = tiny_toml(tmp_path)
+    assert cli.main(["evolve", str(config), "--out", str(tmp_path / "o"),
+                     "--set", f"ga.population={10**12}"]) == 2
+    err = one_error_line(capsys, "ga.population = 1000000000000", "need at least")
+    assert "PiB of memory, more than the" in err  # 2e12 genomes of 44 KiB: ~80 PiB
+
+
+def test_a_run_that_fails_before_its_first_checkpoint_is_removed(tmp_path, monkeypatch):
+    def broken(self, asked):
+        raise RuntimeError("out of memory while compiling")
+
+    monkeypatch.setattr(loop.Run, "generation", broken)
+    with pytest.raises(RuntimeError):
+        runs.start(load_run(None, TINY), tmp_path / "new", 3, progress=None)
+    assert not (tmp_path / "new").exists()
+    (tmp_path / "empty").mkdir()  # a folder the user made: kept, and empty again
+    with pytest.raises(RuntimeError):
+        runs.start(load_run(None, TINY), tmp_path / "empty", 3, progress=None)
+    assert list((tmp_path / "empty").iterdir()) == []
+
+
+def test_a_refused_resume_changes_nothing(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    before = files(folder)
+    assert cli.main(["evolve", "--resume", str(folder), "--force", "--set", "ga.population=16",
+                     "--generations", "4", "--no-render"]) == 2
+    one_error_line(capsys, "--force overrides change the shape")
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "1"]) == 2
+    one_error_line(capsys, "--generations 1 is below the 3 generations")
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "-1"]) == 2
+    one_error_line(capsys, "ga.generations")
+    assert files(folder) == before
+    assert int(runs.open_run(folder).load_latest().generation) == 3  # still resumable
+
+
+def test_a_forced_override_is_written_once_the_checkpoint_restored(done, tmp_path):
+    folder = copy(done, tmp_path)
+    runs.resume(folder, 3, ["ga.p_crossover=0.5"], force=True, progress=None)
+    assert runs.read_config(folder).ga.p_crossover == 0.5
+
+
+# --- item 5: interrupts --------------------------------------------------------------------
+
+def signal_at_generation(monkeypatch, generation, *signals):
+    """Send ``signals`` to this process once ``generation`` has been logged."""
+    real = loop.Run.log
+
+    def log(self, metrics, seconds):
+        real(self, metrics, seconds)
+        if int(metrics["generation"]) == generation:
+            for sig in signals:
+                os.kill(os.getpid(), sig)
+
+    monkeypatch.setattr(loop.Run, "log", log)
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_saves_then_exits_128_plus_its_number(tmp_path, monkeypatch, sig, status):
+    signal_at_generation(monkeypatch, 1, sig)
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(tiny_toml(tmp_path, "ga.checkpoint_every=100")), "--out",
+                     str(out), "--generations", "6"]) == status
+    assert int(runs.open_run(out).load_latest().generation) == 1
+
+
+def test_a_second_signal_stops_at_once_with_one_line(tmp_path, monkeypatch, capfd):
+    signal_at_generation(monkeypatch, 1, signal.SIGINT, signal.SIGINT)
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(tiny_toml(tmp_path)), "--out", str(out),
+                     "--generations", "6"]) == 130
+    err = capfd.readouterr().err
+    assert err.splitlines()[-1].startswith("antjax: interrupted: stopped at once")
+    assert "Traceback" not in err
+    assert int(runs.open_run(out).load_latest().generation) == 0  # generation 0 is kept
+
+
+def test_ctrl_c_during_start_up_removes_the_new_run(tmp_path, monkeypatch, capsys):
+    def interrupted(self, asked):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(loop.Run, "generation", interrupted)
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(tiny_toml(tmp_path)), "--out", str(out)]) == 130
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("antjax: interrupted") and "\n" not in err
+    assert not out.exists()
+
+
+def test_a_signal_during_generation_0_saves_it(tmp_path, monkeypatch):
+    real = loop.Run.generation
+
+    def signalled(self, asked):
+        os.kill(os.getpid(), signal.SIGTERM)
+        monkeypatch.setattr(loop.Run, "generation", real)
+        return real(self, asked)
+
+    monkeypatch.setattr(loop.Run, "generation", signalled)
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(tiny_toml(tmp_path)), "--out", str(out)]) == 143
+    assert int(runs.open_run(out).load_latest().generation) == 0
+
+
+def test_ctrl_c_during_the_final_render_is_one_line(tmp_path, monkeypatch, capsys):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(champion, "render_champion", interrupted)
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(tiny_toml(tmp_path)), "--out", str(out),
+                     "--generations", "1"]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("antjax: interrupted") and "Traceback" not in "".join(err)
+    assert int(runs.open_run(out).load_latest().generation) == 1
+
+
+# --- item 6: inputs ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("field", ["world.fov", "tissue.mutation_sigma", "ga.p_crossover",
+                                   "evaluation.brigade_ratio", "fixed.mutation_sigma",
+                                   "ga.tournament"])
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_non_finite_floats_are_refused_by_name(field, value):
+    with pytest.raises(ValueError, match=rf"^{field} = .* must be a finite number$"):
+        load_run(None, [f"{field}={value}"])
+
+
+def test_non_finite_es_clip_is_refused():
+    with pytest.raises(ValueError, match=r"^es.clip = .* must be a finite number"):
+        load_run(None, ["es.clip=[nan, 1.0]"])
+
+
+def test_seeds_beyond_32_bits_are_refused():
+    assert load_run(None, [f"seed={2**32 - 1}"]).seed == 2**32 - 1
+    with pytest.raises(ValueError, match=r"run.seed = 4294967296 .* \[0, 4294967295\]"):
+        load_run(None, [f"seed={2**32}"])
+
+
+@pytest.mark.parametrize("write, needle", [
+    (lambda p: p.write_text("[ga]\npopulation = 8\nworld = 5\n"), "ga.world"),
+    (lambda p: p.write_text("world = 5\n"), "[world] must be a table"),
+    (lambda p: p.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe"), "is not a TOML text file"),
+    (lambda p: p.mkdir(), "is a folder, not a TOML config file"),
+])
+def test_bad_config_files_are_one_line_naming_the_file(tmp_path, capsys, write, needle):
+    path = tmp_path / "bad.toml"
+    write(path)
+    assert cli.main(["evolve", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = one_error_line(capsys, needle)
+    if "ga.world" not in needle and "[world]" not in needle:
+        assert str(path) in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_out_that_is_a_file_is_refused(tmp_path, capsys):
+    out = tmp_path / "taken"
+    out.write_text("mine")
+    assert cli.main(["evolve", str(tiny_toml(tmp_path)), "--out", str(out)]) == 2
+    one_error_line(capsys, "is a file, not a folder")
+    assert out.read_text() == "mine"
+
+
+@pytest.mark.parametrize("scenarios, needle", [
+    ("-5", "must be an integer >= 1"), ("0", "must be an integer >= 1"),
+    (str(10**15), "of memory"),
+])
+def test_evaluate_scenarios_out_of_range(done, capsys, scenarios, needle):
+    assert cli.main(["evaluate", str(done), "--scenarios", scenarios]) == 2
+    one_error_line(capsys, "scenarios", needle)
+
+
+@pytest.mark.parametrize("index", ["-1", "4"])
+def test_render_scenario_outside_the_held_out_ones(done, tmp_path, capsys, index):
+    assert cli.main(["render", str(done), "--scenario", index,
+                     "--out", str(tmp_path / "x.gif")]) == 2
+    one_error_line(capsys, f"scenario = {index}", "[0, 3]")
+    assert not (tmp_path / "x.gif").exists()
+
+
+def test_held_out_keys_take_n_literally():
+    run = load_run(None, TINY)
+    assert champion.held_out_keys(run).shape == (4,)
+    assert champion.held_out_keys(run, 1).shape == (1,)
+
+
+def test_corrupted_fallback_prints_one_warning_line_per_bad_step(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    for manifest in (folder / run_folder.CHECKPOINTS / "3" / "state").rglob("manifest.ocdbt"):
+        manifest.write_bytes(b"x")
+    with warnings.catch_warnings():
+        assert cli.main(["evaluate", str(folder), "--scenarios", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "Event loop is closed" not in err
+    warned = [line for line in err.splitlines() if "warning" in line]
+    assert len(warned) == 1 and warned[0].startswith("antjax: warning: checkpoint step 3")
