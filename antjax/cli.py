@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         with warnings.catch_warnings():
             warnings.showwarning = _one_line_warning
             result = args.run(args)
-    except (ValueError, FileNotFoundError) as err:  # bad input: one clear line
+    except (ValueError, OSError) as err:  # bad input, unwritable path, full disk: one line
         print(f"antjax: error: {err}", file=sys.stderr)
         return 2
     except Busy as err:  # another writer holds the run folder: try again later

@@ -13,7 +13,7 @@ import jax
 import pytest
 
 from antjax.config import load_run, to_toml
-from antjax.evolve import faults
+from antjax.evolve import crashtest
 from antjax.evolve import run as runs
 
 TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
@@ -34,7 +34,7 @@ def straight(tmp_path_factory):
     config = base / "tiny.toml"
     config.write_text(to_toml(load_run(None, TINY).to_dict()))
     runs.start(load_run(config), base / "straight", GENERATIONS, progress=None)
-    return config, faults.fingerprint(base / "straight")
+    return config, crashtest.fingerprint(base / "straight")
 
 
 @pytest.mark.parametrize("fault", [
@@ -44,9 +44,9 @@ def straight(tmp_path_factory):
 def test_a_killed_run_resumes_to_the_uninterrupted_result(straight, tmp_path, fault):
     config, want = straight
     folder = tmp_path / "killed"
-    status = faults.killed_run(config, folder, GENERATIONS, fault, cache_env())
+    status = crashtest.killed_run(config, folder, GENERATIONS, fault, cache_env())
     assert status == -signal.SIGKILL
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the torn line's warning
         runs.resume(folder, GENERATIONS, progress=None)
-    assert faults.fingerprint(folder) == want
+    assert crashtest.fingerprint(folder) == want

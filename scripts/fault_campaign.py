@@ -1,0 +1,285 @@
+"""The reliability campaign of docs/reliability.md: kill runs, corrupt checkpoints, feed bad
+input, and record what happened; then write the figures section of the doc from the result.
+
+    python scripts/fault_campaign.py                 # run it, write the JSON, render the doc
+    python scripts/fault_campaign.py --render-only   # re-render from the JSON
+
+1. **Kills**: for a tiny GA (ant) run and a tiny NEAT run, every metrics write and every
+   checkpoint save of a 5-generation run is, in turn, the point where a child
+   ``antjax evolve`` is killed with SIGKILL (:mod:`antjax.evolve.faults`); the folder is then
+   resumed and compared with the run that was never interrupted (metrics, checkpoint steps,
+   newest state bit for bit: :func:`antjax.evolve.crashtest.fingerprint`).
+2. **Corruptions**: the newest checkpoint of a finished run is damaged in several ways; the
+   run must fall back to the previous step, with no traceback.
+3. **Inputs**: for every config field, boundary values that its checks must refuse (below /
+   above its range, NaN, ±inf, another type, another choice), plus the command-line cases of
+   issue 12; each must end with one ``antjax: error:`` line naming the field, exit status 2,
+   and no file created.
+
+Results: ``docs/benchmarks/reliability.json``; the doc's text between ``reliability:begin``
+and ``reliability:end`` is generated from it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import io
+import json
+import math
+import platform
+import shutil
+import signal
+import sys
+import tempfile
+import typing
+import warnings
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULT = ROOT / "docs" / "benchmarks" / "reliability.json"
+DOC = ROOT / "docs" / "reliability.md"
+BEGIN, END = "<!-- reliability:begin -->", "<!-- reliability:end -->"
+TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
+        "ga.checkpoint_every=2", "evaluation.held_out=4", "world.n_resources=20"]
+GENERATIONS = 5  # checkpoints at 0, 2, 4, 5: four saves; six metrics lines
+KINDS = {"ant": [], "neat": ["controller=neat"]}
+
+
+# ------------------------------------------------------------------------------ kills
+
+def kills(work: Path, env: dict) -> list[dict]:
+    from antjax.config import load_run, to_toml
+    from antjax.evolve import crashtest
+    from antjax.evolve import run as runs
+
+    out = []
+    for kind, extra in KINDS.items():
+        config = work / f"{kind}.toml"
+        config.write_text(to_toml(load_run(None, TINY + extra).to_dict()))
+        runs.start(load_run(config), work / f"{kind}-straight", GENERATIONS, progress=None)
+        want = crashtest.fingerprint(work / f"{kind}-straight")
+        points = [f"metrics:{n}" for n in range(1, GENERATIONS + 2)]
+        points += [f"checkpoint:{n}" for n in range(1, 5)]
+        for fault in points:
+            folder = work / f"{kind}-{fault.replace(':', '-')}"
+            status = crashtest.killed_run(config, folder, GENERATIONS, fault, env)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                runs.resume(folder, GENERATIONS, progress=None)
+            same = crashtest.fingerprint(folder) == want
+            out.append({"controller": kind, "fault": fault,
+                        "killed": status == -signal.SIGKILL, "resumed_equal": same})
+            print(f"kill {kind} {fault}: status {status}, resumed equal: {same}", flush=True)
+    return out
+
+
+# ------------------------------------------------------------------------ corruptions
+
+def _files(step: Path, item: str) -> list[Path]:
+    return sorted(p for p in (step / item).rglob("*") if p.is_file())
+
+
+CORRUPTIONS = {
+    "state data overwritten": lambda s: [p.write_bytes(b"\xff" * p.stat().st_size)
+                                         for p in _files(s, "state") if p.parent.name == "d"],
+    "state files truncated": lambda s: [p.write_bytes(p.read_bytes()[:5])
+                                        for p in _files(s, "state")],
+    "manifest garbage": lambda s: [p.write_bytes(b"x") for p in _files(s, "state")
+                                   if p.name == "manifest.ocdbt"],
+    "meta deleted": lambda s: (s / "meta" / "metadata").unlink(),
+    "meta torn": lambda s: (s / "meta" / "metadata").write_text('{"meta": {'),
+    "step metadata garbage": lambda s: (s / "_CHECKPOINT_METADATA").write_text("garbage"),
+    "document torn": lambda s: (s / "document" / "metadata").write_text('{"format": 1, "po'),
+    "document digit changed": lambda s: _change_digit(s / "document" / "metadata"),
+}
+NEAT_ONLY, BOTH = ("document",), ("meta", "step")
+
+
+def _change_digit(path: Path) -> None:
+    """One digit of the best fitness changed: still valid JSON, a wrong checksum."""
+    text = path.read_text()
+    i = text.index('"best_fitness":') + len('"best_fitness":')
+    i += len(text[i:]) - len(text[i:].lstrip())
+    path.write_text(text[:i] + ("1" if text[i] != "1" else "2") + text[i + 1:])
+
+
+def corruptions(work: Path) -> list[dict]:
+    from antjax.evolve import folder as run_folder
+    from antjax.evolve import run as runs
+
+    out = []
+    for kind in KINDS:
+        for name, damage in CORRUPTIONS.items():
+            neat_only, both = name.startswith(NEAT_ONLY), name.startswith(BOTH)
+            if not both and neat_only != (kind == "neat"):
+                continue
+            folder = work / f"corrupt-{kind}-{len(out)}"
+            shutil.copytree(work / f"{kind}-straight", folder)
+            steps = runs.open_run(folder).store.steps()
+            damage(folder / run_folder.CHECKPOINTS / str(steps[-1]))
+            err = io.StringIO()
+            with contextlib.redirect_stderr(err), warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                got = int(runs.open_run(folder).load_latest().generation)
+            ok = got == steps[-2] and "Traceback" not in err.getvalue()
+            out.append({"controller": kind, "corruption": name, "fell_back": ok})
+            print(f"corrupt {kind} {name}: fell back to {got} ({ok})", flush=True)
+    return out
+
+
+# ----------------------------------------------------------------------------- inputs
+
+def _bad_scalars(kind, meta) -> list:
+    lo, hi, choices = meta.get("lo"), meta.get("hi"), meta.get("choices")
+    bad = {int: [True, 1.5, "x"], float: [True, "x", math.nan, math.inf, -math.inf],
+           bool: [1, "yes", 0.5], str: [5, True]}[kind]
+    if choices is not None:
+        bad.append("nonsense" if kind is str else 999)
+    if lo is not None:
+        bad.append(int(lo) - 1 if kind is int else lo - 1e-3)
+    if hi is not None:
+        bad.append(int(hi) + 1 if kind is int else hi + 1e-3)
+    return bad
+
+
+def bad_values(annotation, meta) -> list:
+    """Boundary values that a field's own checks must refuse."""
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if type(None) in typing.get_args(annotation):
+        annotation = args[0]
+        args = list(typing.get_args(annotation))
+    if typing.get_origin(annotation) is tuple:
+        inner, n = args[0], (None if args[-1] is Ellipsis else len(args))
+        good = inner(meta.get("lo") if meta.get("lo") is not None else 1)
+        lists = [[b] + [good] * ((n or 1) - 1) for b in _bad_scalars(inner, meta)]
+        return ["x"] + lists + ([] if n is None else [[good] * (n + 1)])
+    return _bad_scalars(annotation, meta)
+
+
+def _toml(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, float) and not math.isfinite(v):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    return repr(v)
+
+
+def _cli(argv: list[str], needle: str, cwd: Path) -> dict:
+    from antjax import cli
+
+    before = sorted(p.name for p in cwd.iterdir())
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            status = cli.main(argv)
+        except SystemExit as e:  # argparse
+            status = e.code
+    text = err.getvalue().strip()
+    clean = (status == 2 and text.startswith("antjax: error:") and "\n" not in text
+             and needle in text and sorted(p.name for p in cwd.iterdir()) == before)
+    return {"argv": argv[:1] + [a for a in argv[1:] if "/" not in a], "needle": needle,
+            "status": status, "clean": clean}
+
+
+def inputs(work: Path) -> list[dict]:
+    from antjax.config import SECTIONS, load_run, to_toml
+
+    cwd = work / "inputs"
+    cwd.mkdir()
+    config = work / "inputs.toml"
+    config.write_text(to_toml(load_run(None, TINY).to_dict()))
+    out = []
+    cases = [(f"{s}.{f.name}", v) for s, cls in SECTIONS.items()
+             for f in dataclasses.fields(cls)
+             for v in bad_values(typing.get_type_hints(cls)[f.name], f.metadata)]
+    cases += [("run.controller", "nonsense"), ("run.algorithm", "nonsense"),
+              ("run.seed", -1), ("run.seed", 2**64), ("run.seed", "x"),
+              ("ga.population", 10**12), ("evaluation.scenarios", 10**12)]
+    for name, value in cases:
+        out.append(_cli(["evolve", str(config), "--out", str(cwd / "out"), "--no-render",
+                         "--set", f"{name}={_toml(value)}"], name, cwd))
+    files = {"world = 5": "world = 5\n", "binary": b"\x89PNG\x00\xff"}
+    for label, content in files.items():
+        path = work / f"{label.replace(' ', '')}.toml"
+        (path.write_bytes if isinstance(content, bytes) else path.write_text)(content)
+        out.append(_cli(["evolve", str(path), "--out", str(cwd / "out")],
+                        "world" if "world" in label else str(path), cwd))
+    out.append(_cli(["evolve", str(work), "--out", str(cwd / "out")], "is a folder", cwd))
+    done = work / "ant-straight"
+    for args, needle in ((["--scenarios", "-5"], "scenarios"), (["--scenarios", "0"],
+                         "scenarios"), (["--scenarios", str(10**15)], "memory")):
+        out.append(_cli(["evaluate", str(done), *args], needle, cwd))
+    out.append(_cli(["render", str(done), "--scenario", "-1", "--out", str(cwd / "x.gif")],
+                    "scenario", cwd))
+    out.append(_cli(["evolve", "--resume", str(done), "--generations", "1"], "below", cwd))
+    print(f"inputs: {sum(r['clean'] for r in out)} of {len(out)} refused cleanly", flush=True)
+    return out
+
+
+# ----------------------------------------------------------------------------- report
+
+def render(result: dict) -> str:
+    k, c, i = result["kills"], result["corruptions"], result["inputs"]
+    by = {}
+    for r in k:
+        where = r["fault"].split(":")[0]
+        by.setdefault(where, []).append(r)
+    lines = [f"Generated by `scripts/fault_campaign.py` from `docs/benchmarks/reliability.json` "
+             f"({result['machine']}).", "",
+             "| what was tried | tried | held | lost |", "|---|---:|---:|---:|"]
+    for where, rows in sorted(by.items()):
+        held = sum(r["killed"] and r["resumed_equal"] for r in rows)
+        during = "a metrics write" if where == "metrics" else "a checkpoint save"
+        lines.append(f"| SIGKILL during {during} (GA and NEAT), then resume | {len(rows)} | "
+                     f"{held} | {len(rows) - held} |")
+    held = sum(r["fell_back"] for r in c)
+    lines.append(f"| corrupted newest checkpoint, fall back a step | {len(c)} | {held} | "
+                 f"{len(c) - held} |")
+    held = sum(r["clean"] for r in i)
+    lines.append(f"| invalid input: one line, exit 2, no file | {len(i)} | {held} | "
+                 f"{len(i) - held} |")
+    lines += ["", "*held*: killed runs resumed to the uninterrupted run's metrics, checkpoints "
+              "and newest state bit for bit; corrupted checkpoints fell back to the previous "
+              "step without a traceback; invalid inputs were refused cleanly. *lost*: the "
+              "rest."]
+    return "\n".join(lines)
+
+
+def write_doc(result: dict) -> None:
+    text = DOC.read_text()
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    DOC.write_text(f"{head}{BEGIN}\n{render(result)}\n{END}{tail}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--render-only", action="store_true")
+    args = parser.parse_args()
+    if not args.render_only:
+        import jax
+
+        with tempfile.TemporaryDirectory(prefix="antjax-faults-") as tmp:
+            work = Path(tmp)
+            cache = {"JAX_COMPILATION_CACHE_DIR": str(work / "jax-cache"),
+                     "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0"}
+            jax.config.update("jax_compilation_cache_dir", cache["JAX_COMPILATION_CACHE_DIR"])
+            jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+            result = {"machine": f"{platform.machine()}, Python {sys.version.split()[0]}, "
+                                 f"JAX {jax.__version__}",
+                      "kills": kills(work, cache), "corruptions": corruptions(work),
+                      "inputs": inputs(work)}
+        RESULT.parent.mkdir(parents=True, exist_ok=True)
+        RESULT.write_text(json.dumps(result, indent=1) + "\n")
+    write_doc(json.loads(RESULT.read_text()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
