@@ -3,6 +3,7 @@ input, and record what happened; then write the figures section of the doc from 
 
     python scripts/fault_campaign.py                 # run it, write the JSON, render the doc
     python scripts/fault_campaign.py --render-only   # re-render from the JSON
+    python scripts/fault_campaign.py --parts corruptions,inputs   # redo some parts
 
 1. **Kills**: for a tiny GA (ant) run and a tiny NEAT run, every metrics write and every
    checkpoint save of a 5-generation run is, in turn, the point where a child
@@ -10,7 +11,8 @@ input, and record what happened; then write the figures section of the doc from 
    resumed and compared with the run that was never interrupted (metrics, checkpoint steps,
    newest state bit for bit: :func:`antjax.evolve.crashtest.fingerprint`).
 2. **Corruptions**: the newest checkpoint of a finished run is damaged in several ways; the
-   run must fall back to the previous step, with no traceback.
+   run must fall back to the previous step when the damage reaches the checkpoint's data, and
+   restore the newest one when it reaches only orbax's bookkeeping, with no traceback.
 3. **Inputs**: for every config field, boundary values that its checks must refuse (below /
    above its range, NaN, ±inf, another type, another choice), plus the command-line cases of
    issue 12; each must end with one ``antjax: error:`` line naming the field, exit status 2,
@@ -49,22 +51,30 @@ KINDS = {"ant": [], "neat": ["controller=neat"]}
 
 # ------------------------------------------------------------------------------ kills
 
-def kills(work: Path, env: dict) -> list[dict]:
+def straight_runs(work: Path) -> None:
+    """The uninterrupted 5-generation runs (``WORK/KIND-straight``) and their configs."""
     from antjax.config import load_run, to_toml
-    from antjax.evolve import crashtest
     from antjax.evolve import run as runs
 
-    out = []
     for kind, extra in KINDS.items():
         config = work / f"{kind}.toml"
         config.write_text(to_toml(load_run(None, TINY + extra).to_dict()))
         runs.start(load_run(config), work / f"{kind}-straight", GENERATIONS, progress=None)
+
+
+def kills(work: Path, env: dict) -> list[dict]:
+    from antjax.evolve import crashtest
+    from antjax.evolve import run as runs
+
+    out = []
+    for kind in KINDS:
         want = crashtest.fingerprint(work / f"{kind}-straight")
         points = [f"metrics:{n}" for n in range(1, GENERATIONS + 2)]
         points += [f"checkpoint:{n}" for n in range(1, 5)]
         for fault in points:
             folder = work / f"{kind}-{fault.replace(':', '-')}"
-            status = crashtest.killed_run(config, folder, GENERATIONS, fault, env)
+            status = crashtest.killed_run(work / f"{kind}.toml", folder, GENERATIONS, fault,
+                                          env)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 runs.resume(folder, GENERATIONS, progress=None)
@@ -81,20 +91,25 @@ def _files(step: Path, item: str) -> list[Path]:
     return sorted(p for p in (step / item).rglob("*") if p.is_file())
 
 
+# name: (damage to the newest step, whether it damages the checkpoint's data: then the run
+# must fall back a step; else, orbax's own bookkeeping only, the newest step still restores)
 CORRUPTIONS = {
-    "state data overwritten": lambda s: [p.write_bytes(b"\xff" * p.stat().st_size)
-                                         for p in _files(s, "state") if p.parent.name == "d"],
-    "state files truncated": lambda s: [p.write_bytes(p.read_bytes()[:5])
-                                        for p in _files(s, "state")],
-    "manifest garbage": lambda s: [p.write_bytes(b"x") for p in _files(s, "state")
-                                   if p.name == "manifest.ocdbt"],
-    "meta deleted": lambda s: (s / "meta" / "metadata").unlink(),
-    "meta torn": lambda s: (s / "meta" / "metadata").write_text('{"meta": {'),
-    "step metadata garbage": lambda s: (s / "_CHECKPOINT_METADATA").write_text("garbage"),
-    "document torn": lambda s: (s / "document" / "metadata").write_text('{"format": 1, "po'),
-    "document digit changed": lambda s: _change_digit(s / "document" / "metadata"),
+    "state data overwritten": (lambda s: [p.write_bytes(b"\xff" * p.stat().st_size)
+                                          for p in _files(s, "state") if p.parent.name == "d"],
+                               True),
+    "state files truncated": (lambda s: [p.write_bytes(p.read_bytes()[:5])
+                                         for p in _files(s, "state")], True),
+    "manifest garbage": (lambda s: [p.write_bytes(b"x") for p in _files(s, "state")
+                                    if p.name == "manifest.ocdbt"], True),
+    "meta deleted": (lambda s: (s / "meta" / "metadata").unlink(), True),
+    "meta torn": (lambda s: (s / "meta" / "metadata").write_text('{"meta": {'), True),
+    "orbax step metadata garbage": (
+        lambda s: (s / "_CHECKPOINT_METADATA").write_text("garbage"), False),
+    "document torn": (lambda s: (s / "document" / "metadata").write_text('{"format": 1, "po'),
+                      True),
+    "document digit changed": (lambda s: _change_digit(s / "document" / "metadata"), True),
 }
-NEAT_ONLY, BOTH = ("document",), ("meta", "step")
+NEAT_ONLY, BOTH = ("document",), ("meta", "orbax")
 
 
 def _change_digit(path: Path) -> None:
@@ -111,7 +126,7 @@ def corruptions(work: Path) -> list[dict]:
 
     out = []
     for kind in KINDS:
-        for name, damage in CORRUPTIONS.items():
+        for name, (damage, data) in CORRUPTIONS.items():
             neat_only, both = name.startswith(NEAT_ONLY), name.startswith(BOTH)
             if not both and neat_only != (kind == "neat"):
                 continue
@@ -123,9 +138,11 @@ def corruptions(work: Path) -> list[dict]:
             with contextlib.redirect_stderr(err), warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 got = int(runs.open_run(folder).load_latest().generation)
-            ok = got == steps[-2] and "Traceback" not in err.getvalue()
-            out.append({"controller": kind, "corruption": name, "fell_back": ok})
-            print(f"corrupt {kind} {name}: fell back to {got} ({ok})", flush=True)
+            want = steps[-2] if data else steps[-1]
+            ok = got == want and "Traceback" not in err.getvalue()
+            out.append({"controller": kind, "corruption": name, "data_damaged": data,
+                        "restored": got, "expected": want, "ok": ok})
+            print(f"corrupt {kind} {name}: restored {got}, expected {want}", flush=True)
     return out
 
 
@@ -238,15 +255,16 @@ def render(result: dict) -> str:
         during = "a metrics write" if where == "metrics" else "a checkpoint save"
         lines.append(f"| SIGKILL during {during} (GA and NEAT), then resume | {len(rows)} | "
                      f"{held} | {len(rows) - held} |")
-    held = sum(r["fell_back"] for r in c)
-    lines.append(f"| corrupted newest checkpoint, fall back a step | {len(c)} | {held} | "
-                 f"{len(c) - held} |")
+    held = sum(r["ok"] for r in c)
+    lines.append(f"| corrupted newest checkpoint (GA and NEAT), restore the right step | "
+                 f"{len(c)} | {held} | {len(c) - held} |")
     held = sum(r["clean"] for r in i)
     lines.append(f"| invalid input: one line, exit 2, no file | {len(i)} | {held} | "
                  f"{len(i) - held} |")
     lines += ["", "*held*: killed runs resumed to the uninterrupted run's metrics, checkpoints "
-              "and newest state bit for bit; corrupted checkpoints fell back to the previous "
-              "step without a traceback; invalid inputs were refused cleanly. *lost*: the "
+              "and newest state bit for bit; corrupted checkpoints restored the newest step whose "
+              "data is intact (the previous one when the data was damaged), without a "
+              "traceback; invalid inputs were refused cleanly. *lost*: the "
               "rest."]
     return "\n".join(lines)
 
@@ -258,23 +276,35 @@ def write_doc(result: dict) -> None:
     DOC.write_text(f"{head}{BEGIN}\n{render(result)}\n{END}{tail}")
 
 
+PARTS = ("kills", "corruptions", "inputs")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--render-only", action="store_true")
+    parser.add_argument("--parts", default=",".join(PARTS),
+                        help="comma-separated parts to run again (the others are kept from "
+                             "the JSON); default all")
     args = parser.parse_args()
     if not args.render_only:
         import jax
 
+        parts = args.parts.split(",")
+        result = json.loads(RESULT.read_text()) if RESULT.exists() else {}
         with tempfile.TemporaryDirectory(prefix="antjax-faults-") as tmp:
             work = Path(tmp)
             cache = {"JAX_COMPILATION_CACHE_DIR": str(work / "jax-cache"),
                      "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0"}
             jax.config.update("jax_compilation_cache_dir", cache["JAX_COMPILATION_CACHE_DIR"])
             jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-            result = {"machine": f"{platform.machine()}, Python {sys.version.split()[0]}, "
-                                 f"JAX {jax.__version__}",
-                      "kills": kills(work, cache), "corruptions": corruptions(work),
-                      "inputs": inputs(work)}
+            result["machine"] = (f"{platform.machine()}, Python {sys.version.split()[0]}, "
+                                 f"JAX {jax.__version__}")
+            straight_runs(work)
+            steps = {"kills": lambda: kills(work, cache), "corruptions": lambda: corruptions(work),
+                     "inputs": lambda: inputs(work)}
+            for part in PARTS:
+                if part in parts:
+                    result[part] = steps[part]()
         RESULT.parent.mkdir(parents=True, exist_ok=True)
         RESULT.write_text(json.dumps(result, indent=1) + "\n")
     write_doc(json.loads(RESULT.read_text()))
