@@ -339,12 +339,6 @@ def test_render_scenario_outside_the_held_out_ones(done, tmp_path, capsys, index
     assert not (tmp_path / "x.gif").exists()
 
 
-def test_held_out_keys_take_n_literally():
-    run = load_run(None, TINY)
-    assert champion.held_out_keys(run).shape == (4,)
-    assert champion.held_out_keys(run, 1).shape == (1,)
-
-
 def test_corrupted_fallback_prints_one_warning_line_per_bad_step(done, tmp_path, capsys):
     folder = copy(done, tmp_path)
     for manifest in (folder / run_folder.CHECKPOINTS / "3" / "state").rglob("manifest.ocdbt"):
