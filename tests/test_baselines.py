@@ -132,6 +132,8 @@ def test_baseline_command_prints_the_evaluate_json(capsys):
     with pytest.raises(SystemExit) as err:
         cli.main(["baseline", "smart"])
     assert err.value.code == 2
+    assert cli.main(["baseline", "greedy", "--scenarios", "0"]) == 2
+    assert "scenarios = 0 is not allowed" in capsys.readouterr().err
 
 
 def test_churn_passes_the_handoff_rule_but_no_null_controller_passes_the_relay_rule():

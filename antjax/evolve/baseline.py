@@ -15,7 +15,7 @@ import jax
 import numpy as np
 
 from antjax.config import RunConfig
-from antjax.evolve.champion import held_out_keys, summarise, with_world
+from antjax.evolve.champion import check_scenarios, held_out_keys, summarise, with_world
 from antjax.world.scripted import baseline_policy
 from antjax.world.sim import rollout
 from antjax.world.state import WorldParams
@@ -34,6 +34,7 @@ def baseline_table(name: str, run: RunConfig, scenarios: int | None = None, **wo
     (``champion.with_world``: ``n_robots``, ``beacon_on``, ``timesteps``)."""
     run = with_world(run, **world)
     baseline_policy(name, run.world.n_behaviours)  # refuse an unknown name before compiling
+    check_scenarios(run, scenarios)
     table = _table(name, run.world.n_behaviours, WorldParams.from_config(run.world),
                    held_out_keys(run, scenarios))
     return {k: np.asarray(v) for k, v in table.items()}
