@@ -130,13 +130,12 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                         cx, cy = x + geo[hd, G_FRONT + 2 * c], y + geo[hd, G_FRONT + 2 * c + 1]
                         k = cy * w + cx
                         d = dump_distance(cx, cy, x0, y0, x1, y1)
-                        offer = d >= RELAY_MIN and load_from - d >= RELAY_MIN
+                        offer = (d >= RELAY_MIN) & (load_from - d >= RELAY_MIN)
                         ws[k] = (((ws[k] >> UNIT_SHIFT) + amount) << UNIT_SHIFT) | (
                             OFFERED * offer) | (i + 1)
-                        if d == 0:
-                            ws[cnt + DELIVERED] += amount
-                        else:
-                            outside += amount
+                        out = amount * (d > 0)
+                        ws[cnt + DELIVERED] += amount - out
+                        outside += out
                 ws[cnt + RELAYED] += max(relay_load - outside, 0)
                 load, load_from, relay_load = 0, NO_LOAD, 0
             moved = False
@@ -175,19 +174,16 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                         continue
                     d = dump_distance(cx, cy, x0, y0, x1, y1)
                     last = (ws[k] & MAX_ROBOTS) - 1
-                    handed = d > 0 and last >= 0 and last != i
-                    if handed and not handoffs_on:
+                    handed = (d > 0) & (last >= 0) & (last != i)
+                    if handed & (not handoffs_on):
                         continue
                     take = min(units, room)
                     ws[k] -= take << UNIT_SHIFT
-                    load_from = d if load == 0 else min(load_from, d)
+                    load_from = min(load_from + BIG * (load == 0), d)  # d when it was empty
                     load += take
-                    if d == 0:
-                        ws[cnt + REMOVED] += take
-                    elif handed:
-                        ws[cnt + HANDOFFS] += take
-                        if ws[k] & OFFERED:
-                            relay_load += take
+                    ws[cnt + REMOVED] += take * (d == 0)
+                    ws[cnt + HANDOFFS] += take * handed
+                    relay_load += take * (handed & ((ws[k] & OFFERED) != 0))
         ws[rx + i], ws[ry + i], ws[rh + i], ws[rc + i] = x, y, hd, load
         ws[rf + i], ws[rr + i] = load_from, relay_load
     last = 0  # set_last as a 4-bit mask
