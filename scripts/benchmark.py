@@ -20,6 +20,7 @@ import time
 import jax
 import numpy as np
 
+from antjax import compilation_cache
 from antjax.benchmarking import emit, machine
 from antjax.config import load_run
 from antjax.evolve.registry import make_algorithm, make_controller
@@ -98,6 +99,7 @@ def main() -> None:
     ap.add_argument("--engines", nargs="+", default=["native", "jax"], choices=["native", "jax"])
     ap.add_argument("--out")
     args = ap.parse_args()
+    compilation_cache.disable()  # compile times are part of the measurement
     rows = VARIATIONS[:1] if args.only_paper else VARIATIONS
     table = {}
     for label, overrides in rows:

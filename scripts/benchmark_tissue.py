@@ -29,6 +29,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from antjax import compilation_cache
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.tissue import forward, variation
 from antjax.tissue.develop import develop
@@ -127,6 +128,7 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--reference-seconds", type=float, default=5.0)
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
+    compilation_cache.disable()  # compile times are part of the measurement
 
     cfg = TissueConfig()
     n_ind, n_rob, k = args.individuals, args.robots, args.behaviours

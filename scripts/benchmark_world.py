@@ -18,6 +18,7 @@ import time
 import jax
 import numpy as np
 
+from antjax import compilation_cache
 from antjax.benchmarking import emit, machine
 from antjax.config import WorldConfig
 from antjax.engine import native
@@ -95,6 +96,7 @@ def main() -> None:
     ap.add_argument("--behaviours", default="basis", choices=["basis", "primitives"])
     ap.add_argument("--out", help="also write the JSON here")
     args = ap.parse_args()
+    compilation_cache.disable()  # compile times are part of the measurement
     cfg = WorldConfig(n_robots=4, timesteps=300, behaviours=args.behaviours)
     results = {
         "benchmark": "world", "config": {"n_robots": 4, "timesteps": 300,

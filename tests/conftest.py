@@ -16,8 +16,13 @@ converts the dicts to and from the JAX simulator's pytrees) under a new name bel
 from __future__ import annotations
 
 import importlib
+import os
 
 import pytest
+
+# The suite never writes into the user's compilation cache (antjax turns it on at import; the
+# session fixture below gives the tests their own); subprocesses inherit this.
+os.environ["ANTJAX_COMPILATION_CACHE"] = "off"
 
 WORLD_IMPLS = {
     "reference": lambda: importlib.import_module("antjax.reference.world"),

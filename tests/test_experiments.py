@@ -86,6 +86,8 @@ def test_density_experiment_summarises_seeds(study):
     saved = json.loads((s.out / "fig5.json").read_text())
     assert saved["optimal_robots"] == r["optimal_robots"] in (1, 2)
     assert (s.out / "fig5.png").stat().st_size > 10_000
+    # compiled programs live in the user's cache folder, never in a results folder
+    assert not [p for p in s.out.rglob("*") if "cache" in p.name and p.is_dir()]
     for n in ("1", "2"):
         c = saved["conditions"][n]
         assert len(c["folders"]) == 2 and len(c["curve"]["mean"]) == TINY.generations + 1

@@ -13,17 +13,7 @@ from antjax.evolve import folder as run_folder
 from antjax.evolve import run as runs
 from antjax.evolve.folder import Busy, locked
 
-__all__ = ["Busy", "Interrupted", "enable_compilation_cache", "locked", "run_or_resume",
-           "script_exit_code", "write_json"]
-
-
-def enable_compilation_cache(folder: Path) -> None:
-    """Keep compiled programs on disk under ``folder``: the runs of an experiment differ only
-    in seeds, so every run after the first skips XLA compilation."""
-    import jax
-
-    jax.config.update("jax_compilation_cache_dir", str(folder / ".jax-cache"))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+__all__ = ["Busy", "Interrupted", "locked", "run_or_resume", "script_exit_code", "write_json"]
 
 
 class Interrupted(Exception):

@@ -25,7 +25,7 @@ from antjax.config import RunConfig, load_run
 from antjax.evolve import champion as champions
 from antjax.evolve import folder as run_folder
 from antjax.evolve.folder import Busy
-from antjax.experiments.common import enable_compilation_cache, run_or_resume
+from antjax.experiments.common import run_or_resume
 from antjax.stats import t95
 
 
@@ -111,7 +111,6 @@ class Study:
         self.overrides = (*self.scale.overrides, *overrides)
         self.base = self.config([])
         self._champions: dict[tuple[Path, int], champions.Champion] = {}
-        enable_compilation_cache(self.out)
 
     def config(self, overrides: list[str], seed: int = 0) -> RunConfig:
         """The resolved config of a condition (scale and study overrides, then the
