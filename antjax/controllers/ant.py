@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 
 from antjax.config import TissueConfig
-from antjax.controllers.protocol import Controller
+from antjax.controllers.protocol import Controller, over_population
 from antjax.tissue import develop as _develop
 from antjax.tissue import forward, variation
 from antjax.tissue import genome as _genome
@@ -40,9 +40,10 @@ class ANTController(Controller):
     def act(self, phenotype: Phenotype, inputs: jax.Array) -> jax.Array:
         return forward.act(phenotype, inputs)
 
-    def act_population(self, phenotypes: Phenotype, inputs: jax.Array) -> jax.Array:
-        """``vmap(act)`` values, one individual at a time (faster on CPU)."""
-        return forward.act_population(phenotypes, inputs)
+    def act_population(self, phenotypes: Phenotype, inputs: jax.Array,
+                       form: str | None = None) -> jax.Array:
+        """``vmap(act)`` values in the backend's form (one individual at a time on a CPU)."""
+        return over_population(forward.act, phenotypes, inputs, form)
 
     def behaviour_order(self, genome: Genome) -> jax.Array:
         if self.evolve_order:

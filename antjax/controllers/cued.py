@@ -160,8 +160,9 @@ class CuedController(Controller):
     def act(self, phenotype: Phenotype, inputs: jax.Array) -> jax.Array:
         return self.inner.act(phenotype, inputs)
 
-    def act_population(self, phenotypes: Phenotype, inputs: jax.Array) -> jax.Array:
-        return self.inner.act_population(phenotypes, inputs)
+    def act_population(self, phenotypes: Phenotype, inputs: jax.Array,
+                       form: str | None = None) -> jax.Array:
+        return self.inner.act_population(phenotypes, inputs, form)
 
     def behaviour_order(self, genome: CuedGenome) -> jax.Array:
         return self.inner.behaviour_order(genome.controller)

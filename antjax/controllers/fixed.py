@@ -54,7 +54,7 @@ import jax
 import jax.numpy as jnp
 
 from antjax.config import FIXED_MAX_FAN_IN, N_INPUTS, FixedConfig
-from antjax.controllers.protocol import Controller
+from antjax.controllers.protocol import Controller, over_population
 from antjax.draws import normal_u, randint_u, uniforms
 
 QUANTUM_BITS = 14
@@ -196,14 +196,13 @@ class FCController(Controller):
         out = jnp.matmul(hidden, phenotype.w_out, precision=_HIGHEST) >= phenotype.th_out
         return out.reshape(*lead, self.n_behaviours)
 
-    def act_population(self, phenotypes: FixedPhenotype, inputs: jax.Array) -> jax.Array:
-        """``vmap(act)`` values for phenotypes [P] and inputs [P, ..., 41]. On CPU one
-        individual at a time (``lax.map``: about 1.5× faster there than batched matmuls at
-        P × robots = 40,000); on other backends ``act_batched``. The arithmetic is exact, so
-        both give the same bits."""
-        if jax.default_backend() == "cpu":
-            return jax.lax.map(lambda a: self.act(*a), (phenotypes, inputs))
-        return self.act_batched(phenotypes, inputs)
+    def act_population(self, phenotypes: FixedPhenotype, inputs: jax.Array,
+                       form: str | None = None) -> jax.Array:
+        """``vmap(act)`` values for phenotypes [P] and inputs [P, ..., 41] in the backend's
+        form: on a CPU one individual at a time (``lax.map``: about 1.5× faster there than
+        batched matmuls at P × robots = 40,000), on accelerators ``act_batched``. The
+        arithmetic is exact, so both give the same bits."""
+        return over_population(self.act, phenotypes, inputs, form, batched=self.act_batched)
 
     def act_batched(self, phenotypes: FixedPhenotype, inputs: jax.Array) -> jax.Array:
         """``act_population`` as two batched matmuls over the whole population."""

@@ -10,14 +10,18 @@ Performance note: ``act`` evaluates any number of robots that share one phenotyp
 axes of ``inputs``). Call it once per individual with all its robots × scenarios rather than
 vmapping it over robots (a controller may lay its work out with the robot axis innermost), and
 for the whole population use ``controller.act_population(phenotypes, inputs[P, ..., 41])``:
-``jax.vmap(act)`` by default, overridden where a kind has a faster layout (ANT: one individual
-at a time, faster on CPU). Both give equal values.
+``jax.vmap(act)`` by default; ANT, FC and PC lay the population out in the backend's
+``population_form()`` (one place decides: one individual at a time on a CPU, where each
+individual's intermediates stay in cache; one batched kernel chain on accelerators, where P
+sequential chains per timestep would leave the device idle). Every form gives the same bits
+(their arithmetic is exact, SPEC §6.8); ``form=`` forces one (tests).
 
 Every member a controller may have is declared here, with its default where it has one:
-``act_population``; ``has_own_world`` / ``world(params, genome)``, the world a genome is scored
-in (co-evolved task cues, ``antjax/controllers/cued.py``; default: every genome is scored in
-``params``); ``cue_layout(genome)``, the cue layout a genome carries in plain Python (default
-None); ``grid_genes``, whether the float genes live on SPEC §6.8's 1/128 grid.
+``act_population(phenotypes, inputs, form=None)``; ``has_own_world`` /
+``world(params, genome)``, the world a genome is scored in (co-evolved task cues,
+``antjax/controllers/cued.py``; default: every genome is scored in ``params``);
+``cue_layout(genome)``, the cue layout a genome carries in plain Python (default None);
+``grid_genes``, whether the float genes live on SPEC §6.8's 1/128 grid.
 """
 
 from __future__ import annotations
@@ -31,6 +35,27 @@ from antjax.world.state import WorldParams
 
 Genome = Any  # a pytree of fixed-shape arrays
 Phenotype = Any  # a pytree of fixed-shape arrays
+
+POPULATION_FORMS = ("map", "vmap")
+
+
+def population_form() -> str:
+    """How ``act_population`` lays out the population on the default backend: ``"map"``
+    (``lax.map``, one individual at a time) on a CPU, ``"vmap"`` (all individuals batched)
+    on accelerators."""
+    return "map" if jax.default_backend() == "cpu" else "vmap"
+
+
+def over_population(act, phenotypes, inputs, form: str | None = None, batched=None):
+    """``act(phenotype, inputs)`` for every individual (leading axis P of both) in ``form``
+    (default ``population_form()``): ``lax.map`` for "map"; ``batched(phenotypes, inputs)``
+    (default ``jax.vmap(act)``) for "vmap"."""
+    form = population_form() if form is None else form
+    if form == "map":
+        return jax.lax.map(lambda a: act(*a), (phenotypes, inputs))
+    if form == "vmap":
+        return (batched or jax.vmap(act))(phenotypes, inputs)
+    raise ValueError(f"form = {form!r} is not allowed: must be one of {POPULATION_FORMS}")
 
 
 class Controller(abc.ABC):
@@ -67,9 +92,11 @@ class Controller(abc.ABC):
         """Size metrics as int32 scalars, at least ``neurons`` (and ``decision`` where the
         controller kind has decision neurons; 0 otherwise)."""
 
-    def act_population(self, phenotypes: Phenotype, inputs: jax.Array) -> jax.Array:
+    def act_population(self, phenotypes: Phenotype, inputs: jax.Array,
+                       form: str | None = None) -> jax.Array:
         """bool[P, ..., K] for phenotypes with a leading axis P and inputs
-        bool/uint8[P, ..., 41]; ``jax.vmap(act)`` unless a kind has a faster layout."""
+        bool/uint8[P, ..., 41]; ``jax.vmap(act)`` unless a kind has a faster layout (``form``:
+        see :func:`over_population`; ignored by kinds without one)."""
         return jax.vmap(self.act)(phenotypes, inputs)
 
     @property

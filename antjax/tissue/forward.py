@@ -2,8 +2,9 @@
 
 ``act(phenotype, inputs[..., 41])`` evaluates any number of robots that share one phenotype; it
 is the fast path: call it with all robots × scenarios of an individual at once, and for a
-population use ``act_population`` (``lax.map`` over individuals; faster on CPU than
-``vmap(act)``, which gives the same values). Internally the robot axis N is the *last* axis of
+population use ``ANTController.act_population``, which picks the backend's layout
+(``act_population`` here is the CPU one: ``lax.map`` over individuals, faster there than
+``vmap(act)``, which gives the same values and is the accelerators' layout). Internally the robot axis N is the *last* axis of
 every intermediate (``[D, N]``, ``[S, N]``, ``[Y, X, N]``), so the per-site work is long
 contiguous vector loops and the decision/field/vote stages are matmuls. ``control_step`` is
 the one-robot form; it vmaps over robots, scenarios and individuals too (slower than one
