@@ -2,6 +2,7 @@
 
     antjax evolve CONFIG [--set section.key=value ...] [--out DIR] [--generations N]
     antjax evolve --resume DIR [--generations N] [--force --set ...]
+    antjax evolve (CONFIG | --resume DIR) --dry-run      (shapes, memory, chunking, engine)
     antjax evaluate DIR [--scenarios N] [--robots N] [--beacon on|off] [--timesteps T]
     antjax render DIR [--out FILE.gif] [--scenario K]
     antjax plot DIR
@@ -24,6 +25,7 @@ import numpy as np
 from antjax.config import load_run
 from antjax.evolve import champion, plot
 from antjax.evolve import run as runs
+from antjax.evolve.plan import dry_run
 from antjax.world import render
 from antjax.world.sim import random_policy, rollout
 from antjax.world.state import WorldParams, to_numpy
@@ -34,11 +36,15 @@ def cmd_evolve(args) -> dict:
         if args.config:
             raise ValueError("give either CONFIG (a new run) or --resume DIR, not both")
         folder = Path(args.resume)
+        if args.dry_run:
+            return dry_run(runs.read_config(folder, args.set, args.force))
         runs.resume(folder, args.generations, args.set, args.force)
     else:
         if not args.config:
             raise ValueError("evolve needs a CONFIG file (or --resume DIR)")
         cfg = load_run(args.config, args.set)
+        if args.dry_run:
+            return dry_run(cfg)
         folder = Path(args.out or Path("runs") / Path(args.config).stem)
         runs.start(cfg, folder, args.generations)
     champ = champion.load_champion(folder)
@@ -96,6 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", help="run folder (default runs/CONFIG-NAME)")
     ev.add_argument("--generations", type=int, help="the run's total number of generations")
     ev.add_argument("--force", action="store_true", help="resume with a changed config")
+    ev.add_argument("--dry-run", action="store_true", help="print shapes, memory estimate, "
+                    "chunking and engine as JSON; run nothing, write nothing")
     ev.add_argument("--no-render", action="store_true", help="skip the champion's GIF")
     ev.add_argument("--every", type=int, default=1, help="GIF: render every k-th state")
     _overrides(ev)

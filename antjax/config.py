@@ -43,6 +43,8 @@ def _coerce(section: str, name: str, value: Any, annotation: Any) -> Any:
         if value is None and type(None) in args:
             return None
         inner = [a for a in args if a is not type(None)]
+        if isinstance(value, str) and str in inner:  # e.g. int | str: a word such as "auto"
+            return value
         return _coerce(section, name, value, inner[0])
     if origin is tuple:
         args = typing.get_args(annotation)
@@ -97,6 +99,7 @@ GENE_GRID = 128
 WEIGHT_UNITS = (-128, 128)  # u, w, θ1, θ2: k = −128..128
 CONC_UNITS = (2, 128)  # conc: k = 2..128
 BASIS, PRIMITIVES = "basis", "primitives"
+AUTO = "auto"  # evaluation.batch_size chosen from the device's memory
 N_BEHAVIOURS = {BASIS: 12, PRIMITIVES: 20}
 
 
@@ -253,7 +256,9 @@ class EvaluationConfig:
 
     scenarios: int = _spec(100, lo=1, doc="training scenarios per individual")
     resample: bool = _spec(False, doc="draw new training scenarios every generation")
-    batch_size: int = _spec(0, lo=0, doc="individuals per evaluation chunk; 0 = all at once")
+    batch_size: int | str = _spec(
+        AUTO, doc='individuals per evaluation chunk; 0 = all at once, "auto" = as many as fit '
+        "the device's memory (antjax.engine.memory)")
     held_out: int = _spec(1000, lo=1, doc="held-out scenarios for reported results")
     brigade_ratio: float = _spec(0.1, lo=0.0, doc="bucket-brigade threshold on the ratio")
     brigade_handoffs: float = _spec(1.0, lo=0.0, doc="bucket-brigade threshold on hand-offs")
@@ -267,6 +272,9 @@ class EvaluationConfig:
         "counts and average; empty = world.n_robots only")
 
     def __post_init__(self) -> None:
+        b = self.batch_size
+        if b != AUTO and (isinstance(b, bool) or not isinstance(b, int) or b < 0):
+            raise _fail("evaluation", "batch_size", b, 'must be an integer >= 0 or "auto"')
         _check_fields("evaluation", self)
 
 

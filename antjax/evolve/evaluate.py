@@ -18,8 +18,10 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
+from antjax.config import AUTO
 from antjax.controllers.protocol import Controller
 from antjax.engine import choose as engines
+from antjax.engine import memory
 from antjax.world.metrics import episode_counts, metrics_from_counts
 from antjax.world.sensors import observe
 from antjax.world.sim import reset, step_keys
@@ -30,6 +32,13 @@ from antjax.world.step import step
 def scenario_keys(key, n: int):
     """``n`` scenario keys drawn from ``key``."""
     return jax.random.split(key, n)
+
+
+def resolved_engine(controller: Controller, genomes, engine: str) -> str:
+    """``"jax"`` or ``"native"``: who scores ``genomes`` for ``evaluation.engine`` =
+    ``engine``."""
+    phenotypes = jax.eval_shape(jax.vmap(controller.develop), genomes)
+    return engines.resolve(engine, engines.native_supports(phenotypes))
 
 
 def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine: str = "auto"):
@@ -77,13 +86,14 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
 
 
 def evaluate(controller: Controller, params: WorldParams, genomes, keys,
-             batch_size: int = 0, robot_counts: tuple[int, ...] = (),
+             batch_size: int | str = 0, robot_counts: tuple[int, ...] = (),
              engine: str = "auto") -> dict:
     """Mean episode metrics per individual, each an array [P] (``fitness`` among them).
 
     ``genomes``: a population pytree with leading axis P; ``keys``: scenario keys [S].
     ``batch_size`` > 0 evaluates that many individuals at a time (``lax.map``) to bound
-    memory when P × S is large; 0 evaluates all at once. Both give the same numbers.
+    memory when P × S is large; 0 evaluates all at once; ``"auto"`` chooses from the free
+    memory of the device (``antjax.engine.memory``). All give the same numbers.
     ``robot_counts`` (hybrid training, paper Fig. 8): score every individual on the same
     scenario keys once per robot count and average the per-count means with equal weight;
     empty scores with ``params.n_robots`` only. ``engine``: ``evaluation.engine``
@@ -98,6 +108,10 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
         return jax.tree_util.tree_map(lambda *m: sum(m) / len(m), *per_world)
 
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
+    if batch_size == AUTO:
+        batch_size = memory.resolve_batch_size(
+            batch_size, memory.estimate(controller, params, genomes, keys.shape[0],
+                                        robot_counts), resolved_engine(controller, genomes, engine))
     if batch_size <= 0 or batch_size >= p:
         return mean_metrics(genomes)
     if p % batch_size:

@@ -40,7 +40,7 @@ import jax.numpy as jnp
 import neat
 import numpy as np
 
-from antjax.config import EvaluationConfig
+from antjax.config import AUTO, EvaluationConfig
 from antjax.controllers.neat import (
     NEATController,
     PackedPopulation,
@@ -156,6 +156,7 @@ class NEAT(Algorithm):
         state.capacity = capacity_for(state.genomes, *state.capacity)
         packed = pack(state.genomes, pop.config, *state.capacity)
         batch = self.evaluation.batch_size
+        batch = 0 if batch == AUTO else batch  # "auto" chunks whatever P the padding gives
         p = max(round_up(self.pop_size, batch) if batch > 0 else self.pop_size,
                 len(state.genomes))
         if batch > 0:

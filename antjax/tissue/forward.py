@@ -4,11 +4,11 @@
 is the fast path: call it with all robots × scenarios of an individual at once, and for a
 population use ``ANTController.act_population``, which picks the backend's layout
 (``act_population`` here is the CPU one: ``lax.map`` over individuals, faster there than
-``vmap(act)``, which gives the same values and is the accelerators' layout). Internally the robot axis N is the *last* axis of
-every intermediate (``[D, N]``, ``[S, N]``, ``[Y, X, N]``), so the per-site work is long
-contiguous vector loops and the decision/field/vote stages are matmuls. ``control_step`` is
-the one-robot form; it vmaps over robots, scenarios and individuals too (slower than one
-``act`` call over them all).
+``vmap(act)``, which gives the same values and is the accelerators' layout). Internally the
+robot axis N is the *last* axis of every intermediate (``[D, N]``, ``[S, N]``, ``[Y, X, N]``),
+so the per-site work is long contiguous vector loops and the decision/field/vote stages are
+matmuls. ``control_step`` is the one-robot form; it vmaps over robots, scenarios and individuals
+too (slower than one ``act`` call over them all).
 
 Active motor sites: with ``field`` zero off alive motor sites (develop), ``c ≥ 0`` everywhere
 and ``c_max = max c`` is the maximum over alive motor sites; ``c > 0`` excludes the other

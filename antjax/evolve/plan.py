@@ -1,0 +1,42 @@
+"""What a run would do, without doing it (``antjax evolve … --dry-run``): the shapes of a
+generation's evaluation, its estimated memory, the chunking ``evaluation.batch_size`` gives
+and the engine that would score it. Reads nothing but the config; writes no file."""
+
+from __future__ import annotations
+
+import jax
+
+from antjax.config import N_INPUTS, RunConfig
+from antjax.engine import memory
+from antjax.evolve.evaluate import resolved_engine
+from antjax.evolve.registry import make_algorithm
+
+
+def dry_run(run: RunConfig) -> dict:
+    """The plan of ``run``'s generations as a JSON-ready dict (bytes are estimates)."""
+    alg = make_algorithm(run)
+    ev = run.evaluation
+    population, _ = jax.eval_shape(alg.ask_init, jax.random.key(run.seed))
+    p = jax.tree_util.tree_leaves(population)[0].shape[0]
+    est = memory.estimate(alg.controller, alg.params, population, ev.scenarios,
+                          ev.robot_counts)
+    engine = resolved_engine(alg.controller, population, ev.engine)
+    batch = memory.resolve_batch_size(ev.batch_size, est, engine)
+    chunk = p if batch <= 0 or batch >= p else batch
+    free, source = memory.free_bytes()
+    n, k, t = est.robots, alg.controller.n_behaviours, run.world.timesteps
+    return {
+        "dry_run": True, "algorithm": run.algorithm, "controller": run.controller,
+        "engine": engine, "backend": jax.default_backend(),
+        "population_form": est.form,
+        "shapes": {"worlds": [p, ev.scenarios], "inputs": [p, ev.scenarios, n, N_INPUTS],
+                   "behaviour_bits": [p, ev.scenarios, n, k], "timesteps": t,
+                   "robot_counts": list(ev.robot_counts) or [n]},
+        "robot_steps_per_generation": p * ev.scenarios * t * sum(ev.robot_counts or (n,)),
+        "bytes_per_individual_scenario": est.pair_bytes,
+        "bytes_per_generation": est.chunk_bytes(p),
+        "bytes_per_chunk": est.chunk_bytes(chunk),
+        "free_bytes": free, "free_bytes_from": source, "safety": memory.SAFETY,
+        "batch_size": {"config": ev.batch_size, "chosen": batch, "chunks": p // chunk,
+                       "individuals_per_chunk": chunk},
+    }
