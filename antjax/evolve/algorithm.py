@@ -32,6 +32,7 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
+from antjax import exact
 from antjax.controllers.protocol import Controller
 from antjax.evolve.checkpoint import CheckpointStore
 from antjax.evolve.evaluate import evaluate
@@ -63,7 +64,7 @@ def generation_metrics(controller: Controller, state, scores: dict) -> dict:
     i = jnp.argmax(fitness)
     sizes = jax.vmap(controller.describe)(state.population)
     out = {"generation": state.generation, "best_fitness": fitness[i],
-           "mean_fitness": jnp.mean(fitness), "median_fitness": jnp.median(fitness),
+           "mean_fitness": exact.mean_last(fitness), "median_fitness": jnp.median(fitness),
            "best_ever_fitness": state.best_fitness}
     out |= {f"best_{k}": v[i] for k, v in sizes.items()}
     out |= {f"mean_{k}": jnp.mean(v.astype(jnp.float32)) for k, v in sizes.items()}

@@ -18,6 +18,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
+from antjax import exact
 from antjax.config import AUTO
 from antjax.controllers.protocol import Controller
 from antjax.engine import choose as engines
@@ -102,7 +103,7 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
     worlds = [dataclasses.replace(params, n_robots=n) for n in robot_counts] or [params]
 
     def mean_metrics(g):
-        per_world = [jax.tree_util.tree_map(lambda a: jnp.mean(a.astype(jnp.float32), axis=-1),
+        per_world = [jax.tree_util.tree_map(exact.mean_last,
                                             _episodes(controller, w, g, keys, engine))
                      for w in worlds]
         return jax.tree_util.tree_map(lambda *m: sum(m) / len(m), *per_world)

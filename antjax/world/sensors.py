@@ -11,9 +11,12 @@ Code that reads input bits uses ``INPUT`` (``obs[..., INPUT.LP]``) instead of in
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
+import numpy as np
 
 from antjax.config import N_INPUTS
 from antjax.world import geometry
@@ -101,8 +104,45 @@ def sonar(params: WorldParams, state: WorldState):
 
 
 def light(params: WorldParams, state: WorldState):
-    """LP int32[N] (0 Left, 1 Center, 2 Right) and LD int32[N] (0..10), SPEC §6.3."""
-    return light_of(params, params.beacon[None, :] - (state.pos + 1), state.heading)
+    """LP int32[N] (0 Left, 1 Center, 2 Right) and LD int32[N] (0..10), SPEC §6.3.
+
+    Read from :func:`host_light_table` when the world's light settings are known at trace
+    time (the JAX engine's evaluation, ``rollout`` of a fixed world), so no device's float32
+    ``atan2`` can flip a reading; computed in place by ``light_of`` when they are traced."""
+    v = params.beacon[None, :] - (state.pos + 1)
+    table = host_light_table(params)
+    if table is None:
+        return light_of(params, v, state.heading)
+    packed = table[state.heading, v[:, 1] + params.height, v[:, 0] + params.width]
+    return packed & 3, packed >> 2
+
+
+def host_light_table(params: WorldParams) -> jax.Array | None:
+    """int32[4, 2H + 1, 2W + 1]: ``LP | LD << 2`` of ``light_of`` for heading h and
+    beacon − centre (vx, vy) at ``[h, vy + H, vx + W]``, computed once on the host CPU
+    (None when ``beacon_on``, ``fov_half`` or ``center_half`` are traced)."""
+    fields = (params.beacon_on, params.fov_half, params.center_half)
+    if any(isinstance(a, jax.core.Tracer) for a in fields):
+        return None
+    key = (params.width, params.height, *(np.asarray(a).item() for a in fields))
+    return jnp.asarray(_light_table(*key))
+
+
+@functools.lru_cache(maxsize=64)
+def _light_table(width: int, height: int, beacon_on: bool, fov_half: float,
+                 center_half: float) -> np.ndarray:
+    cpu = jax.local_devices(backend="cpu")[0]
+    with jax.ensure_compile_time_eval(), jax.default_device(cpu):
+        p = WorldParams(width=width, height=height, n_robots=1, n_resources=0, capacity=1,
+                        n_behaviours=1, sonar_range=1, timesteps=1,
+                        beacon_on=jnp.asarray(beacon_on),
+                        fov_half=jnp.asarray(fov_half, jnp.float32),
+                        center_half=jnp.asarray(center_half, jnp.float32))
+        vy, vx = np.mgrid[-height:height + 1, -width:width + 1]
+        v = jnp.asarray(np.stack([vx, vy], -1), jnp.int32)
+        lp, ld = zip(*(light_of(p, v, jnp.full(v.shape[:-1], h, jnp.int32))
+                       for h in range(4)), strict=True)
+        return np.asarray(jnp.stack(lp) | (jnp.stack(ld) << 2), np.int32)
 
 
 def light_of(params: WorldParams, v, heading):
