@@ -6,9 +6,9 @@ even when it fails:
 
 1. ``plan``: ``antjax evolve configs/paper.toml --dry-run`` (engine, chunking, memory);
 2. ``same_run``: a small JAX-engine run's per-generation metrics, and the per-individual
-   scores of a mutated population, against the CPU's for the same seed
-   (``docs/benchmarks/device_reference_cpu.json``, written on a CPU with
-   ``--write-reference``): ``identical`` means bit-identical;
+   scores of a mutated population, against the CPU's for the same seed and the same code
+   (a ``JAX_PLATFORMS=cpu`` process of this script, run alongside): ``identical`` means
+   bit-identical;
 3. ``generation``: the paper generation on the JAX engine (``scripts/benchmark.py``'s
    ``bench_generation``) and its compile time (``scripts/benchmark_compile.py``'s probe,
    cold and warm cache);
@@ -18,7 +18,6 @@ even when it fails:
 
     bash scripts/device_check.sh                       # on the GPU machine: JSON to $OUT
     python scripts/device_check.py --small --out docs/benchmarks/device_check_cpu_dry_run.json
-    python scripts/device_check.py --write-reference   # the CPU reference of step 2
 """
 
 from __future__ import annotations
@@ -37,7 +36,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
-REFERENCE = ROOT / "docs" / "benchmarks" / "device_reference_cpu.json"
 TESTS = ["tests/test_population_form.py", "tests/test_same_on_every_device.py",
          "tests/test_tissue_parity.py",
          "tests/test_world_parity.py::test_jax_matches_reference_every_step[4-3-basis]",
@@ -135,11 +133,21 @@ def same_run_metrics() -> dict:
             "scores": {k: [float(x) for x in v] for k, v in sorted(scores.items())}}
 
 
-def compare_same_run() -> dict:
+def compare_same_run(out_dir: Path) -> dict:
+    """The device's ``same_run_metrics`` against the CPU's, computed at the same time by a
+    ``JAX_PLATFORMS=cpu`` process of this script on the same code (``--write-reference``)."""
     import jax
 
-    reference = json.loads(REFERENCE.read_text())
+    cpu_file = out_dir / "device_check_cpu_reference.json"
+    env = {**os.environ, "JAX_PLATFORMS": "cpu"}
+    cpu = subprocess.Popen([sys.executable, __file__, "--write-reference", str(cpu_file)],
+                           cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           text=True)
     mine = same_run_metrics()
+    _, err = cpu.communicate()
+    if cpu.returncode:
+        raise RuntimeError(f"the CPU reference failed: {err[-1000:]}")
+    reference = json.loads(cpu_file.read_text())
     diffs = [{"generation": a.get("generation"), "key": k, "device": a.get(k), "cpu": b.get(k)}
              for a, b in zip(mine["run"], reference["run"], strict=False)
              for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
@@ -167,8 +175,8 @@ def main() -> None:
     ap.add_argument("--skip", nargs="*", default=[], choices=["tests", "generation", "world",
                                                               "same_run", "plan"])
     ap.add_argument("--tests-timeout", type=int, default=120, help="seconds for the tests")
-    ap.add_argument("--write-reference", action="store_true",
-                    help=f"write step 2's CPU reference to {REFERENCE.relative_to(ROOT)}")
+    ap.add_argument("--write-reference", metavar="PATH",
+                    help="only write step 2's metrics (the CPU reference) to PATH")
     args = ap.parse_args()
     os.chdir(ROOT)
     # compile times are measured: no persistent cache in this process (the probes of
@@ -179,10 +187,8 @@ def main() -> None:
     from antjax.benchmarking import emit, machine
 
     if args.write_reference:
-        if jax.default_backend() != "cpu":
-            raise SystemExit("the reference is the CPU's: run with JAX_PLATFORMS=cpu")
-        emit({"backend": "cpu", "overrides": SAME_RUN, "machine": machine(),
-              **same_run_metrics()}, str(REFERENCE))
+        emit({"backend": jax.default_backend(), "overrides": SAME_RUN, "machine": machine(),
+              **same_run_metrics()}, args.write_reference)
         return
     if not args.out and not os.environ.get("OUT"):
         raise SystemExit("give --out PATH or set $OUT")
@@ -192,10 +198,12 @@ def main() -> None:
     results = {"benchmark": "device_check", "backend": jax.default_backend(),
                "cpu_dry_run": jax.default_backend() == "cpu", "sizes": sizes,
                "machine": machine(), "load_average_1min": os.getloadavg()[0]}
-    steps = {"plan": plan, "same_run": compare_same_run,  # the headline figures first
+    # the headline figures first, the tests last
+    scratch = Path(tempfile.mkdtemp(prefix="device_check-"))  # the steps' side files
+    steps = {"plan": plan, "same_run": lambda: compare_same_run(scratch),
              "generation": lambda: run_generation(sizes["generation"]),
              "world": lambda: run_world(sizes["worlds"]),
-             "tests": lambda: run_tests(out.parent, args.tests_timeout)}
+             "tests": lambda: run_tests(scratch, args.tests_timeout)}
     for name, fn in steps.items():
         if name not in args.skip:
             timed(name, results, fn)

@@ -7,7 +7,13 @@ and ``engines:end`` markers of docs/performance.md.
     python scripts/benchmark.py --generations 3 --out docs/benchmarks/generation.json
     python scripts/benchmark_world.py --out docs/benchmarks/world.json
     python scripts/benchmark_startup.py --out docs/benchmarks/startup.json
+    python scripts/benchmark_compile.py --repeats 3 --out docs/benchmarks/compile.json
+    python scripts/device_check.py --small --out docs/benchmarks/device_check_cpu_dry_run.json
     python scripts/perf_report.py
+
+``compile_before.json`` is ``benchmark_compile.py --source`` of the commit before the compile
+work (an export of it), ``device_check.json`` the accelerator run of
+``scripts/device_check.sh`` (copied from its ``$OUT``) once a GPU session has made one.
 """
 
 from __future__ import annotations
@@ -55,8 +61,10 @@ def world_table(w: dict) -> list[str]:
     return lines
 
 
-def targets(g: dict | None, w: dict | None, s: dict | None) -> list[str]:
-    """The engine issue's targets against the measurements (those that were run)."""
+def targets(g: dict | None, w: dict | None, s: dict | None,
+            c: dict | None = None) -> list[str]:
+    """The engine and accelerator issues' targets against the measurements (those that were
+    run)."""
     rows = []
     if g:
         paper = g["table"]["paper"]
@@ -75,14 +83,92 @@ def targets(g: dict | None, w: dict | None, s: dict | None) -> list[str]:
         rows += [("first use, fresh environment (numba compiles)", "≤ 20 s",
                   f"{s['fresh_compile_s']:.1f} s"),
                  ("later processes (numba cache)", "≤ 3 s", f"{s['cached_load_s']:.2f} s")]
+    if c:
+        rows += [("JAX engine: paper generation compiles in", "≤ 10 s",
+                  _stat(c["cold_compile_s"])),
+                 ("JAX engine: a second process is ready to run it in (cache)", "≤ 3 s",
+                  _stat(c["warm_ready_s"]))]
     return (["| target | wanted | measured |", "|---|---|---|"]
             + [f"| {a} | {b} | {c} |" for a, b, c in rows] + [""])
 
 
+def _stat(d: dict) -> str:
+    return f"{d['min']:.1f} s (median {d['median']:.1f} s)"
+
+
+def compile_section(after: dict, before: dict | None) -> list[str]:
+    """The JAX engine's compile time of a generation, cold and warm cache."""
+    lines = ["### JAX engine: compile time of the paper generation", "",
+             f"`scripts/benchmark_compile.py`, {len(after['cold'])} fresh processes per "
+             "row; min (median) over them; 1-minute load average during the runs "
+             f"{min(after['load_average_1min']):.1f}–{max(after['load_average_1min']):.1f} "
+             "on this 2-core machine (compile times grow with the load). Machine: "
+             f"{_machine(after['machine'])}.", "",
+             "| code | compile, empty cache (wall) | compile (CPU s) | ready, empty cache | "
+             "ready, second process (cache) |", "|---|---:|---:|---:|---:|"]
+    for label, d in (("before", before), ("now", after)):
+        if d:
+            lines.append(f"| {d.get('label') or label} | {_stat(d['cold_compile_s'])} | "
+                         f"{_stat(d['cold_compile_cpu_s'])} | {_stat(d['cold_ready_s'])} | "
+                         f"{_stat(d['warm_ready_s'])} |")
+    calls = after["cold"][0]["calls"]
+    lines += ["", "Per program (first cold process): " + "; ".join(
+        f"`{name}` {c['lower_s']:.1f} s to trace and lower, {c['compile_s']:.1f} s to compile"
+        + (f", {c['hlo_chars'] / 1e6:.2f} M chars of optimised HLO" if "hlo_chars" in c
+           else "") for name, c in calls.items()) + ".", ""]
+    return lines
+
+
+def device_section(gpu: dict | None, dry: dict | None) -> list[str]:
+    """scripts/device_check.sh: the accelerator figures, or the note that there are none."""
+    lines = ["### Accelerator check (`scripts/device_check.sh`)", ""]
+    runs = [(gpu, "GPU run")] if gpu else []
+    if not gpu:
+        lines += ["**No GPU run has been made yet**: no machine with an accelerator was "
+                  "available to this project's sessions so far. The figures below are the "
+                  "script's CPU dry run (`--small`: smaller sizes), which shows what the GPU "
+                  "run will report; they are not GPU figures.", ""]
+    if dry:
+        runs.append((dry, "CPU dry run"))
+    for d, what in runs:
+        lines += [f"{what}: backend `{d['backend']}`, devices {d['machine']['devices']}."]
+        gen = d.get("generation", {})
+        if gen.get("ok"):
+            g = gen["generation"]
+            lines.append(f"- generation (JAX engine, P {g['population']}, S {g['scenarios']}, "
+                         f"{g['robots']} robots, T {g['timesteps']}): "
+                         f"{g['s_per_generation']:.3f} s (target on an H100 at the paper "
+                         f"size: ≤ 0.2 s); compile {gen['compile_cold']['compile_s']:.1f} s "
+                         f"cold, ready in {gen['compile_warm']['ready_s']:.1f} s with the "
+                         "cache")
+        world = d.get("world", {})
+        if world.get("ok"):
+            lines.append("- world alone: " + ", ".join(
+                f"{r['n_worlds']:,} worlds {r['robot_steps_per_s'] / 1e6:.1f} M robot-steps/s"
+                for r in world["jax"]) + " (target on an H100: ≥ 200 M at 100,000 worlds)")
+        same = d.get("same_run", {})
+        if same.get("ok"):
+            lines.append(f"- same seed on `{same['backend']}` and `{same['reference_backend']}`"
+                         f": metrics {'identical' if same['identical'] else 'DIFFERENT'} "
+                         f"({same['generations']} generations and "
+                         f"{len(same['fitness'])} individuals' scores compared)")
+        tests = d.get("tests", {})
+        if tests.get("ok"):
+            c = tests["counts"]
+            lines.append(f"- tests on the device: {c['tests']} run, {c['failures']} failed, "
+                         f"{c['errors']} errors")
+        failed = [name for name in ("plan", "same_run", "generation", "world", "tests")
+                  if name in d and not d[name]["ok"]]
+        if failed:
+            lines.append(f"- steps that failed: {', '.join(failed)} (see the JSON)")
+        lines.append("")
+    return lines
+
+
 def report() -> str:
-    g, w, s = _load("generation"), _load("world"), _load("startup")
+    g, w, s, c = _load("generation"), _load("world"), _load("startup"), _load("compile")
     out = ["Generated by `python scripts/perf_report.py` from `docs/benchmarks/*.json`; the "
-           "commands are in that script's docstring.", ""] + targets(g, w, s)
+           "commands are in that script's docstring.", ""] + targets(g, w, s, c)
     if g:
         out += ["### A GA generation, both engines", "", f"Machine: {_machine(g['machine'])}.",
                 f"Peak memory of the whole benchmark process: {g['peak_rss_mib']:.0f} MiB.", ""]
@@ -95,6 +181,9 @@ def report() -> str:
                 f"First call in a fresh environment (numba compiles the kernels): "
                 f"{s['fresh_compile_s']:.1f} s; in a later process (cache): "
                 f"{s['cached_load_s']:.2f} s. Machine: {_machine(s['machine'])}.", ""]
+    if c:
+        out += compile_section(c, _load("compile_before"))
+    out += device_section(_load("device_check"), _load("device_check_cpu_dry_run"))
     return "\n".join(out)
 
 
