@@ -63,22 +63,24 @@ def _trace(ph: Phenotype, inputs: jax.Array) -> dict[str, jax.Array]:
     c = ph.field @ d.astype(jnp.float32)  # [S, N], zero off alive motor sites
     active = (c > 0.0) & (c == jnp.max(c, axis=0, keepdims=True))
 
-    act_z = active.reshape(nz, ny, nx, n)
-    mot_act = ph.mot_act.reshape(3, nz, ny, nx, 1)
-    mot_inv = ph.mot_inv.reshape(nz, ny, nx, 1)
-    prev = sensor.reshape(ny, nx, n)
-    states = []
-    for z in range(nz):
+    def layer(prev, per_layer):
+        """Motor layer z from layer z − 1 (``prev`` bool[Y, X, N]; the sensors for z = 1)."""
+        w, act, inv, active_z = per_layer
         pad = jnp.pad(prev, ((1, 1), (1, 1), (0, 0))).astype(jnp.float32)
         rows = pad[:, :-2] + pad[:, 1:-1] + pad[:, 2:]
         count = rows[:-2] + rows[1:-1] + rows[2:]  # [Y, X, N] exact small integers
-        num = ph.w[z, 0, :, :, None] * pad[:ny, :nx]
+        num = w[0, :, :, None] * pad[:ny, :nx]
         for j in range(1, 9):
             dy, dx = divmod(j, 3)
-            num = num + ph.w[z, j, :, :, None] * pad[dy:dy + ny, dx:dx + nx]
-        prev = apply_activation(num, jnp.maximum(1.0, count), mot_act[:, z], mot_inv[z]) & act_z[z]
-        states.append(prev)
-    state = jnp.stack(states).reshape(n_sites, n)
+            num = num + w[j, :, :, None] * pad[dy:dy + ny, dx:dx + nx]
+        out = apply_activation(num, jnp.maximum(1.0, count), act, inv) & active_z
+        return out, out
+
+    # one layer body for all Z layers (compiled once; the same arithmetic as Z copies)
+    per_layer = (ph.w, ph.mot_act.reshape(3, nz, ny, nx, 1).transpose(1, 0, 2, 3, 4),
+                 ph.mot_inv.reshape(nz, ny, nx, 1), active.reshape(nz, ny, nx, n))
+    _, states = jax.lax.scan(layer, sensor.reshape(ny, nx, n) > 0, per_layer)
+    state = states.reshape(n_sites, n)
 
     act_f = active.astype(jnp.float32)
     if n_sites <= _MAX_S_ONE_MATMUL:
