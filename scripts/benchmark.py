@@ -6,7 +6,9 @@ native and jax) with the native / JAX speed ratio per row; versus the NumPy refe
 (reference world + reference tissue) timed on a slice and scaled up. JSON on stdout and, with
 ``--out``, a file. ``startup_s`` is everything up to the end of generation 1: XLA compilation,
 for the native engine loading numba's cache (or compiling it, the first time in a fresh
-environment), and generations 0 and 1.
+environment), and generations 0 and 1; XLA's compile time alone, per program and with the
+persistent cache cold and warm, is ``scripts/benchmark_compile.py``'s. Runs without the
+persistent compilation cache (start-up includes compilation).
 
     python scripts/benchmark.py --out results/benchmark.json
 """

@@ -131,18 +131,22 @@ def host_light_table(params: WorldParams) -> jax.Array | None:
 @functools.lru_cache(maxsize=64)
 def _light_table(width: int, height: int, beacon_on: bool, fov_half: float,
                  center_half: float) -> np.ndarray:
-    cpu = jax.local_devices(backend="cpu")[0]
-    with jax.ensure_compile_time_eval(), jax.default_device(cpu):
-        p = WorldParams(width=width, height=height, n_robots=1, n_resources=0, capacity=1,
-                        n_behaviours=1, sonar_range=1, timesteps=1,
-                        beacon_on=jnp.asarray(beacon_on),
-                        fov_half=jnp.asarray(fov_half, jnp.float32),
-                        center_half=jnp.asarray(center_half, jnp.float32))
-        vy, vx = np.mgrid[-height:height + 1, -width:width + 1]
-        v = jnp.asarray(np.stack([vx, vy], -1), jnp.int32)
-        lp, ld = zip(*(light_of(p, v, jnp.full(v.shape[:-1], h, jnp.int32))
-                       for h in range(4)), strict=True)
-        return np.asarray(jnp.stack(lp) | (jnp.stack(ld) << 2), np.int32)
+    with jax.ensure_compile_time_eval(), jax.default_device(jax.local_devices(backend="cpu")[0]):
+        return np.asarray(_light_program(width, height, jnp.asarray(beacon_on),
+                                         jnp.asarray(fov_half, jnp.float32),
+                                         jnp.asarray(center_half, jnp.float32)))
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1))
+def _light_program(width, height, beacon_on, fov_half, center_half):
+    """The packed table of ``host_light_table`` as one compiled program (a few ms; cached)."""
+    p = WorldParams(width=width, height=height, n_robots=1, n_resources=0, capacity=1,
+                    n_behaviours=1, sonar_range=1, timesteps=1, beacon_on=beacon_on,
+                    fov_half=fov_half, center_half=center_half)
+    vy, vx = np.mgrid[-height:height + 1, -width:width + 1]
+    v = jnp.asarray(np.stack([vx, vy], -1), jnp.int32)
+    lp, ld = jax.vmap(lambda h: light_of(p, v, jnp.full(v.shape[:-1], h)))(jnp.arange(4))
+    return lp | (ld << 2)
 
 
 def light_of(params: WorldParams, v, heading):
