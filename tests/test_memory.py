@@ -44,7 +44,8 @@ def test_auto_batch_size_is_the_largest_divisor_that_fits(budget, batch):
 def test_estimate_of_the_paper_ant_hand_worked():
     alg = registry.make_algorithm(load_run(PAPER))
     pop, _ = jax.eval_shape(alg.ask_init, jax.random.key(0))
-    est = memory.estimate(alg.controller, alg.params, pop, 100, form="map")
+    est = memory.estimate(alg.controller, alg.params,
+                          memory.phenotype_shape(alg.controller, pop), 100, 100, form="map")
     assert (est.population, est.scenarios, est.robots) == (100, 100, 4)
     # phenotype (D = 16 decision slots, 192 sites, 12 behaviours): dec_valid 16, dec_site 64,
     # dec_u 2624, dec_fn 64, dec_theta 128, dec_conc 64, dec_act 192, dec_inv 16,
@@ -66,7 +67,8 @@ def test_estimate_is_within_2x_of_xla_buffers(form, monkeypatch):
     alg = registry.make_algorithm(run)
     pop, pending = jax.eval_shape(alg.ask_init, jax.random.key(0))
     temp = jax.jit(alg.score).lower(pop, pending.scenarios).compile().memory_analysis()
-    est = memory.estimate(alg.controller, alg.params, pop, 6).chunk_bytes(8)
+    est = memory.estimate(alg.controller, alg.params,
+                          memory.phenotype_shape(alg.controller, pop), 8, 6).chunk_bytes(8)
     assert 0.5 < est / temp.temp_size_in_bytes < 2.0
 
 

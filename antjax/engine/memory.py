@@ -78,15 +78,20 @@ class Estimate:
         return self.chunk_bytes(self.population) // (self.population * self.scenarios)
 
 
-def estimate(controller: Controller, params: WorldParams, genomes, scenarios: int,
-             robot_counts: tuple[int, ...] = (), form: str | None = None) -> Estimate:
-    """The estimate for a population ``genomes`` (arrays or shapes, leading axis P) of
-    ``controller`` on ``params``'s world (the largest of ``robot_counts`` when given: hybrid
-    training scores the counts one after another)."""
-    n = max(robot_counts or (params.n_robots,))
-    population = jax.tree_util.tree_leaves(genomes)[0].shape[0]
-    phenotype = jax.eval_shape(lambda g: controller.develop(jax.tree_util.tree_map(
+def phenotype_shape(controller: Controller, genomes):
+    """Shapes of one developed genome of the population ``genomes`` (leading axis P)."""
+    return jax.eval_shape(lambda g: controller.develop(jax.tree_util.tree_map(
         lambda a: a[0], g)), genomes)
+
+
+def estimate(controller: Controller, params: WorldParams, phenotype, population: int,
+             scenarios: int, robot_counts: tuple[int, ...] = (),
+             form: str | None = None) -> Estimate:
+    """The estimate for P = ``population`` genomes of ``controller`` developed into
+    ``phenotype`` (one, arrays or shapes: :func:`phenotype_shape`) on ``params``'s world (the
+    largest of ``robot_counts`` when given: hybrid training scores the counts one after
+    another)."""
+    n = max(robot_counts or (params.n_robots,))
     state = jax.eval_shape(lambda k: reset(dataclasses.replace(params, n_robots=n), k),
                            jax.random.key(0))
     units = max((d for a in jax.tree_util.tree_leaves(phenotype) for d in a.shape), default=1)

@@ -35,11 +35,15 @@ def scenario_keys(key, n: int):
     return jax.random.split(key, n)
 
 
-def resolved_engine(controller: Controller, genomes, engine: str) -> str:
-    """``"jax"`` or ``"native"``: who scores ``genomes`` for ``evaluation.engine`` =
-    ``engine``."""
-    phenotypes = jax.eval_shape(jax.vmap(controller.develop), genomes)
-    return engines.resolve(engine, engines.native_supports(phenotypes))
+def auto_batch_size(controller: Controller, params: WorldParams, genomes, n_scenarios: int,
+                    robot_counts: tuple[int, ...], engine: str) -> tuple[int, dict]:
+    """(``evaluation.batch_size = "auto"`` as a number, what it was chosen from: the engine
+    and the memory estimate) for a population ``genomes``."""
+    phenotype = memory.phenotype_shape(controller, genomes)
+    engine = engines.resolve(engine, engines.native_supports(phenotype))
+    p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
+    est = memory.estimate(controller, params, phenotype, p, n_scenarios, robot_counts)
+    return memory.resolve_batch_size(AUTO, est, engine), {"engine": engine, "estimate": est}
 
 
 def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine: str = "auto"):
@@ -110,9 +114,8 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
 
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
     if batch_size == AUTO:
-        batch_size = memory.resolve_batch_size(
-            batch_size, memory.estimate(controller, params, genomes, keys.shape[0],
-                                        robot_counts), resolved_engine(controller, genomes, engine))
+        batch_size, _ = auto_batch_size(controller, params, genomes, keys.shape[0],
+                                        robot_counts, engine)
     if batch_size <= 0 or batch_size >= p:
         return mean_metrics(genomes)
     if p % batch_size:

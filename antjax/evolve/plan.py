@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import jax
 
-from antjax.config import N_INPUTS, RunConfig
+from antjax.config import AUTO, N_INPUTS, RunConfig
 from antjax.engine import memory
-from antjax.evolve.evaluate import resolved_engine
+from antjax.evolve.evaluate import auto_batch_size
 from antjax.evolve.registry import make_algorithm
 
 
@@ -18,10 +18,10 @@ def dry_run(run: RunConfig) -> dict:
     ev = run.evaluation
     population, _ = jax.eval_shape(alg.ask_init, jax.random.key(run.seed))
     p = jax.tree_util.tree_leaves(population)[0].shape[0]
-    est = memory.estimate(alg.controller, alg.params, population, ev.scenarios,
-                          ev.robot_counts)
-    engine = resolved_engine(alg.controller, population, ev.engine)
-    batch = memory.resolve_batch_size(ev.batch_size, est, engine)
+    auto, chosen_from = auto_batch_size(alg.controller, alg.params, population, ev.scenarios,
+                                        ev.robot_counts, ev.engine)
+    engine, est = chosen_from["engine"], chosen_from["estimate"]
+    batch = auto if ev.batch_size == AUTO else ev.batch_size
     chunk = p if batch <= 0 or batch >= p else batch
     free, source = memory.free_bytes()
     n, k, t = est.robots, alg.controller.n_behaviours, run.world.timesteps

@@ -131,10 +131,13 @@ def host_light_table(params: WorldParams) -> jax.Array | None:
 @functools.lru_cache(maxsize=64)
 def _light_table(width: int, height: int, beacon_on: bool, fov_half: float,
                  center_half: float) -> np.ndarray:
-    with jax.ensure_compile_time_eval(), jax.default_device(jax.local_devices(backend="cpu")[0]):
-        return np.asarray(_light_program(width, height, jnp.asarray(beacon_on),
-                                         jnp.asarray(fov_half, jnp.float32),
-                                         jnp.asarray(center_half, jnp.float32)))
+    # compiled ahead of time and called on CPU-committed arrays, so that inside a trace it
+    # runs now (a jit call there would be staged, ensure_compile_time_eval runs op by op)
+    on_cpu = jax.sharding.SingleDeviceSharding(jax.local_devices(backend="cpu")[0])
+    args = [np.asarray(beacon_on, bool), np.float32(fov_half), np.float32(center_half)]
+    program = _light_program.lower(width, height, *(
+        jax.ShapeDtypeStruct((), a.dtype, sharding=on_cpu) for a in args)).compile()
+    return np.asarray(program(*args))
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1))
