@@ -86,16 +86,24 @@ def run_tests(out_dir: Path, timeout_s: int) -> dict:
 
 
 def run_generation(overrides: list[str]) -> dict:
+    """Compile-time probes (cold, then warm on the same fresh cache), then the generation
+    benchmark in this process on that cache (its start-up loads the programs instead of
+    compiling them a third time)."""
     import benchmark
     import benchmark_compile
+    import jax
 
-    row = benchmark.bench_generation("configs/paper.toml",
-                                     overrides + ['evaluation.engine="jax"'], 3)
+    overrides = overrides + ['evaluation.engine="jax"']
     with tempfile.TemporaryDirectory() as cache:
-        probes = [benchmark_compile.probe(ROOT, "configs/paper.toml",
-                                          overrides + ['evaluation.engine="jax"'], cache,
+        probes = [benchmark_compile.probe(ROOT, "configs/paper.toml", overrides, cache,
                                           sizes=False) for _ in range(2)]
-    return {"generation": row, "compile_cold": probes[0], "compile_warm": probes[1]}
+        jax.config.update("jax_compilation_cache_dir", cache)
+        try:
+            row = benchmark.bench_generation("configs/paper.toml", overrides, 3)
+        finally:
+            jax.config.update("jax_compilation_cache_dir", None)
+    return {"generation": row, "startup_from_cache": True, "compile_cold": probes[0],
+            "compile_warm": probes[1]}
 
 
 def run_world(worlds: list[int]) -> dict:

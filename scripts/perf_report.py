@@ -100,17 +100,19 @@ def compile_section(after: dict, before: dict | None) -> list[str]:
     """The JAX engine's compile time of a generation, cold and warm cache."""
     lines = ["### JAX engine: compile time of the paper generation", "",
              f"`scripts/benchmark_compile.py`, {len(after['cold'])} fresh processes per "
-             "row; min (median) over them; 1-minute load average during the runs "
-             f"{min(after['load_average_1min']):.1f}–{max(after['load_average_1min']):.1f} "
-             "on this 2-core machine (compile times grow with the load). Machine: "
-             f"{_machine(after['machine'])}.", "",
-             "| code | compile, empty cache (wall) | compile (CPU s) | ready, empty cache | "
-             "ready, second process (cache) |", "|---|---:|---:|---:|---:|"]
+             "row (an empty persistent cache, then a second process on it); min (median) "
+             "over them. The machine is 2 cores shared with other jobs; the load column is "
+             "the 1-minute load average during the row (compile times grow with it). "
+             f"Machine: {_machine(after['machine'])}.", "",
+             "| code | load | compile, empty cache (wall) | compile (CPU s) | "
+             "ready, empty cache | ready, second process (cache) |",
+             "|---|---:|---:|---:|---:|---:|"]
     for label, d in (("before", before), ("now", after)):
         if d:
-            lines.append(f"| {d.get('label') or label} | {_stat(d['cold_compile_s'])} | "
-                         f"{_stat(d['cold_compile_cpu_s'])} | {_stat(d['cold_ready_s'])} | "
-                         f"{_stat(d['warm_ready_s'])} |")
+            load = d["load_average_1min"]
+            lines.append(f"| {d.get('label') or label} | {min(load):.1f}–{max(load):.1f} | "
+                         f"{_stat(d['cold_compile_s'])} | {_stat(d['cold_compile_cpu_s'])} | "
+                         f"{_stat(d['cold_ready_s'])} | {_stat(d['warm_ready_s'])} |")
     calls = after["cold"][0]["calls"]
     lines += ["", "Per program (first cold process): " + "; ".join(
         f"`{name}` {c['lower_s']:.1f} s to trace and lower, {c['compile_s']:.1f} s to compile"
