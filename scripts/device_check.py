@@ -85,23 +85,20 @@ def run_tests(out_dir: Path, timeout_s: int) -> dict:
             "failed": failed, "tail": proc.stdout[-2000:], "files": TESTS}
 
 
-def run_generation(overrides: list[str]) -> dict:
-    """Compile-time probes (cold, then warm on the same fresh cache), then the generation
-    benchmark in this process on that cache (its start-up loads the programs instead of
-    compiling them a third time)."""
+def run_generation(overrides: list[str], cache: Path) -> dict:
+    """Compile-time probes (cold, then warm on the fresh cache folder ``cache``), then the
+    generation benchmark in this process on that cache (its start-up loads the programs
+    instead of compiling them a third time; JAX keeps the folder for the process's later
+    programs)."""
     import benchmark
     import benchmark_compile
     import jax
 
     overrides = overrides + ['evaluation.engine="jax"']
-    with tempfile.TemporaryDirectory() as cache:
-        probes = [benchmark_compile.probe(ROOT, "configs/paper.toml", overrides, cache,
-                                          sizes=False) for _ in range(2)]
-        jax.config.update("jax_compilation_cache_dir", cache)
-        try:
-            row = benchmark.bench_generation("configs/paper.toml", overrides, 3)
-        finally:
-            jax.config.update("jax_compilation_cache_dir", None)
+    probes = [benchmark_compile.probe(ROOT, "configs/paper.toml", overrides, str(cache),
+                                      sizes=False) for _ in range(2)]
+    jax.config.update("jax_compilation_cache_dir", str(cache))
+    row = benchmark.bench_generation("configs/paper.toml", overrides, 3)
     return {"generation": row, "startup_from_cache": True, "compile_cold": probes[0],
             "compile_warm": probes[1]}
 
@@ -209,7 +206,7 @@ def main() -> None:
     # the headline figures first, the tests last
     scratch = Path(tempfile.mkdtemp(prefix="device_check-"))  # the steps' side files
     steps = {"plan": plan, "same_run": lambda: compare_same_run(scratch),
-             "generation": lambda: run_generation(sizes["generation"]),
+             "generation": lambda: run_generation(sizes["generation"], scratch / "jax-cache"),
              "world": lambda: run_world(sizes["worlds"]),
              "tests": lambda: run_tests(scratch, args.tests_timeout)}
     for name, fn in steps.items():

@@ -110,7 +110,7 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
         per_world = [jax.tree_util.tree_map(exact.mean_last,
                                             _episodes(controller, w, g, keys, engine))
                      for w in worlds]
-        return jax.tree_util.tree_map(lambda *m: sum(m) / len(m), *per_world)
+        return jax.tree_util.tree_map(lambda *m: exact.mean_last(jnp.stack(m, -1)), *per_world)
 
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
     if batch_size == AUTO:
