@@ -18,8 +18,11 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
+from antjax import exact
+from antjax.config import AUTO
 from antjax.controllers.protocol import Controller
 from antjax.engine import choose as engines
+from antjax.engine import memory
 from antjax.world.metrics import episode_counts, metrics_from_counts
 from antjax.world.sensors import observe
 from antjax.world.sim import reset, step_keys
@@ -30,6 +33,17 @@ from antjax.world.step import step
 def scenario_keys(key, n: int):
     """``n`` scenario keys drawn from ``key``."""
     return jax.random.split(key, n)
+
+
+def auto_batch_size(controller: Controller, params: WorldParams, genomes, n_scenarios: int,
+                    robot_counts: tuple[int, ...], engine: str) -> tuple[int, dict]:
+    """(``evaluation.batch_size = "auto"`` as a number, what it was chosen from: the engine
+    and the memory estimate) for a population ``genomes``."""
+    phenotype = memory.phenotype_shape(controller, genomes)
+    engine = engines.resolve(engine, engines.native_supports(phenotype))
+    p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
+    est = memory.estimate(controller, params, phenotype, p, n_scenarios, robot_counts)
+    return memory.resolve_batch_size(AUTO, est, engine), {"engine": engine, "estimate": est}
 
 
 def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine: str = "auto"):
@@ -77,14 +91,15 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
 
 
 def evaluate(controller: Controller, params: WorldParams, genomes, keys,
-             batch_size: int = 0, robot_counts: tuple[int, ...] = (),
+             batch_size: int | str = 0, robot_counts: tuple[int, ...] = (),
              engine: str = "auto", robot_weights: tuple[float, ...] = (),
              robot_combine: str = "mean") -> dict:
     """Mean episode metrics per individual, each an array [P] (``fitness`` among them).
 
     ``genomes``: a population pytree with leading axis P; ``keys``: scenario keys [S].
     ``batch_size`` > 0 evaluates that many individuals at a time (``lax.map``) to bound
-    memory when P × S is large; 0 evaluates all at once. Both give the same numbers.
+    memory when P × S is large; 0 evaluates all at once; ``"auto"`` chooses from the free
+    memory of the device (``antjax.engine.memory``). All give the same numbers.
     ``robot_counts`` (hybrid training, paper Fig. 8): score every individual on the same
     scenario keys once per robot count and average the per-count means with equal weight;
     empty scores with ``params.n_robots`` only. The ``fitness`` of a hybrid score is
@@ -96,17 +111,21 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
     weights = jnp.asarray(robot_weights or [1.0] * len(worlds), jnp.float32)
 
     def mean_metrics(g):
-        per_world = [jax.tree_util.tree_map(lambda a: jnp.mean(a.astype(jnp.float32), axis=-1),
+        per_world = [jax.tree_util.tree_map(exact.mean_last,
                                             _episodes(controller, w, g, keys, engine))
                      for w in worlds]
-        out = jax.tree_util.tree_map(lambda *m: sum(m) / len(m), *per_world)
+        out = jax.tree_util.tree_map(lambda *m: exact.mean_last(jnp.stack(m, -1)), *per_world)
         if len(worlds) == 1:
             return out
         weighted = jnp.stack([m["fitness"] for m in per_world], -1) * weights  # [P, counts]
-        combine = jnp.min if robot_combine == "min" else jnp.mean
-        return out | {"fitness": combine(weighted, axis=-1)}
+        combine = jnp.min(weighted, axis=-1) if robot_combine == "min" else \
+            exact.mean_last(weighted)
+        return out | {"fitness": combine}
 
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
+    if batch_size == AUTO:
+        batch_size, _ = auto_batch_size(controller, params, genomes, keys.shape[0],
+                                        robot_counts, engine)
     if batch_size <= 0 or batch_size >= p:
         return mean_metrics(genomes)
     if p % batch_size:
