@@ -133,7 +133,8 @@ def device_section(gpu: dict | None, dry: dict | None) -> list[str]:
     if dry:
         runs.append((dry, "CPU dry run"))
     for d, what in runs:
-        lines += [f"{what}: backend `{d['backend']}`, devices {d['machine']['devices']}."]
+        lines += [f"{what}: backend `{d['backend']}`, devices {d['machine']['devices']}, "
+                  f"1-minute load average {d['load_average_1min']:.1f} at its start."]
         gen = d.get("generation", {})
         if gen.get("ok"):
             g = gen["generation"]
@@ -157,8 +158,8 @@ def device_section(gpu: dict | None, dry: dict | None) -> list[str]:
         tests = d.get("tests", {})
         if tests.get("ok"):
             c = tests["counts"]
-            lines.append(f"- tests on the device: {c['tests']} run, {c['failures']} failed, "
-                         f"{c['errors']} errors")
+            lines.append(f"- tests (pytest on the default backend): {c['tests']} run, "
+                         f"{c['failures']} failed, {c['errors']} errors")
         failed = [name for name in ("plan", "same_run", "generation", "world", "tests")
                   if name in d and not d[name]["ok"]]
         if failed:

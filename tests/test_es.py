@@ -81,8 +81,9 @@ def test_es_run_resumes_exactly(tmp_path):
 
 def test_es_over_fc_improves_fitness():
     """The ES peer on the FC network, on a tiny world with a fixed seed: golden values of
-    FC + ES, P 32, 6 scenarios, 150 steps, key 0, 12 generations (measured 2026-12, CPU; they
-    change with the FC arithmetic or the ES / scenario RNG streams: rerun and paste)."""
+    FC + ES, P 32, 6 scenarios, 150 steps, key 0, 12 generations (measured 2026-12, CPU, again
+    after issue 14's fixed-order evaluation means; they change with the FC arithmetic, the ES /
+    scenario RNG streams or the means: rerun and paste)."""
     es = make_algorithm(load_run(None, ["controller=fc", "algorithm=es", "ga.population=32",
                                  "evaluation.scenarios=6", "world.timesteps=150"]))
     state, first = jax.jit(es.init)(jax.random.key(0))
@@ -90,5 +91,5 @@ def test_es_over_fc_improves_fitness():
     for _ in range(12):
         state, last = step(state)
     got = (float(first["mean_fitness"]), float(last["mean_fitness"]), float(state.best_fitness))
-    assert got == pytest.approx((0.0024305556435137987, 0.03975694999098778,
-                                 0.2388889193534851), abs=1e-7), got
+    assert got == pytest.approx((0.0024305558763444424, 0.02447916939854622,
+                                 0.21666668355464935), abs=1e-7), got

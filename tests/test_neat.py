@@ -183,11 +183,12 @@ def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
 def test_neat_improves_fitness(tmp_path):
     """NEAT on a tiny world with a fixed seed: golden (best, mean) fitness of the first and
     last generation, P 32, 6 scenarios, 150 steps, seed 0, 12 generations (measured 2026-12,
-    CPU; they change with neat-python's RNG use or the scenario streams: rerun and paste)."""
+    CPU, again after issue 14's fixed-order evaluation means; they change with neat-python's
+    RNG use, the scenario streams or the means: rerun and paste)."""
     params = WorldParams.from_config(WorldConfig(timesteps=150))
     neat_runs.neat_evolve(params, tmp_path, 12, seed=0, pop_size=32, n_scenarios=6)
     rows = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
     got = [(r["best_fitness"], r["mean_fitness"]) for r in (rows[0], rows[-1])]
     want = [(0.005555556155741215, 0.00017361112986691296),
-            (0.13333335518836975, 0.019791672006249428)]
+            (0.10000000894069672, 0.03090277872979641)]
     assert got == [pytest.approx(w, abs=1e-7) for w in want], got
