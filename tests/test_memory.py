@@ -51,9 +51,10 @@ def test_estimate_of_the_paper_ant_hand_worked():
     # dec_u 2624, dec_fn 64, dec_theta 128, dec_conc 64, dec_act 192, dec_inv 16,
     # field 12288, motor 192, w 6912, mot_act 2304, mot_inv 192, tag 768, vote 9216
     assert est.per_individual == 35040
-    # world state: cells 20·20·4 = 1600, pos 32, heading 16, carried 16, memory 16, and the
-    # counters; twice (scan carry), plus 4 robots · 8 · (41 + 12)
-    assert est.per_pair - 4 * 8 * 53 == 2 * (1600 + 32 + 16 + 16 + 16 + 28)
+    # world state: cells 20·20·4 = 1600, pos 32, heading 16, carried 16, memory 16, relay
+    # load origin 16, relay load 16, and 8 int32 counters 32; twice (scan carry), plus
+    # 4 robots · 8 · (41 + 12)
+    assert est.per_pair - 4 * 8 * 53 == 2 * (1600 + 32 + 16 + 16 + 16 + 16 + 16 + 32)
     assert est.tissue_per_robot == 16 * 192
     assert est.chunk_bytes(100) == 100 * 35040 + 100 * 100 * est.per_pair + 100 * 4 * 3072
 

@@ -17,11 +17,12 @@ import os
 import jax
 import numpy as np
 
-from antjax.config import N_INPUTS, RunConfig
+from antjax.config import AUTO, N_INPUTS, RunConfig
+from antjax.world.metrics import COUNTS
 from antjax.world.sim import reset
 from antjax.world.state import WorldParams
 
-EPISODE_COUNTERS_BYTES = 6 * 4  # native engine: int32 [P, S, 1 + N_COUNTERS], N_COUNTERS = 5
+EPISODE_COUNTERS_BYTES = (len(COUNTS) - 1) * 4  # native: int32 [P, S, inside + counters]
 KEY_BYTES = 8  # one threefry key's data: uint32[2]
 
 
@@ -68,7 +69,8 @@ def _refuse(need: int, what: str) -> None:
 def check_run(run: RunConfig, controller) -> None:
     """Refuse a run whose population and training scenarios cannot fit in memory."""
     p, s = run.ga.population, run.evaluation.scenarios
-    chunk = run.evaluation.batch_size or p
+    batch = run.evaluation.batch_size
+    chunk = 1 if batch == AUTO else batch or p  # "auto" chunks to fit: one individual at least
     per_scenario, per_episode = scenario_bytes(WorldParams.from_config(run.world),
                                                run.evaluation.engine)
     need = 2 * p * genome_bytes(controller) + s * per_scenario + chunk * s * per_episode
