@@ -274,7 +274,7 @@ class EvaluationConfig:
     brigade_handoffs: float = _spec(1.0, lo=0.0, doc="bucket-brigade threshold on hand-offs")
     relay_units: float = _spec(1.0, lo=0.0, doc="bucket-brigade solution: mean relayed "
                                "deliveries per episode at least this (issue 13)")
-    relay_share: float = _spec(0.05, lo=0.0, hi=1.0, doc="bucket-brigade solution: mean share "
+    relay_share: float = _spec(0.1, lo=0.0, hi=1.0, doc="bucket-brigade solution: mean share "
                                "of deliveries that came through a relay at least this")
     engine: str = _spec("auto", choices=("auto", "jax", "native"),
                         doc="who runs the episodes: native = numba on the CPU, jax = XLA (any "

@@ -142,16 +142,20 @@ def test_churn_passes_the_handoff_rule_but_no_null_controller_passes_the_relay_r
     assert churn["handoffs"]["mean"] > 50 and churn["handoff_brigade"]  # SPEC §1.7 is fooled
     assert not churn["bucket_brigade"] and churn["relayed"]["mean"] < 0.2
     assert not evaluate_baseline("greedy", run, 32, n_robots=8)["bucket_brigade"]
+    # with primitives a random team relays a few units per episode, a small share of many
+    prims = evaluate_baseline("random", load_run(None, ["world.behaviours=primitives"]), 32,
+                              n_robots=16)
+    assert prims["relayed"]["mean"] > 1 and not prims["bucket_brigade"]
 
 
 def test_brigade_verdicts_follow_the_thresholds():
-    run = load_run(None)  # relay_units 1, relay_share 0.05
+    run = load_run(None)  # relay_units 1, relay_share 0.1
     zeros = {k: np.zeros(4) for k in ("fitness", "handoffs", "brigade_ratio", "delivered",
                                       "removed", "blocked_ratio")}
     table = zeros | {"relayed": np.array([1.0, 1.0, 2.0, 0.0]),
-                     "relay_share": np.full(4, 0.05)}
+                     "relay_share": np.full(4, 0.1)}
     assert summarise(table, run)["bucket_brigade"]
-    assert not summarise(table | {"relay_share": np.full(4, 0.049)}, run)["bucket_brigade"]
+    assert not summarise(table | {"relay_share": np.full(4, 0.099)}, run)["bucket_brigade"]
     assert not summarise(table | {"relayed": np.array([1.0, 1.0, 1.0, 0.0])},
                          run)["bucket_brigade"]
     assert not summarise(table, run)["handoff_brigade"]  # no hand-offs at all

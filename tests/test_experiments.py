@@ -143,7 +143,11 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     before = sorted(p for p in (s.out / "runs").rglob("metrics.jsonl"))
     stamps = [p.stat().st_mtime_ns for p in before]
 
+    real = champions.evaluate_champion
+
     def no_evaluation(*a, **k):
+        if k.get("handoffs") is False:  # Fig. 9's ablation world: new evaluations
+            return real(*a, **k)
         raise AssertionError("evaluated again instead of using the cache")
 
     monkeypatch.setattr(champions, "evaluate_champion", no_evaluation)
