@@ -216,8 +216,9 @@ def _brigades(r: dict) -> list[str]:
         rows.append(("ANT with primitives forms more brigades than with basis behaviours",
                      "more", f"{p_} vs {b_} brigade champions over all counts",
                      (REPRODUCED if p_ > b_ else NOT_REPRODUCED, "counts over all team sizes")))
-    if "FC" in totals:
-        ant = max(v for k, v in totals.items() if k.startswith("ANT"))
+    ants = [v for k, v in totals.items() if k.startswith("ANT")]
+    if "FC" in totals and ants:
+        ant = max(ants)
         rows.append(("fixed networks do not form brigades", "FC fewer than ANT",
                      f"FC {totals['FC']} vs best ANT {ant}",
                      (REPRODUCED if totals["FC"] < ant else NOT_REPRODUCED,
