@@ -95,9 +95,25 @@ def _check_fields(section: str, obj: Any) -> None:
             if meta.get("choices") is not None and v not in meta["choices"]:
                 raise _fail(section, f.name, value, f"must be one of {meta['choices']}")
             lo, hi = meta.get("lo"), meta.get("hi")
+            if isinstance(v, str):  # a word of an int | str field ("auto"): no bounds
+                continue
             if lo is not None and v < lo or hi is not None and v > hi:
                 rng = f"[{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
                 raise _fail(section, f.name, value, f"must be in {rng}")
+
+
+def _check_auto_or_int(section: str, obj: Any, name: str) -> None:
+    """A field that is the word "auto" or an integer within its metadata's bounds; any other
+    value is refused with one message naming both."""
+    value = getattr(obj, name)
+    meta = next(f.metadata for f in dataclasses.fields(obj) if f.name == name)
+    lo, hi = meta.get("lo"), meta.get("hi")
+    if value == AUTO:
+        return
+    if isinstance(value, bool) or not isinstance(value, int) or \
+            lo is not None and value < lo or hi is not None and value > hi:
+        rng = f" in [{lo}, {hi}]" if hi is not None else f" >= {lo}" if lo is not None else ""
+        raise _fail(section, name, value, f'must be an integer{rng} or "auto"')
 
 
 N_INPUTS = 41  # SPEC §1.4: the controller input vector, bias included
@@ -106,7 +122,7 @@ GENE_GRID = 128
 WEIGHT_UNITS = (-128, 128)  # u, w, θ1, θ2: k = −128..128
 CONC_UNITS = (2, 128)  # conc: k = 2..128
 BASIS, PRIMITIVES = "basis", "primitives"
-AUTO = "auto"  # evaluation.batch_size chosen from the device's memory
+AUTO = "auto"  # evaluation.batch_size / robot_unroll chosen for the device
 N_BEHAVIOURS = {BASIS: 12, PRIMITIVES: 20}
 
 
@@ -267,8 +283,8 @@ class EvaluationConfig:
     scenarios: int = _spec(100, lo=1, doc="training scenarios per individual")
     resample: bool = _spec(False, doc="draw new training scenarios every generation")
     batch_size: int | str = _spec(
-        AUTO, doc='individuals per evaluation chunk; 0 = all at once, "auto" = as many as fit '
-        "the device's memory (antjax.engine.memory)")
+        AUTO, lo=0, doc='individuals per evaluation chunk; 0 = all at once, "auto" = as many '
+        "as fit the device's memory (antjax.engine.memory)")
     held_out: int = _spec(1000, lo=1, doc="held-out scenarios for reported results")
     brigade_ratio: float = _spec(0.1, lo=0.0, doc="bucket-brigade threshold on the ratio")
     brigade_handoffs: float = _spec(1.0, lo=0.0, doc="bucket-brigade threshold on hand-offs")
@@ -276,6 +292,10 @@ class EvaluationConfig:
                                "deliveries per episode at least this (issue 13)")
     relay_share: float = _spec(0.1, lo=0.0, hi=1.0, doc="bucket-brigade solution: mean share "
                                "of deliveries that came through a relay at least this")
+    robot_unroll: int | str = _spec(
+        AUTO, lo=1, hi=255, doc="JAX engine: robots per unrolled iteration of the world "
+        'step\'s robot loop (compile time and speed, never results); "auto" = 1 on a CPU, '
+        "4 on an accelerator")
     engine: str = _spec("auto", choices=("auto", "jax", "native"),
                         doc="who runs the episodes: native = numba on the CPU, jax = XLA (any "
                         "device), auto = native on a CPU, jax on an accelerator")
@@ -292,9 +312,8 @@ class EvaluationConfig:
                                "over robot counts of the weighted fitness")
 
     def __post_init__(self) -> None:
-        b = self.batch_size
-        if b != AUTO and (isinstance(b, bool) or not isinstance(b, int) or b < 0):
-            raise _fail("evaluation", "batch_size", b, 'must be an integer >= 0 or "auto"')
+        for name in ("batch_size", "robot_unroll"):
+            _check_auto_or_int("evaluation", self, name)
         _check_fields("evaluation", self)
 
 

@@ -25,12 +25,14 @@ from antjax.engine import native
 from antjax.reference import world as ref
 from antjax.world.sim import random_policy, reset, rollout
 from antjax.world.state import WorldParams
+from antjax.world.step import robot_unroll
 
 
-def bench_jax(cfg: WorldConfig, n_worlds: int, repeats: int) -> dict:
+def bench_jax(cfg: WorldConfig, n_worlds: int, repeats: int, unroll: int | None = None) -> dict:
+    """JAX engine; ``unroll``: robots per unrolled robot-loop iteration (None: the backend's)."""
     params = WorldParams.from_config(cfg)
     policy = random_policy(cfg.n_behaviours)
-    run = jax.jit(jax.vmap(lambda k: rollout(params, policy, k)[1]["fitness"]))
+    run = jax.jit(jax.vmap(lambda k: rollout(params, policy, k, unroll=unroll)[1]["fitness"]))
     keys = jax.random.split(jax.random.key(0), n_worlds)
     t0 = time.perf_counter()
     compiled = run.lower(keys).compile()
@@ -43,7 +45,8 @@ def bench_jax(cfg: WorldConfig, n_worlds: int, repeats: int) -> dict:
         compiled(k).block_until_ready()
         times.append(time.perf_counter() - t0)
     robot_steps = n_worlds * cfg.n_robots * cfg.timesteps
-    return {"n_worlds": n_worlds, "compile_s": compile_s, "run_s_best": min(times),
+    return {"n_worlds": n_worlds, "robot_unroll": robot_unroll(cfg.n_robots, unroll),
+            "compile_s": compile_s, "run_s_best": min(times),
             "run_s_median": statistics.median(times),
             "robot_steps_per_s": robot_steps / min(times)}
 
@@ -94,6 +97,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--reference-episodes", type=int, default=5)
     ap.add_argument("--behaviours", default="basis", choices=["basis", "primitives"])
+    ap.add_argument("--robot-unroll", type=int, help="JAX engine: robots per unrolled "
+                    "robot-loop iteration (default: the backend's, world.step.robot_unroll)")
     ap.add_argument("--out", help="also write the JSON here")
     args = ap.parse_args()
     compilation_cache.disable()  # compile times are part of the measurement
@@ -102,7 +107,7 @@ def main() -> None:
         "benchmark": "world", "config": {"n_robots": 4, "timesteps": 300,
                                          "behaviours": args.behaviours},
         "machine": machine(),
-        "jax": [bench_jax(cfg, n, args.repeats) for n in args.worlds],
+        "jax": [bench_jax(cfg, n, args.repeats, args.robot_unroll) for n in args.worlds],
         "native": [bench_native(cfg, n, args.repeats) for n in args.worlds],
     }
     results["native_over_jax"] = [

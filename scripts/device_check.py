@@ -37,6 +37,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
 TESTS = ["tests/test_population_form.py", "tests/test_same_on_every_device.py",
+         "tests/test_robot_unroll.py",
          "tests/test_tissue_parity.py",
          "tests/test_world_parity.py::test_jax_matches_reference_every_step[4-3-basis]",
          "tests/test_world_parity.py::test_jax_matches_reference_every_step[16-1-primitives]",
@@ -47,6 +48,7 @@ TESTS = ["tests/test_population_form.py", "tests/test_same_on_every_device.py",
 SAME_RUN = ["ga.population=16", "evaluation.scenarios=8", "world.timesteps=100",
             "ga.tournament=0.2", 'evaluation.engine="jax"', "seed=3"]
 SAME_RUN_GENERATIONS = 3
+ROBOT_UNROLLS = (1, 4)  # the world benchmarked with its robot loop rolled and unrolled
 MUTATIONS = 12
 SIZES = {"full": {"worlds": [10_000, 100_000], "generation": []},
          "small": {"worlds": [1_000, 10_000],
@@ -109,7 +111,8 @@ def run_world(worlds: list[int]) -> dict:
     from antjax.config import WorldConfig
 
     cfg = WorldConfig(n_robots=4, timesteps=300)
-    return {"jax": [benchmark_world.bench_jax(cfg, n, 3) for n in worlds]}
+    return {"jax": [benchmark_world.bench_jax(cfg, n, 3, unroll) for n in worlds
+                    for unroll in ROBOT_UNROLLS]}
 
 
 def same_run_metrics() -> dict:

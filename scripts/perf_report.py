@@ -8,17 +8,25 @@ and ``engines:end`` markers of docs/performance.md.
     python scripts/benchmark_world.py --out docs/benchmarks/world.json
     python scripts/benchmark_startup.py --out docs/benchmarks/startup.json
     python scripts/benchmark_compile.py --repeats 3 --out docs/benchmarks/compile.json
+    python scripts/benchmark_compile.py --repeats 3 --set evaluation.robot_unroll=4 \
+        --label "robot loop unrolled 4" --out docs/benchmarks/compile_robot_unroll_4.json
+    python scripts/benchmark_world.py --robot-unroll 4 \
+        --out docs/benchmarks/world_robot_unroll_4.json
     python scripts/device_check.py --small --out docs/benchmarks/device_check_cpu_dry_run.json
     python scripts/perf_report.py
 
 ``compile_before.json`` is ``benchmark_compile.py --source`` of the commit before the compile
-work (an export of it), ``device_check.json`` the accelerator run of
-``scripts/device_check.sh`` (copied from its ``$OUT``) once a GPU session has made one.
+work (an export of it); ``compile_robot_unroll_4.json`` and ``world_robot_unroll_4.json`` the
+same benchmarks with the robot loop unrolled (``--set evaluation.robot_unroll=4``,
+``--robot-unroll 4``), the accelerators' default, measured on this CPU; ``device_check.json``
+the accelerator run of ``scripts/device_check.sh`` (copied from its ``$OUT``) once a GPU
+session has made one.
 """
 
 from __future__ import annotations
 
 import json
+import statistics
 from pathlib import Path
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
@@ -96,29 +104,55 @@ def _stat(d: dict) -> str:
     return f"{d['min']:.1f} s (median {d['median']:.1f} s)"
 
 
-def compile_section(after: dict, before: dict | None) -> list[str]:
-    """The JAX engine's compile time of a generation, cold and warm cache."""
+def compile_section(now: dict, before: dict | None, variant: dict | None) -> list[str]:
+    """The JAX engine's compile time of a generation, cold and warm cache: one row each for
+    the code before the compile work, the current code (``now``, also split per program) and
+    its variant with the robot loop unrolled, where measured."""
     lines = ["### JAX engine: compile time of the paper generation", "",
-             f"`scripts/benchmark_compile.py`, {len(after['cold'])} fresh processes per "
+             f"`scripts/benchmark_compile.py`, {len(now['cold'])} fresh processes per "
              "row (an empty persistent cache, then a second process on it); min (median) "
              "over them. The machine is 2 cores shared with other jobs; the load column is "
              "the 1-minute load average during the row (compile times grow with it). "
-             f"Machine: {_machine(after['machine'])}.", "",
+             f"Machine: {_machine(now['machine'])}.", "",
              "| code | load | compile, empty cache (wall) | compile (CPU s) | "
              "ready, empty cache | ready, second process (cache) |",
              "|---|---:|---:|---:|---:|---:|"]
-    for label, d in (("before", before), ("now", after)):
+    for d in (before, now, variant):
         if d:
             load = d["load_average_1min"]
-            lines.append(f"| {d.get('label') or label} | {min(load):.1f}–{max(load):.1f} | "
+            lines.append(f"| {d['label']} | {min(load):.1f}–{max(load):.1f} | "
                          f"{_stat(d['cold_compile_s'])} | {_stat(d['cold_compile_cpu_s'])} | "
                          f"{_stat(d['cold_ready_s'])} | {_stat(d['warm_ready_s'])} |")
-    calls = after["cold"][0]["calls"]
-    lines += ["", "Per program (first cold process): " + "; ".join(
+    lines += ["", "Per program (first cold process of the current code): " + "; ".join(
         f"`{name}` {c['lower_s']:.1f} s to trace and lower, {c['compile_s']:.1f} s to compile"
         + (f", {c['hlo_chars'] / 1e6:.2f} M chars of optimised HLO" if "hlo_chars" in c
-           else "") for name, c in calls.items()) + ".", ""]
+           else "") for name, c in now["cold"][0]["calls"].items()) + ".", ""]
+    warm = now["warm"]
+    parts = {"Python start-up and imports": [w["imports_s"] for w in warm],
+             "tracing and lowering": [sum(c["lower_s"] for c in w["calls"].values())
+                                      for w in warm],
+             "loading the compiled programs from the cache": [
+                 sum(c["compile_s"] for c in w["calls"].values()) for w in warm]}
+    lines += ["Where the second process's time goes (median over its processes): " + "; ".join(
+        f"{what} {statistics.median(v):.2f} s" for what, v in parts.items()) + ".", ""]
     return lines
+
+
+def robot_loop_section(rolled: dict, unrolled: dict) -> list[str]:
+    """The world step's robot loop rolled (this CPU's default) and unrolled 4: the JAX world
+    at each batch size (``world.json`` and ``world_robot_unroll_4.json``)."""
+    lines = ["### JAX engine: the robot loop rolled or unrolled (`evaluation.robot_unroll`)", "",
+             "`scripts/benchmark_world.py` (and `--robot-unroll 4`), same machine and session; "
+             "same bits either way (tests/test_robot_unroll.py).", "",
+             "| worlds | rolled: compile (s) | rolled: M robot-steps / s | unrolled 4: compile "
+             "(s) | unrolled 4: M robot-steps / s | rolled ÷ unrolled |",
+             "|---:|---:|---:|---:|---:|---:|"]
+    for a, b in zip(rolled["jax"], unrolled["jax"], strict=True):
+        lines.append(f"| {a['n_worlds']:,} | {a['compile_s']:.1f} | "
+                     f"{a['robot_steps_per_s'] / 1e6:.3g} | {b['compile_s']:.1f} | "
+                     f"{b['robot_steps_per_s'] / 1e6:.3g} | "
+                     f"{a['robot_steps_per_s'] / b['robot_steps_per_s']:.2f}× |")
+    return lines + [""]
 
 
 def device_section(gpu: dict | None, dry: dict | None) -> list[str]:
@@ -148,6 +182,7 @@ def device_section(gpu: dict | None, dry: dict | None) -> list[str]:
         if world.get("ok"):
             lines.append("- world alone: " + ", ".join(
                 f"{r['n_worlds']:,} worlds {r['robot_steps_per_s'] / 1e6:.1f} M robot-steps/s"
+                + (f" (robot loop unrolled {r['robot_unroll']})" if "robot_unroll" in r else "")
                 for r in world["jax"]) + " (target on an H100: ≥ 200 M at 100,000 worlds)")
         same = d.get("same_run", {})
         if same.get("ok"):
@@ -185,7 +220,10 @@ def report() -> str:
                 f"{s['fresh_compile_s']:.1f} s; in a later process (cache): "
                 f"{s['cached_load_s']:.2f} s. Machine: {_machine(s['machine'])}.", ""]
     if c:
-        out += compile_section(c, _load("compile_before"))
+        out += compile_section(c, _load("compile_before"), _load("compile_robot_unroll_4"))
+    w4 = _load("world_robot_unroll_4")
+    if w and w4:
+        out += robot_loop_section(w, w4)
     out += device_section(_load("device_check"), _load("device_check_cpu_dry_run"))
     return "\n".join(out)
 

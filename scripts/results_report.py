@@ -3,9 +3,12 @@
     python scripts/results_report.py                      # results/ → docs/figures, docs/results.md
     python scripts/results_report.py --results OUT --scale cpu
 
-Copies OUT/NAME.json and OUT/NAME.png of every experiment that has run into
+Copies OUT/NAME.json and OUT/NAME.png of every experiment that has run at the scale into
 docs/figures/NAME_SCALE.json / .png, then renders docs/results.md from the copied JSON
-(``antjax.experiments.report``): every number and verdict in it comes from those files.
+(``antjax.experiments.report``): every number and verdict in it comes from those files. A
+result counts only when it was made with the scale's current budget (seeds, generations,
+held-out scenarios, as in ``study.SCALES``): one from an older definition of the same scale
+name is left out and named, and its copy in docs/figures removed.
 """
 
 from __future__ import annotations
@@ -18,6 +21,18 @@ from pathlib import Path
 
 from antjax.experiments.paper import EXPERIMENTS
 from antjax.experiments.report import render
+from antjax.experiments.study import SCALES
+
+
+def made_at(result: dict, scale: str) -> bool:
+    """Whether ``result`` was made at ``scale`` as the scale is defined now (a study's own
+    scale, not in ``SCALES``, by its name only)."""
+    want = SCALES.get(scale)
+    if want is None:
+        return result.get("scale") == scale
+    return (result.get("scale") == scale and "budget" in result
+            and (result.get("seeds"), result.get("generations"), result.get("held_out"))
+            == (want.seeds, want.generations, want.held_out))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,16 +47,22 @@ def main(argv: list[str] | None = None) -> int:
     results = {}
     for name in EXPERIMENTS:
         path = src / f"{name}.json"
-        if path.exists() and json.loads(path.read_text()).get("scale") == args.scale:
-            shutil.copyfile(path, figures / f"{name}_{args.scale}.json")
-            if (src / f"{name}.png").exists():
-                shutil.copyfile(src / f"{name}.png", figures / f"{name}_{args.scale}.png")
         copied = figures / f"{name}_{args.scale}.json"
-        if copied.exists():
-            result = json.loads(copied.read_text())
-            if result.get("scale") == args.scale:
-                png = figures / f"{name}_{args.scale}.png"
-                results[name] = result | ({"png_name": png.name} if png.exists() else {})
+        png = figures / f"{name}_{args.scale}.png"
+        if path.exists() and made_at(json.loads(path.read_text()), args.scale):
+            shutil.copyfile(path, copied)
+            if (src / f"{name}.png").exists():
+                shutil.copyfile(src / f"{name}.png", png)
+        if not copied.exists():
+            continue
+        result = json.loads(copied.read_text())
+        if made_at(result, args.scale):
+            results[name] = result | ({"png_name": png.name} if png.exists() else {})
+        else:
+            print(f"left out {copied} (made at an older definition of --scale {args.scale}); "
+                  "removed with its figure")
+            copied.unlink()
+            png.unlink(missing_ok=True)
     Path(args.out).write_text(render(results) + "\n")
     print(f"wrote {args.out} from {len(results)} experiment(s): {', '.join(results)}")
     return 0

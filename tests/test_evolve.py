@@ -408,7 +408,7 @@ def test_hybrid_training_scores_each_robot_count_and_averages():
 def test_hybrid_fitness_is_the_weighted_mean_or_min_over_counts(monkeypatch, weights, combine):
     # Episodes stubbed with a fitness that depends on the robot count, individual and scenario
     # (random controllers deliver nothing in a test-sized run): the combination alone, vs NumPy.
-    def fake(controller, params, genomes, keys, engine="auto"):
+    def fake(controller, params, genomes, keys, engine="auto", robot_unroll="auto"):
         p, s = genomes.shape[0], keys.shape[0]
         grid = jnp.arange(p)[:, None] * 0.1 + jnp.arange(s)[None, :] * 0.01
         table = {"fitness": jnp.sin(grid * params.n_robots) ** 2, "attempted": grid + 1}

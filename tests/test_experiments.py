@@ -333,3 +333,34 @@ def test_report_renders_the_experiments_json(study, tmp_path):
     assert (figures / "fig5_custom.json").exists() and (figures / "fig5_custom.png").exists()
     assert "![Fig. 5" in out.read_text() and report.ci(fig5["conditions"]["1"]["fitness"]) in \
         out.read_text()
+    # a result of an older definition of a named scale is left out and its copy removed
+    stale = figures / "fig5_cpu.json"
+    stale.write_text(json.dumps(fig5 | {"scale": "cpu", "generations": 20}))
+    assert script.main(["--results", str(tmp_path / "none"), "--scale", "cpu", "--figures",
+                        str(figures), "--out", str(out)]) == 0
+    assert not stale.exists() and "`python scripts/experiment.py fig5`" in out.read_text()
+
+
+def test_baselines_are_cached_by_world_and_rules_not_by_condition(tmp_path, monkeypatch):
+    """A baseline depends on the world, the evaluation's rules and the seed only: conditions
+    that differ in the controller or the GA share one cached evaluation; another world, rule
+    or seed is scored anew."""
+    calls = []
+
+    def fake(name, run, scenarios, **world):
+        calls.append((name, run.world.n_robots, run.evaluation.relay_share, run.seed))
+        return {"baseline": name, "fitness": {"mean": 0.25}}
+
+    monkeypatch.setattr(study_module, "evaluate_baseline", fake)
+    s = Study(tmp_path, TINY, config=None, progress=None)
+    for overrides in ([], ['controller="pc"'], ["ga.population=6"]):
+        assert s.baseline("greedy", overrides, 0)["fitness"]["mean"] == 0.25
+    assert calls == [("greedy", 4, 0.1, 0)]
+    s.baseline("greedy", ["world.n_robots=2"], 0)
+    s.baseline("greedy", ["evaluation.relay_share=0.2"], 0)
+    s.baseline("greedy", ['controller="pc"'], 1)
+    s.baseline("random", [], 0)
+    assert calls[1:] == [("greedy", 2, 0.1, 0), ("greedy", 4, 0.2, 0), ("greedy", 4, 0.1, 1),
+                         ("random", 4, 0.1, 0)]
+    assert sorted(p.name for p in (tmp_path / "baselines").iterdir()) == [
+        "base", "evaluation.relay_share=0.2", "world.n_robots=2"]

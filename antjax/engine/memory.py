@@ -1,4 +1,7 @@
-"""How much memory the JAX engine's evaluation needs, and ``evaluation.batch_size = "auto"``.
+"""Memory: how much an evaluation needs (``evaluation.batch_size = "auto"``), and a lower bound
+that refuses a hopeless run or evaluation before any work.
+
+**The JAX engine's estimate.**
 
 The JAX engine advances all P × S worlds of an evaluation in lock-step (``lax.scan`` over
 timesteps), so its memory grows with the number of individual-scenario pairs it holds at
@@ -25,6 +28,15 @@ The estimate (bytes of one chunk of ``b`` individuals on S scenarios with N robo
 The constants were fitted to XLA's buffer assignment (``compiled.memory_analysis()``) of the
 paper's ANT evaluation on the CPU (per pair 2.3 kB, per robot 0.36 kB + 3.4 kB of tissue);
 ``tests/test_memory.py`` checks the estimate against it within a factor of 2.
+
+**The lower bound** (:func:`check_run`, :func:`check_evaluation`). ``ga.population = 10**12``
+or ``evaluation.scenarios = 10**12`` pass every range check, then die out of memory (or in an
+overflow) deep inside JAX. The bound counts only what must exist at once whatever the engine:
+the population and its offspring (``2 P`` genomes), the start state and per-step robot-order
+keys of every scenario (``S (state + 8 T)`` bytes), and six int32 counters per episode of an
+evaluation chunk (the native engine's ``[P, S, 6]`` table; the JAX engine holds a whole world
+state per episode instead). Sizes come from ``jax.eval_shape``, so nothing is allocated. A
+config whose bound exceeds the machine's physical memory is refused with the figure.
 """
 
 from __future__ import annotations
@@ -37,20 +49,28 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
-from antjax.config import AUTO, N_INPUTS
+from antjax.config import AUTO, N_INPUTS, RunConfig
 from antjax.controllers import protocol
 from antjax.controllers.protocol import Controller
+from antjax.world.metrics import COUNTS
 from antjax.world.sim import reset
 from antjax.world.state import WorldParams
 
 SAFETY = 0.5  # share of the free memory one evaluation may take
 IO_BYTES_PER_BIT = 8  # per robot and input / behaviour bit
 TISSUE_BYTES_PER_UNIT = 16  # four float32 values per unit of the controller, per robot
+EPISODE_COUNTERS_BYTES = (len(COUNTS) - 1) * 4  # native: int32 [P, S, inside + counters]
+KEY_BYTES = 8  # one threefry key's data: uint32[2]
 
 
 def _nbytes(tree) -> int:
     return sum(math.prod(a.shape) * jnp.dtype(a.dtype).itemsize
                for a in jax.tree_util.tree_leaves(tree))
+
+
+def _state_bytes(params: WorldParams) -> int:
+    """Bytes of one ``WorldState`` of ``params``'s world (from its shapes)."""
+    return _nbytes(jax.eval_shape(lambda k: reset(params, k), jax.random.key(0)))
 
 
 @dataclass(frozen=True)
@@ -92,13 +112,12 @@ def estimate(controller: Controller, params: WorldParams, phenotype, population:
     largest of ``robot_counts`` when given: hybrid training scores the counts one after
     another)."""
     n = max(robot_counts or (params.n_robots,))
-    state = jax.eval_shape(lambda k: reset(dataclasses.replace(params, n_robots=n), k),
-                           jax.random.key(0))
+    state = _state_bytes(dataclasses.replace(params, n_robots=n))
     units = max((d for a in jax.tree_util.tree_leaves(phenotype) for d in a.shape), default=1)
     bits = N_INPUTS + controller.n_behaviours
     return Estimate(population, scenarios, n, form or protocol.population_form(),
                     per_individual=_nbytes(phenotype),
-                    per_pair=2 * _nbytes(state) + n * IO_BYTES_PER_BIT * bits,
+                    per_pair=2 * state + n * IO_BYTES_PER_BIT * bits,
                     tissue_per_robot=TISSUE_BYTES_PER_UNIT * units)
 
 
@@ -134,3 +153,58 @@ def resolve_batch_size(batch_size: int | str, est: Estimate, engine: str) -> int
     if engine == "native":
         return 0
     return auto_batch_size(est, int(SAFETY * free_bytes()[0]))
+
+
+# -- the lower bound ---------------------------------------------------------------------
+
+def physical_memory() -> int:
+    """Bytes of physical memory of this machine."""
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def _human(n: float) -> str:
+    units = ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB")
+    i = 0
+    while n >= 1024 and i < len(units) - 1:
+        n, i = n / 1024, i + 1
+    return f"{n:.1f} {units[i]}"
+
+
+def genome_bytes(controller) -> int:
+    """Bytes of one genome (NEAT: its 41·K connection weights, a lower bound)."""
+    try:
+        return _nbytes(jax.eval_shape(controller.init, jax.random.key(0)))
+    except NotImplementedError:  # NEAT: genomes are neat-python's, packed per generation
+        return N_INPUTS * controller.n_behaviours * 4
+
+
+def scenario_bytes(params: WorldParams, engine: str) -> tuple[int, int]:
+    """(bytes per scenario, bytes per episode) that an evaluation holds at once."""
+    state = _state_bytes(params)
+    episode = state if engine == "jax" else EPISODE_COUNTERS_BYTES
+    return state + KEY_BYTES * params.timesteps, episode
+
+
+def _refuse(need: int, what: str) -> None:
+    have = physical_memory()
+    if need > have:
+        raise ValueError(f"{what} need at least {_human(need)} of memory, more than the "
+                         f"{_human(have)} of this machine; lower them")
+
+
+def check_run(run: RunConfig, controller) -> None:
+    """Refuse a run whose population and training scenarios cannot fit in memory."""
+    p, s = run.ga.population, run.evaluation.scenarios
+    batch = run.evaluation.batch_size
+    chunk = 1 if batch == AUTO else batch or p  # "auto" chunks to fit: one individual at least
+    per_scenario, per_episode = scenario_bytes(WorldParams.from_config(run.world),
+                                               run.evaluation.engine)
+    need = 2 * p * genome_bytes(controller) + s * per_scenario + chunk * s * per_episode
+    _refuse(need, f"ga.population = {p} and evaluation.scenarios = {s}")
+
+
+def check_evaluation(run: RunConfig, scenarios: int, name: str = "--scenarios") -> None:
+    """Refuse an evaluation of one champion on ``scenarios`` episodes that cannot fit."""
+    per_scenario, per_episode = scenario_bytes(WorldParams.from_config(run.world),
+                                               run.evaluation.engine)
+    _refuse(scenarios * (per_scenario + per_episode), f"{name} = {scenarios} scenarios")

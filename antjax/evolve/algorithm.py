@@ -114,7 +114,8 @@ class Algorithm:
         """Mean episode metrics [P] of a population on scenario keys [S]."""
         ev = self.evaluation
         return evaluate(self.controller, self.params, population, scenarios, ev.batch_size,
-                        ev.robot_counts, ev.engine, ev.robot_weights, ev.robot_combine)
+                        ev.robot_counts, ev.engine, ev.robot_weights, ev.robot_combine,
+                        ev.robot_unroll)
 
     def tell(self, state, population, scores: dict):
         """(scored state, generation metrics): ``population`` and its fitness written into

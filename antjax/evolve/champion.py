@@ -9,7 +9,7 @@ import jax
 import numpy as np
 
 from antjax.config import RunConfig
-from antjax.evolve import memory
+from antjax.engine import memory
 from antjax.evolve.evaluate import episode_table, scenario_keys
 from antjax.evolve.run import open_run
 from antjax.stats import mean_ci
@@ -23,7 +23,8 @@ SUMMARY_METRICS = ("handoffs", "brigade_ratio", "relayed", "relay_share", "deliv
                    "blocked_ratio")
 # One compiled program per (controller, world shape): evaluating many champions of a study
 # with the same settings traces and compiles once.
-_episode_table = jax.jit(episode_table, static_argnums=0, static_argnames="engine")
+_episode_table = jax.jit(episode_table, static_argnums=0,
+                         static_argnames=("engine", "robot_unroll"))
 
 
 def held_out_keys(run: RunConfig, n: int | None = None):
@@ -84,7 +85,8 @@ def load_champion(folder: str | Path) -> Champion:
 def _scenario_table(champ: Champion, run: RunConfig, scenarios: int | None) -> dict:
     params = WorldParams.from_config(run.world)
     table = _episode_table(champ.controller, params, champ.genome, held_out_keys(run, scenarios),
-                           engine=run.evaluation.engine)
+                           engine=run.evaluation.engine,
+                           robot_unroll=run.evaluation.robot_unroll)
     return {k: np.asarray(v) for k, v in table.items()}
 
 

@@ -46,14 +46,16 @@ def auto_batch_size(controller: Controller, params: WorldParams, genomes, n_scen
     return memory.resolve_batch_size(AUTO, est, engine), {"engine": engine, "estimate": est}
 
 
-def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine: str = "auto"):
+def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine: str = "auto",
+              robot_unroll: int | str = AUTO):
     """Per-episode metrics dict of arrays [P, S] for genomes [P] on scenario keys [S].
 
     A controller with a ``world`` method (co-evolved cues) scores each individual in its own
     world, ``controller.world(params, genome)`` (params with a P axis); otherwise all share
     ``params``. Reset does not read the cues, so start states come from ``params`` either way.
     ``engine`` (``antjax.engine``) runs the episodes: the same integer totals either way, and
-    the float metrics are computed from them here.
+    the float metrics are computed from them here. ``robot_unroll``: the JAX engine's
+    ``evaluation.robot_unroll`` (``antjax.world.step.robot_unroll``).
     """
     phenotypes = jax.vmap(controller.develop)(genomes)
     orders = jax.vmap(controller.behaviour_order)(genomes)  # [P, K]
@@ -76,7 +78,9 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
         return jax.vmap(jax.vmap(f, in_axes=(None, 0, *s_axes)), in_axes=(p_axis, 0, *p_axes))
 
     # step's other arguments: bits [P, S, N, K], step keys [S] and behaviour orders [P, K]
-    step_ps = over_ps(lambda w, s, b, k, o: step(w, s, b, key=k, behaviour_order=o),
+    unroll = None if robot_unroll == AUTO else robot_unroll
+    step_ps = over_ps(lambda w, s, b, k, o: step(w, s, b, key=k, behaviour_order=o,
+                                                 unroll=unroll),
                       p_axes=(0, None, 0), s_axes=(0, 0, None))
     observe_ps = over_ps(observe)
 
@@ -93,7 +97,7 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
 def evaluate(controller: Controller, params: WorldParams, genomes, keys,
              batch_size: int | str = 0, robot_counts: tuple[int, ...] = (),
              engine: str = "auto", robot_weights: tuple[float, ...] = (),
-             robot_combine: str = "mean") -> dict:
+             robot_combine: str = "mean", robot_unroll: int | str = AUTO) -> dict:
     """Mean episode metrics per individual, each an array [P] (``fitness`` among them).
 
     ``genomes``: a population pytree with leading axis P; ``keys``: scenario keys [S].
@@ -105,14 +109,16 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
     empty scores with ``params.n_robots`` only. The ``fitness`` of a hybrid score is
     instead ``robot_combine`` ("mean" or "min") over counts of the per-count mean fitness
     times its ``robot_weights`` entry (empty: all 1). ``engine``: ``evaluation.engine``
-    (``antjax.engine``); every engine gives the same numbers.
+    (``antjax.engine``); every engine gives the same numbers, as does every
+    ``robot_unroll`` (``evaluation.robot_unroll``, the JAX engine's robot loop).
     """
     worlds = [dataclasses.replace(params, n_robots=n) for n in robot_counts] or [params]
     weights = jnp.asarray(robot_weights or [1.0] * len(worlds), jnp.float32)
 
     def mean_metrics(g):
         per_world = [jax.tree_util.tree_map(exact.mean_last,
-                                            _episodes(controller, w, g, keys, engine))
+                                            _episodes(controller, w, g, keys, engine,
+                                                      robot_unroll))
                      for w in worlds]
         out = jax.tree_util.tree_map(lambda *m: exact.mean_last(jnp.stack(m, -1)), *per_world)
         if len(worlds) == 1:
@@ -138,8 +144,8 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
 
 
 def episode_table(controller: Controller, params: WorldParams, genome, keys,
-                  engine: str = "auto") -> dict:
+                  engine: str = "auto", robot_unroll: int | str = AUTO) -> dict:
     """Per-scenario metrics of one genome: each an array [S] (for confidence intervals)."""
     one = jax.tree_util.tree_map(lambda a: a[None], genome)
     return jax.tree_util.tree_map(lambda a: a[0], _episodes(controller, params, one, keys,
-                                                            engine))
+                                                            engine, robot_unroll))

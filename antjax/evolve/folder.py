@@ -45,16 +45,17 @@ class Busy(Exception):
     """Another process holds the run folder's lock (the message names it)."""
 
 
-NOT_IDENTITY = {"ga": ("generations",), "evaluation": ("engine", "batch_size")}
+NOT_IDENTITY = {"ga": ("generations",),
+                "evaluation": ("engine", "batch_size", "robot_unroll")}
 
 
 def config_hash(run: RunConfig) -> str:
     """Hash of the config values that shape the run and differ from their defaults.
 
     Left out: the run's length (``ga.generations``), how it is scored (``evaluation.engine``,
-    ``evaluation.batch_size``: every engine and chunking gives the same bits), and every value
-    equal to its default, so a release that adds a config field with a default keeps the
-    hashes, and the checkpoints, of existing run folders valid.
+    ``batch_size``, ``robot_unroll``: every engine, chunking and unrolling gives the same
+    bits), and every value equal to its default, so a release that adds a config field with
+    a default keeps the hashes, and the checkpoints, of existing run folders valid.
     """
     ours, default = run.to_dict(), RunConfig().to_dict()
     d = {}

@@ -20,7 +20,7 @@ from pathlib import Path
 import jax
 
 from antjax.config import RunConfig
-from antjax.evolve import memory
+from antjax.engine import memory
 from antjax.evolve.checkpoint import check_directory
 from antjax.evolve.folder import (
     CHECKPOINTS,

@@ -14,6 +14,7 @@ evaluation settings and the champion's generation.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from dataclasses import dataclass
@@ -25,7 +26,7 @@ from antjax.config import RunConfig, load_run
 from antjax.evolve import champion as champions
 from antjax.evolve import folder as run_folder
 from antjax.evolve.baseline import evaluate_baseline
-from antjax.evolve.folder import Busy
+from antjax.evolve.folder import NOT_IDENTITY, Busy
 from antjax.experiments.common import run_or_resume
 from antjax.stats import t95
 
@@ -73,11 +74,11 @@ def _value(v) -> str:
 
 
 def condition_name(run: RunConfig, base: RunConfig) -> str:
-    """Folder name of a condition: its config values that differ from ``base`` (seed and
-    run length excluded), e.g. ``world.n_robots=8`` or ``evaluation.robot_counts=1+16``;
-    ``base`` when none differ."""
+    """Folder name of a condition: its config values that differ from ``base`` (the seed and
+    what does not change a run's results, ``folder.NOT_IDENTITY``, excluded), e.g.
+    ``world.n_robots=8`` or ``evaluation.robot_counts=1+16``; ``base`` when none differ."""
     a, b = _flat(run.to_dict()), _flat(base.to_dict())
-    skip = {"seed", "ga.generations"}
+    skip = {"seed"} | {f"{section}.{k}" for section, keys in NOT_IDENTITY.items() for k in keys}
     diff = [f"{k}={_value(v)}" for k, v in sorted(a.items()) if k not in skip and b.get(k) != v]
     return "__".join(diff) or "base"
 
@@ -172,12 +173,17 @@ class Study:
         """Hand-designed controller ``name`` (``antjax baseline``) on the held-out scenarios
         of seed ``seed`` of a condition — the scenarios that seed's champion is scored on, so
         the two pair exactly — optionally in another world; cached under
-        ``OUT/baselines/<condition>/seed-<k>``."""
-        folder = self.folder(overrides, seed)
-        cache = self.out / "baselines" / folder.parent.name / folder.name
+        ``OUT/baselines/<scope>/seed-<k>``, where the scope names only what a baseline
+        depends on (the world and the evaluation's rules), so conditions that differ in the
+        controller, the GA or the cues share their baselines."""
+        run = self.config(overrides, seed)
+        scope = dataclasses.replace(RunConfig(), world=run.world, evaluation=run.evaluation)
+        names_scope = dataclasses.replace(RunConfig(), world=self.names_base.world,
+                                          evaluation=self.names_base.evaluation)
+        cache = self.out / "baselines" / condition_name(scope, names_scope) / f"seed-{seed}"
         cache.mkdir(parents=True, exist_ok=True)
         key = {"baseline": name, "scenarios": self.scale.held_out,
                "summary": champions.SUMMARY_VERSION,
                **{k: v for k, v in sorted(world.items()) if v is not None}}
         return run_folder.cached_evaluation(cache, key, lambda: evaluate_baseline(
-            name, self.config(overrides, seed), self.scale.held_out, **world))
+            name, run, self.scale.held_out, **world))

@@ -124,17 +124,18 @@ def step_keys(key, timesteps: int):
 
 
 def rollout_from(params: WorldParams, state: WorldState, policy: Policy, key,
-                 behaviour_order=None, trajectory: bool = False):
+                 behaviour_order=None, trajectory: bool = False, unroll: int | None = None):
     """Run ``params.timesteps`` steps from ``state``.
 
     Returns (final state, episode metrics dict, trajectory) where the trajectory is a
     ``WorldState`` with a leading time axis [T + 1] (initial state first) when requested,
-    else None. The keys of every step come from ``step_keys(key, T)``.
+    else None. The keys of every step come from ``step_keys(key, T)``. ``unroll``: robots
+    per unrolled iteration of the step's robot loop (``step.robot_unroll``; never changes bits).
     """
     def body(s, keys):
         k_policy, k_order = keys
         bits = policy(observe(params, s), k_policy)
-        s = step(params, s, bits, key=k_order, behaviour_order=behaviour_order)
+        s = step(params, s, bits, key=k_order, behaviour_order=behaviour_order, unroll=unroll)
         return s, (s if trajectory else None)
 
     final, states = jax.lax.scan(body, state, step_keys(key, params.timesteps))
@@ -145,11 +146,11 @@ def rollout_from(params: WorldParams, state: WorldState, policy: Policy, key,
 
 
 def rollout(params: WorldParams, policy: Policy, key, behaviour_order=None,
-            trajectory: bool = False):
+            trajectory: bool = False, unroll: int | None = None):
     """A whole episode of one scenario: ``reset`` from the key, then ``rollout_from``."""
     k_reset, k_run = jax.random.split(key)
     return rollout_from(params, reset(params, k_reset), policy, k_run, behaviour_order,
-                        trajectory)
+                        trajectory, unroll)
 
 
 def random_policy(n_behaviours: int, p: float = 0.5) -> Policy:

@@ -43,7 +43,18 @@ from antjax.world.state import (
 
 DELIVERED, HANDOFFS, REMOVED, ATTEMPTED, BLOCKED, RELAYED = range(6)
 RELAY_MIN = 2  # cells: an offer lies this far outside the dump and this much nearer its origin
-ROBOT_UNROLL = 4  # robots per unrolled loop iteration: faster, longer compile
+CPU_ROBOT_UNROLL, ACCELERATOR_ROBOT_UNROLL = 1, 4
+
+
+def robot_unroll(n_robots: int, unroll: int | None = None) -> int:
+    """Robots per iteration of the robot loop: ``unroll`` (``evaluation.robot_unroll``) or
+    the backend's default, at most ``n_robots``. Every value gives the same bits. On a CPU
+    the rolled loop compiles faster and runs one unbatched world far faster, for a slower
+    large batch; accelerators keep the unrolled form (docs/performance.md, "robot loop")."""
+    if unroll is None:
+        cpu = jax.default_backend() == "cpu"
+        unroll = CPU_ROBOT_UNROLL if cpu else ACCELERATOR_ROBOT_UNROLL
+    return max(1, min(n_robots, unroll))
 
 
 @jax.tree_util.register_dataclass
@@ -391,14 +402,15 @@ def _grid(params: WorldParams, a: _Acting, me: _Robot, events) -> tuple[_Acting,
 
 
 def step(params: WorldParams, state: WorldState, bits, *, key=None, order=None,
-         behaviour_order=None) -> WorldState:
+         behaviour_order=None, unroll: int | None = None) -> WorldState:
     """Advance one timestep.
 
     ``bits`` bool[N, K] triggered behaviours (from ``observe`` of this state). The robot order
     is given by exactly one of ``key``, a PRNG key (random order, ``robot_order_from``), or
     ``order``, int[N] with ``order[j]`` the j-th robot to act; both or neither, a key given
     as ``order`` or an order given as ``key`` raise ``ValueError``. ``behaviour_order`` int[K],
-    the execution order (default 0..K−1, the basis order).
+    the execution order (default 0..K−1, the basis order). ``unroll``: robots per unrolled
+    iteration of the robot loop (``robot_unroll``; compile time and speed only, never bits).
     """
     n, k = state.n_robots, params.n_behaviours
     if (key is None) == (order is None):
@@ -444,7 +456,7 @@ def step(params: WorldParams, state: WorldState, bits, *, key=None, order=None,
                 carried=tuple(state.carried), load_from=tuple(state.load_from),
                 relay_load=tuple(state.relay_load),
                 counters=tuple(jnp.asarray(c, jnp.int32) for c in counters))
-    a = jax.lax.fori_loop(0, n, act, a, unroll=min(n, ROBOT_UNROLL))
+    a = jax.lax.fori_loop(0, n, act, a, unroll=robot_unroll(n, unroll))
     c = a.counters
     return dataclasses.replace(
         state, cells=a.cells.reshape(state.cells.shape),
