@@ -151,7 +151,7 @@ def robot_loop_section(rolled: dict, unrolled: dict) -> list[str]:
         lines.append(f"| {a['n_worlds']:,} | {a['compile_s']:.1f} | "
                      f"{a['robot_steps_per_s'] / 1e6:.3g} | {b['compile_s']:.1f} | "
                      f"{b['robot_steps_per_s'] / 1e6:.3g} | "
-                     f"{a['robot_steps_per_s'] / b['robot_steps_per_s']:.2f}× |")
+                     f"{a['robot_steps_per_s'] / b['robot_steps_per_s']:.3g}× |")
     return lines + [""]
 
 
