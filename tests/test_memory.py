@@ -115,4 +115,5 @@ def test_dry_run_prints_the_plan_and_writes_nothing(tmp_path, monkeypatch, capsy
     chosen = plan["batch_size"]["chosen"]
     assert 0 < chosen < 100 and 100 % chosen == 0 and plan["bytes_per_chunk"] <= 30_000_000
     assert plan["batch_size"]["chunks"] * chosen == 100
+    assert plan["robot_unroll"] == {"config": "auto", "chosen": 1}  # rolled on this CPU
     assert not list(tmp_path.iterdir())

@@ -1,6 +1,7 @@
 """What a run would do, without doing it (``antjax evolve … --dry-run``): the shapes of a
-generation's evaluation, its estimated memory, the chunking ``evaluation.batch_size`` gives
-and the engine that would score it. Reads nothing but the config; writes no file."""
+generation's evaluation, its estimated memory, the chunking ``evaluation.batch_size`` gives,
+the engine that would score it and the JAX engine's robot-loop unrolling. Reads nothing but
+the config; writes no file."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from antjax.config import AUTO, N_INPUTS, RunConfig
 from antjax.engine import memory
 from antjax.evolve.evaluate import auto_batch_size
 from antjax.evolve.registry import make_algorithm
+from antjax.world.step import robot_unroll
 
 
 def dry_run(run: RunConfig) -> dict:
@@ -39,4 +41,6 @@ def dry_run(run: RunConfig) -> dict:
         "free_bytes": free, "free_bytes_from": source, "safety": memory.SAFETY,
         "batch_size": {"config": ev.batch_size, "chosen": batch, "chunks": p // chunk,
                        "individuals_per_chunk": chunk},
+        "robot_unroll": {"config": ev.robot_unroll, "chosen": robot_unroll(
+            n, None if ev.robot_unroll == AUTO else ev.robot_unroll)},
     }
