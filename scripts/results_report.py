@@ -3,8 +3,9 @@
     python scripts/results_report.py                      # results/ → docs/figures, docs/results.md
     python scripts/results_report.py --results OUT --scale cpu
 
-Copies OUT/NAME.json and OUT/NAME.png of every experiment that has run at the scale into
-docs/figures/NAME_SCALE.json / .png, then renders docs/results.md from the copied JSON
+Copies OUT/NAME.json (with the generation time of its runs added, from their metrics) and
+OUT/NAME.png of every experiment that has run at the scale into docs/figures/NAME_SCALE.json /
+.png, then renders docs/results.md from the copied JSON
 (``antjax.experiments.report``): every number and verdict in it comes from those files. A
 result counts only when it was made with the scale's current budget (seeds, generations,
 held-out scenarios, as in ``study.SCALES``): one from an older definition of the same scale
@@ -19,6 +20,8 @@ import shutil
 import sys
 from pathlib import Path
 
+from antjax.evolve.folder import read_metrics
+from antjax.experiments.common import write_json
 from antjax.experiments.paper import EXPERIMENTS
 from antjax.experiments.report import render
 from antjax.experiments.study import SCALES
@@ -35,6 +38,25 @@ def made_at(result: dict, scale: str) -> bool:
             == (want.seeds, want.generations, want.held_out))
 
 
+def _folders(tree) -> list[str]:
+    """Every run folder named in a result (its ``folders`` lists, at any depth)."""
+    if isinstance(tree, dict):
+        own = [f for f in tree.get("folders", []) if isinstance(f, str)]
+        return own + [f for v in tree.values() for f in _folders(v)]
+    if isinstance(tree, list):
+        return [f for v in tree for f in _folders(v)]
+    return []
+
+
+def evolution_time(result: dict) -> dict:
+    """The runs behind ``result`` and the wall-clock seconds their generations took, as each
+    run logged them (``seconds`` of metrics.jsonl; processes that shared the machine each
+    count their own time)."""
+    folders = sorted({f for f in _folders(result) if Path(f).is_dir()})
+    seconds = sum(float(read_metrics(f)["seconds"].sum()) for f in folders)
+    return {"runs": len(folders), "seconds": seconds}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--results", default="results", help="the experiments' output folder")
@@ -49,8 +71,9 @@ def main(argv: list[str] | None = None) -> int:
         path = src / f"{name}.json"
         copied = figures / f"{name}_{args.scale}.json"
         png = figures / f"{name}_{args.scale}.png"
-        if path.exists() and made_at(json.loads(path.read_text()), args.scale):
-            shutil.copyfile(path, copied)
+        fresh = json.loads(path.read_text()) if path.exists() else None
+        if fresh is not None and made_at(fresh, args.scale):
+            write_json(copied, fresh | {"evolution": evolution_time(fresh)})
             if (src / f"{name}.png").exists():
                 shutil.copyfile(src / f"{name}.png", png)
         if not copied.exists():

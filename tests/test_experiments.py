@@ -331,6 +331,10 @@ def test_report_renders_the_experiments_json(study, tmp_path):
     assert script.main(["--results", str(s.out), "--scale", "custom", "--figures",
                         str(figures), "--out", str(out)]) == 0
     assert (figures / "fig5_custom.json").exists() and (figures / "fig5_custom.png").exists()
+    spent = json.loads((figures / "fig5_custom.json").read_text())["evolution"]
+    runs = {f for c in fig5["conditions"].values() for f in c["folders"]}
+    assert spent["runs"] == len(runs) == TINY.seeds * 2 and spent["seconds"] > 0
+    assert f"Evolution: {len(runs)} runs" in out.read_text()
     assert "![Fig. 5" in out.read_text() and report.ci(fig5["conditions"]["1"]["fitness"]) in \
         out.read_text()
     # a result of an older definition of a named scale is left out and its copy removed

@@ -327,6 +327,10 @@ def render(results: dict[str, dict]) -> str:
         if name not in results:
             out += [f"Not run at this scale yet: `python scripts/experiment.py {name}`.", ""]
             continue
+        spent = results[name].get("evolution")
+        if spent and spent["runs"]:
+            out += [f"Evolution: {spent['runs']} runs, {_num(spent['seconds'] / 3600, 1)} h of "
+                    "generation time (the wall-clock seconds each run logged).", ""]
         png = results[name].get("png_name")
         if png:
             out += [f"![{title}](figures/{png})", ""]
