@@ -20,6 +20,8 @@ import shutil
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from antjax.evolve.folder import read_metrics
 from antjax.experiments.common import write_json
 from antjax.experiments.paper import EXPERIMENTS
@@ -49,12 +51,14 @@ def _folders(tree) -> list[str]:
 
 
 def evolution_time(result: dict) -> dict:
-    """The runs behind ``result`` and the wall-clock seconds their generations took, as each
-    run logged them (``seconds`` of metrics.jsonl; processes that shared the machine each
-    count their own time)."""
+    """The runs behind ``result`` and their generation time: per run, the median of the
+    wall-clock seconds its generations logged (``seconds`` of metrics.jsonl) times their
+    number — the median, so that a run paused or stopped mid-generation counts its typical
+    generation, not the pause."""
     folders = sorted({f for f in _folders(result) if Path(f).is_dir()})
-    seconds = sum(float(read_metrics(f)["seconds"].sum()) for f in folders)
-    return {"runs": len(folders), "seconds": seconds}
+    per_run = [read_metrics(f)["seconds"] for f in folders]
+    return {"runs": len(folders),
+            "seconds": float(sum(np.median(s) * len(s) for s in per_run))}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -330,7 +330,8 @@ def render(results: dict[str, dict]) -> str:
         spent = results[name].get("evolution")
         if spent and spent["runs"]:
             out += [f"Evolution: {spent['runs']} runs, {_num(spent['seconds'] / 3600, 1)} h of "
-                    "generation time (the wall-clock seconds each run logged).", ""]
+                    "generation time (per run: its median wall-clock seconds per generation × "
+                    "generations).", ""]
         png = results[name].get("png_name")
         if png:
             out += [f"![{title}](figures/{png})", ""]
