@@ -3,14 +3,16 @@
 Each measurement is a new Python process that builds the run of ``--config`` (JAX engine) and
 compiles the four programs of a generation (``Algorithm.compiled``: ask_init, ask, score,
 tell) ahead of time for the run's shapes; it reports, per program, the seconds to trace and
-lower it and to compile it (wall clock and the process's CPU seconds, which a loaded machine
-disturbs less), its StableHLO and optimised-HLO sizes, and ``ready_s``: from the process's
-first line to all four programs compiled, i.e. the moment generation 0 starts running.
+lower it (or to load its traced program, ``antjax.program_cache``) and to compile it (wall
+clock and the process's CPU seconds, which a loaded machine disturbs less), its StableHLO and
+optimised-HLO sizes, and ``ready_s``: from the process's first line to all four programs
+compiled, i.e. the moment generation 0 starts running.
 
 Per repeat, two processes share a fresh persistent-cache folder (``antjax.compilation_cache``):
-``cold`` compiles everything (an empty cache), ``warm`` is the second process with the same
-shapes, which loads the programs from the cache. ``--source`` measures another checkout (e.g.
-an older commit exported with ``git archive``) with the same script.
+``cold`` traces and compiles everything (an empty cache), ``warm`` is the second process with
+the same shapes, which loads the traced and the compiled programs from the cache.
+``--source`` measures another checkout (e.g. an older commit exported with ``git archive``)
+with the same script.
 
     python scripts/benchmark_compile.py --repeats 3 --out docs/benchmarks/compile.json
 """
@@ -44,20 +46,22 @@ monitoring.register_event_listener(
     lambda event, **_: hits.append(event) if event == "/jax/compilation_cache/cache_hits" else None)
 run = load_run(sys.argv[1], json.loads(sys.argv[2]))
 alg = make_algorithm(run)
+programs = alg.compiled()
 t_imports = time.perf_counter() - t_start
 calls = {}
 
 
 def compile_call(name, *args):
-    # trace once: the output shapes feed the next call, as in a generation
+    # trace once (or load the traced program): the output shapes feed the next call
     t0, c0 = time.perf_counter(), time.process_time()
-    traced = jax.jit(getattr(alg, name)).trace(*args)
+    program = getattr(programs, name)
+    traced = program.jitted(*args).trace(*args)
     lowered = traced.lower()
     t1, c1 = time.perf_counter(), time.process_time()
     compiled = lowered.compile()
     t2, c2 = time.perf_counter(), time.process_time()
     calls[name] = {"lower_s": t1 - t0, "compile_s": t2 - t1, "compile_cpu_s": c2 - c1,
-                   "lower_cpu_s": c1 - c0}
+                   "lower_cpu_s": c1 - c0, "program_loaded": program.loaded}
     if sys.argv[3] == "sizes":
         calls[name] |= {"stablehlo_chars": len(lowered.as_text()),
                         "hlo_chars": len(compiled.as_text())}

@@ -36,6 +36,7 @@ from antjax import exact
 from antjax.controllers.protocol import Controller
 from antjax.evolve.checkpoint import CheckpointStore
 from antjax.evolve.evaluate import evaluate
+from antjax.program_cache import Program
 
 SCENARIO_STREAM = 1  # fold_in tag of the training-scenario keys (fixed scenarios)
 
@@ -139,9 +140,9 @@ class Algorithm:
     # -- hooks of the loop ----------------------------------------------------------------
 
     def compiled(self) -> Calls:
-        """The calls the loop makes, each compiled once for the whole run."""
-        return Calls(jax.jit(self.ask_init), jax.jit(self.ask), jax.jit(self.score),
-                     jax.jit(self.tell))
+        """The calls the loop makes, each compiled once for the whole run, their traced
+        programs kept on disk for the next process (``antjax.program_cache``)."""
+        return Calls(*(Program(f) for f in (self.ask_init, self.ask, self.score, self.tell)))
 
     def place(self, state):
         """A scored state placed on the devices for the loop (population axis sharded)."""
