@@ -368,3 +368,26 @@ def test_baselines_are_cached_by_world_and_rules_not_by_condition(tmp_path, monk
                          ("random", 4, 0.1, 0)]
     assert sorted(p.name for p in (tmp_path / "baselines").iterdir()) == [
         "base", "evaluation.relay_share=0.2", "world.n_robots=2"]
+
+
+def test_table3_section_compares_partitions_and_the_greedy_baseline():
+    """Table 3's page from a hand-made result: the paired claims, the 71 % level, and
+    "evolution beats a designer" per partition count with its verdict."""
+    from antjax.experiments import report
+
+    def cond(values, greedy):
+        runs = np.array(values)
+        return {"fitness": mean_ci(runs), "fitness_per_run": list(runs),
+                "baselines": {"greedy": {"fitness": mean_ci([greedy] * len(runs))}},
+                "paper_percent": [71, 3], "plateau": {"plateaued": True},
+                "vs_greedy": paired(runs, [greedy] * len(runs))}
+
+    conditions = {"1": cond([0.70, 0.72, 0.74], 0.58), "4": cond([0.50, 0.62, 0.55], 0.58),
+                  "16": cond([0.60, 0.61, 0.59], 0.58)}
+    r = {"conditions": conditions,
+         "paired": {"1 vs 4": paired([0.70, 0.72, 0.74], [0.50, 0.62, 0.55])}}
+    text = "\n".join(report._templates(r))
+    assert "| 1 | 72 [67, 77] | 70, 72, 74 |" in text  # mean 72 %, t-interval ± 4.97 %
+    assert "| 4 robots, 1 partition: 71 % | 71 ± 3 % | 72 [67, 77] | **reproduced** |" in text
+    assert "evolution beats a designer (1 partition) | — | ANT − greedy: +0.140" in text
+    assert "(4 partitions) | — | ANT − greedy: −0.023" in text and "**not reproduced**" in text

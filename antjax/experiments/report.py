@@ -81,11 +81,23 @@ def _condition_table(conditions: dict, label: str) -> list[str]:
            "| baselines | still rising at the end? |", "|---|---|---|---|---|---|"]
     for name, c in conditions.items():
         runs = ", ".join(_num(v) for v in c["fitness_per_run"])
-        rising = "no (plateau)" if c["plateau"]["plateaued"] else \
-            f"yes (+{_num(c['plateau']['gain']['mean'])} over the last quarter)"
         out.append(f"| {name} | {ci(c['fitness'])} | {runs} | {pair(c['vs_greedy'])} | "
-                   f"{_baseline_cells(c)} | {rising} |")
+                   f"{_baseline_cells(c)} | {_rising(c)} |")
     return out
+
+
+def _rising(c: dict) -> str:
+    """Whether a condition's best-so-far curves still rose over their last quarter."""
+    if c["plateau"]["plateaued"]:
+        return "no (plateau)"
+    return f"yes (+{_num(c['plateau']['gain']['mean'])} over the last quarter)"
+
+
+def _beats_greedy(conditions: dict) -> list[tuple]:
+    """Claim rows "evolution beats a designer": each condition's champions − greedy, paired."""
+    return [(f"evolution beats a designer ({name})", "—",
+             f"ANT − greedy: {pair(c['vs_greedy'])}", order_verdict(c["vs_greedy"]))
+            for name, c in conditions.items()]
 
 
 def _density(r: dict) -> list[str]:
@@ -99,9 +111,7 @@ def _density(r: dict) -> list[str]:
              f"{best} − {hi}: {pair(r['optimum_vs'].get(hi))}",
              order_verdict(r["optimum_vs"].get(hi)) if best != hi else
              (NOT_REPRODUCED, "the optimum is the largest team"))]
-    rows += [(f"evolution beats a designer ({n} robots)", "—",
-              f"ANT − greedy: {pair(c['vs_greedy'])}", order_verdict(c["vs_greedy"]))
-             for n, c in cond.items()]
+    rows += _beats_greedy({f"{n} robots": c for n, c in cond.items()})
     antagonism = ["| robots | units taken out of the dump / episode | blocked ratio |",
                   "|---:|---:|---:|"]
     antagonism += [f"| {n} | {ci(c['removed'], 1)} | {ci(c['blocked_ratio'])} |"
@@ -235,13 +245,13 @@ def _beacon(r: dict) -> list[str]:
 
 def _templates(r: dict) -> list[str]:
     cond = r["conditions"]
-    table = ["| partitions | this project (%) [95 % CI] | per run (%) | greedy (%) | paper (%) |",
-             "|---|---|---|---|---|"]
+    table = ["| partitions | this project (%) [95 % CI] | per run (%) | greedy (%) | paper (%) "
+             "| still rising at the end? |", "|---|---|---|---|---|---|"]
     for p, c in cond.items():
         per_run = ", ".join(_num(100 * v, 0) for v in c["fitness_per_run"])
         table.append(f"| {p} | {ci(c['fitness'], 0, 100)} | {per_run} | "
                      f"{ci(c['baselines']['greedy']['fitness'], 0, 100)} | "
-                     f"{c['paper_percent'][0]} ± {c['paper_percent'][1]} |")
+                     f"{c['paper_percent'][0]} ± {c['paper_percent'][1]} | {_rising(c)} |")
     one = cond["1"]
     lo, hi = (100 * v for v in one["fitness"]["ci95"])
     level = (REPRODUCED if lo <= 71 <= hi else WEAKER if hi < 71 else NOT_REPRODUCED,
@@ -249,6 +259,8 @@ def _templates(r: dict) -> list[str]:
     rows = [(f"{k}: fewer partitions, higher fitness", "71 > 59 > 49 %", pair(d), order_verdict(d))
             for k, d in r["paired"].items()]
     rows.append(("4 robots, 1 partition: 71 %", "71 ± 3 %", ci(one["fitness"], 0, 100), level))
+    rows += _beats_greedy({f"{p} partition{'' if p == '1' else 's'}": c
+                           for p, c in cond.items()})
     return table + [""] + _claims(rows)
 
 
