@@ -77,13 +77,19 @@ def _baseline_cells(cond: dict) -> str:
 
 
 def _condition_table(conditions: dict, label: str) -> list[str]:
-    out = [f"| {label} | champions' held-out fitness [95 % CI] | per run | vs greedy (paired) "
-           "| baselines | still rising at the end? |", "|---|---|---|---|---|---|"]
+    out = [f"| {label} | champions' held-out fitness [95 % CI] | per run | held-out solutions "
+           "(fitness > threshold) | vs greedy (paired) | baselines | still rising at the end? |",
+           "|---|---|---|---|---|---|---|"]
     for name, c in conditions.items():
         runs = ", ".join(_num(v) for v in c["fitness_per_run"])
-        out.append(f"| {name} | {ci(c['fitness'])} | {runs} | {pair(c['vs_greedy'])} | "
-                   f"{_baseline_cells(c)} | {_rising(c)} |")
+        out.append(f"| {name} | {ci(c['fitness'])} | {runs} | "
+                   f"{c['held_out_solutions']} of {len(c['fitness_per_run'])} | "
+                   f"{pair(c['vs_greedy'])} | {_baseline_cells(c)} | {_rising(c)} |")
     return out
+
+
+def _robots(n: str) -> str:
+    return f"{n} robot{'' if n == '1' else 's'}"
 
 
 def _rising(c: dict) -> str:
@@ -108,15 +114,16 @@ def _density(r: dict) -> list[str]:
              order_verdict(r["optimum_vs"].get(lo)) if best != lo else
              (NOT_REPRODUCED, "the optimum is one robot")),
             ("beyond it, more robots reduce fitness (antagonism)", "falls after the optimum",
-             f"{best} − {hi}: {pair(r['optimum_vs'].get(hi))}",
+             f"{best} − {hi}: {pair(r['optimum_vs'].get(hi))}" if best != hi else
+             f"the optimum is the largest team tried ({hi} robots): no fall seen",
              order_verdict(r["optimum_vs"].get(hi)) if best != hi else
              (NOT_REPRODUCED, "the optimum is the largest team"))]
-    rows += _beats_greedy({f"{n} robots": c for n, c in cond.items()})
+    rows += _beats_greedy({_robots(n): c for n, c in cond.items()})
     antagonism = ["| robots | units taken out of the dump / episode | blocked ratio |",
                   "|---:|---:|---:|"]
     antagonism += [f"| {n} | {ci(c['removed'], 1)} | {ci(c['blocked_ratio'])} |"
                    for n, c in cond.items()]
-    return (_condition_table({f"{n} robots": c for n, c in cond.items()}, "robots")
+    return (_condition_table({_robots(n): c for n, c in cond.items()}, "robots")
             + [""] + antagonism + [""] + _claims(rows))
 
 
