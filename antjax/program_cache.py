@@ -193,8 +193,8 @@ def _load(path: Path) -> export.Exported | None:
 def _store(fn, args, path: Path) -> export.Exported:
     """Export ``fn`` for ``args`` and store it at ``path`` (its node types beside it)."""
     exported = export.export(jax.jit(fn))(*args)
-    types = _node_types(exported.in_tree) + [
-        t for t in _node_types(exported.out_tree) if t not in _node_types(exported.in_tree)]
+    types = _node_types(exported.in_tree)
+    types += [t for t in _node_types(exported.out_tree) if t not in types]
     for cls in types:
         _register(cls)
     blob = exported.serialize()

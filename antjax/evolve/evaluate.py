@@ -78,9 +78,8 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
         return jax.vmap(jax.vmap(f, in_axes=(None, 0, *s_axes)), in_axes=(p_axis, 0, *p_axes))
 
     # step's other arguments: bits [P, S, N, K], step keys [S] and behaviour orders [P, K]
-    unroll = None if robot_unroll == AUTO else robot_unroll
     step_ps = over_ps(lambda w, s, b, k, o: step(w, s, b, key=k, behaviour_order=o,
-                                                 unroll=unroll),
+                                                 unroll=robot_unroll),
                       p_axes=(0, None, 0), s_axes=(0, 0, None))
     observe_ps = over_ps(observe)
 

@@ -41,6 +41,6 @@ def dry_run(run: RunConfig) -> dict:
         "free_bytes": free, "free_bytes_from": source, "safety": memory.SAFETY,
         "batch_size": {"config": ev.batch_size, "chosen": batch, "chunks": p // chunk,
                        "individuals_per_chunk": chunk},
-        "robot_unroll": {"config": ev.robot_unroll, "chosen": robot_unroll(
-            n, None if ev.robot_unroll == AUTO else ev.robot_unroll)},
+        "robot_unroll": {"config": ev.robot_unroll,
+                         "chosen": robot_unroll(n, ev.robot_unroll)},
     }

@@ -30,6 +30,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from antjax.config import AUTO
 from antjax.world import behaviours, geometry
 from antjax.world.state import (
     DROP_MASK,
@@ -46,12 +47,13 @@ RELAY_MIN = 2  # cells: an offer lies this far outside the dump and this much ne
 CPU_ROBOT_UNROLL, ACCELERATOR_ROBOT_UNROLL = 1, 4
 
 
-def robot_unroll(n_robots: int, unroll: int | None = None) -> int:
-    """Robots per iteration of the robot loop: ``unroll`` (``evaluation.robot_unroll``) or
-    the backend's default, at most ``n_robots``. Every value gives the same bits. On a CPU
-    the rolled loop compiles faster and runs one unbatched world far faster, for a slower
-    large batch; accelerators keep the unrolled form (docs/performance.md, "robot loop")."""
-    if unroll is None:
+def robot_unroll(n_robots: int, unroll: int | str | None = None) -> int:
+    """Robots per iteration of the robot loop: ``unroll`` (``evaluation.robot_unroll``) or,
+    for None or "auto", the backend's default, at most ``n_robots``. Every value gives the
+    same bits. On a CPU the rolled loop compiles faster and runs one unbatched world far
+    faster, for a slower large batch; accelerators keep the unrolled form
+    (docs/performance.md, "robot loop")."""
+    if unroll is None or unroll == AUTO:
         cpu = jax.default_backend() == "cpu"
         unroll = CPU_ROBOT_UNROLL if cpu else ACCELERATOR_ROBOT_UNROLL
     return max(1, min(n_robots, unroll))
@@ -402,7 +404,7 @@ def _grid(params: WorldParams, a: _Acting, me: _Robot, events) -> tuple[_Acting,
 
 
 def step(params: WorldParams, state: WorldState, bits, *, key=None, order=None,
-         behaviour_order=None, unroll: int | None = None) -> WorldState:
+         behaviour_order=None, unroll: int | str | None = None) -> WorldState:
     """Advance one timestep.
 
     ``bits`` bool[N, K] triggered behaviours (from ``observe`` of this state). The robot order
