@@ -96,15 +96,16 @@ def main() -> None:
     ap.add_argument("--worlds", type=int, nargs="+", default=[1, 100, 10_000])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--reference-episodes", type=int, default=5)
+    ap.add_argument("--robots", type=int, default=4, help="robots per world")
     ap.add_argument("--behaviours", default="basis", choices=["basis", "primitives"])
     ap.add_argument("--robot-unroll", type=int, help="JAX engine: robots per unrolled "
                     "robot-loop iteration (default: the backend's, world.step.robot_unroll)")
     ap.add_argument("--out", help="also write the JSON here")
     args = ap.parse_args()
     compilation_cache.disable()  # compile times are part of the measurement
-    cfg = WorldConfig(n_robots=4, timesteps=300, behaviours=args.behaviours)
+    cfg = WorldConfig(n_robots=args.robots, timesteps=300, behaviours=args.behaviours)
     results = {
-        "benchmark": "world", "config": {"n_robots": 4, "timesteps": 300,
+        "benchmark": "world", "config": {"n_robots": args.robots, "timesteps": 300,
                                          "behaviours": args.behaviours},
         "machine": machine(),
         "jax": [bench_jax(cfg, n, args.repeats, args.robot_unroll) for n in args.worlds],

@@ -12,13 +12,17 @@ and ``engines:end`` markers of docs/performance.md.
         --label "robot loop unrolled 4" --out docs/benchmarks/compile_robot_unroll_4.json
     python scripts/benchmark_world.py --robot-unroll 4 \
         --out docs/benchmarks/world_robot_unroll_4.json
+    python scripts/benchmark_world.py --robots 16 --worlds 1 100 1000 --reference-episodes 0 \
+        --out docs/benchmarks/world_16_robots.json
     python scripts/device_check.py --small --out docs/benchmarks/device_check_cpu_dry_run.json
     python scripts/perf_report.py
 
 ``compile_before.json`` is ``benchmark_compile.py --source`` of the commit before the compile
 work (an export of it); ``compile_robot_unroll_4.json`` and ``world_robot_unroll_4.json`` the
 same benchmarks with the robot loop unrolled (``--set evaluation.robot_unroll=4``,
-``--robot-unroll 4``), the accelerators' default, measured on this CPU; ``device_check.json``
+``--robot-unroll 4``), the accelerators' default, measured on this CPU;
+``world_16_robots_before.json`` the 16-robot world benchmark of the commit before the robot
+order by counting (1a7552b); ``device_check.json``
 the accelerator run of ``scripts/device_check.sh`` (copied from its ``$OUT``) once a GPU
 session has made one.
 """
@@ -138,20 +142,20 @@ def compile_section(now: dict, before: dict | None, variant: dict | None) -> lis
     return lines
 
 
-def robot_loop_section(rolled: dict, unrolled: dict) -> list[str]:
-    """The world step's robot loop rolled (this CPU's default) and unrolled 4: the JAX world
-    at each batch size (``world.json`` and ``world_robot_unroll_4.json``)."""
-    lines = ["### JAX engine: the robot loop rolled or unrolled (`evaluation.robot_unroll`)", "",
-             "`scripts/benchmark_world.py` (and `--robot-unroll 4`), same machine and session; "
-             "same bits either way (tests/test_robot_unroll.py).", "",
-             "| worlds | rolled: compile (s) | rolled: M robot-steps / s | unrolled 4: compile "
-             "(s) | unrolled 4: M robot-steps / s | rolled ÷ unrolled |",
+def world_comparison(title: str, note: str, labels: tuple[str, str], a: dict, b: dict,
+                     ) -> list[str]:
+    """Two runs of ``benchmark_world.py`` side by side: the JAX world's compile time and speed
+    at each batch size, and the speed ratio a ÷ b."""
+    la, lb = labels
+    lines = [f"### {title}", "", note, "",
+             f"| worlds | {la}: compile (s) | {la}: M robot-steps / s | {lb}: compile (s) | "
+             f"{lb}: M robot-steps / s | {la} ÷ {lb} |",
              "|---:|---:|---:|---:|---:|---:|"]
-    for a, b in zip(rolled["jax"], unrolled["jax"], strict=True):
-        lines.append(f"| {a['n_worlds']:,} | {a['compile_s']:.1f} | "
-                     f"{a['robot_steps_per_s'] / 1e6:.3g} | {b['compile_s']:.1f} | "
-                     f"{b['robot_steps_per_s'] / 1e6:.3g} | "
-                     f"{a['robot_steps_per_s'] / b['robot_steps_per_s']:.3g}× |")
+    for x, y in zip(a["jax"], b["jax"], strict=True):
+        lines.append(f"| {x['n_worlds']:,} | {x['compile_s']:.1f} | "
+                     f"{x['robot_steps_per_s'] / 1e6:.3g} | {y['compile_s']:.1f} | "
+                     f"{y['robot_steps_per_s'] / 1e6:.3g} | "
+                     f"{x['robot_steps_per_s'] / y['robot_steps_per_s']:.3g}× |")
     return lines + [""]
 
 
@@ -223,7 +227,19 @@ def report() -> str:
         out += compile_section(c, _load("compile_before"), _load("compile_robot_unroll_4"))
     w4 = _load("world_robot_unroll_4")
     if w and w4:
-        out += robot_loop_section(w, w4)
+        out += world_comparison(
+            "JAX engine: the robot loop rolled or unrolled (`evaluation.robot_unroll`)",
+            "`scripts/benchmark_world.py` (and `--robot-unroll 4`), same machine and session; "
+            "same bits either way (tests/test_robot_unroll.py).", ("rolled", "unrolled 4"), w, w4)
+    order, order_before = _load("world_16_robots"), _load("world_16_robots_before")
+    if order and order_before:
+        out += world_comparison(
+            "JAX engine: the robot order by counting, 16 robots",
+            "`scripts/benchmark_world.py --robots 16 --worlds 1 100 1000 --reference-episodes 0`"
+            ", before and after the step's random robot order became one [N, N] comparison "
+            "instead of N² scalar ones (same bits: the stable argsort, tests/test_world.py), "
+            f"same machine and session ({_machine(order['machine'])}).", ("now", "before"),
+            order, order_before)
     out += device_section(_load("device_check"), _load("device_check_cpu_dry_run"))
     return "\n".join(out)
 

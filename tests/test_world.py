@@ -163,6 +163,18 @@ def test_explicit_order_and_key_agree():
     assert_trees_equal(a, b, "key vs its order")
 
 
+@pytest.mark.parametrize("n", [1, 2, 5, 16])
+def test_counting_argsort_is_a_stable_argsort(n):
+    """The sort-free robot order is numpy's stable argsort, ties included."""
+    from antjax.world.step import _argsort_small
+
+    rng = np.random.default_rng(n)
+    words = np.concatenate([rng.integers(0, 2**32, (50, n), dtype=np.uint32),
+                            rng.integers(0, 3, (50, n), dtype=np.uint32)])  # many ties
+    got = np.asarray(jax.jit(jax.vmap(_argsort_small))(words))
+    np.testing.assert_array_equal(got, np.argsort(words, axis=1, kind="stable"))
+
+
 def test_ten_thousand_worlds_step_in_one_call():
     params = _params(n_robots=4)
     keys = jax.random.split(jax.random.key(0), 10_000)

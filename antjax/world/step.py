@@ -317,13 +317,16 @@ RANK_SORT_MAX = 16  # up to this many robots, argsort by pairwise comparisons (n
 
 
 def _argsort_small(v):
-    """int32[N]: ``jnp.argsort(v)`` (stable) by counting, elementwise on scalars for small N."""
+    """int32[N]: ``jnp.argsort(v)`` (stable) by counting: robot r's rank is the number of
+    robots before it (smaller word, or equal word and smaller index), and the j-th robot to
+    act is the one whose rank is j. [N, N] comparisons, so the program's size does not grow
+    with N (a sort per world per step is slow on every backend at these sizes)."""
     n = v.shape[0]
-    vs = [v[r] for r in range(n)]
-    rank = [sum((vs[s] < vs[r]) | ((vs[s] == vs[r]) & (s < r)) for s in range(n) if s != r)
-            for r in range(n)]
-    rank = [jnp.asarray(x, jnp.int32) for x in rank]
-    return jnp.stack([sum(jnp.where(rank[r] == j, r, 0) for r in range(n)) for j in range(n)])
+    idx = jnp.arange(n, dtype=jnp.int32)
+    other, me = v[None, :], v[:, None]  # [r, s]: robot s against robot r
+    before = (other < me) | ((other == me) & (idx[None, :] < idx[:, None]))
+    rank = before.sum(axis=1, dtype=jnp.int32)
+    return jnp.where(rank[:, None] == idx[None, :], idx[:, None], 0).sum(axis=0, dtype=jnp.int32)
 
 
 def _is_key(x) -> bool:
