@@ -29,7 +29,8 @@ PARAMS = WorldParams.from_config(WORLD)
 FC = FCController(FixedConfig(init_size=(4, 12), max_neurons=12), WORLD.n_behaviours)
 CUES = CueConfig(evolve=True)
 CUED = CuedController.for_world(FC, CUES, WORLD)
-PLAIN = jax.vmap(FC.init)(jax.random.split(jax.random.key(7), 4))  # every evaluation: P 4, S 3
+# every evaluation: P 4, S 3
+PLAIN = jax.jit(jax.vmap(FC.init))(jax.random.split(jax.random.key(7), 4))
 N = 4000  # genomes of the distribution tests
 
 
@@ -349,7 +350,7 @@ def test_fixed_cue_genes_score_like_the_plain_controller():
 def test_designed_start_scores_like_the_plain_controller_in_the_designed_world(partitions):
     world = dataclasses.replace(WORLD, partitions=partitions)
     cued = CuedController.for_world(FC, CueConfig(evolve=True, init="designed"), world)
-    pop = jax.vmap(cued.init)(jax.random.split(jax.random.key(7), 4))
+    pop = jax.jit(jax.vmap(cued.init))(jax.random.split(jax.random.key(7), 4))
     assert_trees_equal(pop.controller, PLAIN, "designed start keeps the plain controllers")
     layouts = {json.dumps(cued.cue_layout(take(pop, i))) for i in range(4)}
     cols, rows = partition_lines(20, 20, partitions)
@@ -368,16 +369,16 @@ def test_designed_start_needs_a_slot_per_partition_line():
 def test_a_layout_seed_gives_one_layout_that_p_mutation_0_keeps():
     cued = CuedController.for_world(FC, CueConfig(evolve=True, layout_seed=5, p_mutation=0.0),
                                     WORLD)
-    pop = jax.vmap(cued.init)(jax.random.split(jax.random.key(7), 6))
+    pop = jax.jit(jax.vmap(cued.init))(jax.random.split(jax.random.key(7), 6))
     first = cued.cue_layout(take(pop, 0))
     assert all(cued.cue_layout(take(pop, i)) == first for i in range(6))
     other = CuedController.for_world(FC, CueConfig(evolve=True, layout_seed=6), WORLD)
     assert other.cue_layout(take(jax.vmap(other.init)(jax.random.split(jax.random.key(7), 1)),
                                  0)) != first
     keys = jax.random.split(jax.random.key(3), 6)
-    children = jax.vmap(cued.crossover)(keys, pop, jax.tree_util.tree_map(
+    children = jax.jit(jax.vmap(cued.crossover))(keys, pop, jax.tree_util.tree_map(
         lambda a: a[::-1], pop))
-    children = jax.vmap(cued.mutate)(keys, children)
+    children = jax.jit(jax.vmap(cued.mutate))(keys, children)
     assert all(cued.cue_layout(take(children, i)) == first for i in range(6))
     assert any(not np.array_equal(a, b) for a, b in zip(  # the controllers did change
         jax.tree_util.tree_leaves(children.controller), jax.tree_util.tree_leaves(pop.controller),

@@ -112,7 +112,7 @@ def test_chunked_evaluation_and_rollout_agree():
     # (ANT's own act_population is checked against vmap(act) in tests/test_tissue.py).
     run = tiny("controller=fc")
     ga = registry.make_algorithm(run)
-    pop = jax.vmap(ga.controller.init)(jax.random.split(jax.random.key(4), 8))
+    pop = jax.jit(jax.vmap(ga.controller.init))(jax.random.split(jax.random.key(4), 8))
     keys = jax.random.split(jax.random.key(5), 3)
     full = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys))(pop)
     chunked = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys, 4))(pop)
@@ -122,10 +122,11 @@ def test_chunked_evaluation_and_rollout_agree():
     i = int(jnp.argmax(full["attempted"]))
     assert float(full["attempted"][i]) > 0
     genome = jax.tree_util.tree_map(lambda a: a[i], pop)
-    ph = ga.controller.develop(genome)
-    table = episode_table(ga.controller, ga.params, genome, keys)
-    replay = jax.jit(lambda k: rollout(ga.params, lambda obs, _: ga.controller.act(ph, obs), k,
-                                       ga.controller.behaviour_order(genome))[1])
+    # compiled, as `antjax evaluate` runs it (op by op, it is hundreds of small compiles)
+    table = jax.jit(lambda g: episode_table(ga.controller, ga.params, g, keys))(genome)
+    replay = jax.jit(lambda k: rollout(
+        ga.params, lambda obs, _: ga.controller.act(ga.controller.develop(genome), obs), k,
+        ga.controller.behaviour_order(genome))[1])
     for s in range(3):
         m = replay(keys[s])
         for k in ("fitness", "attempted", "blocked", "delivered"):
@@ -380,7 +381,7 @@ def test_hybrid_training_scores_each_robot_count_and_averages():
     # rollouts replayed one episode at a time (attempted moves: never 0 here, unlike fitness).
     run = tiny("controller=fc", "world.timesteps=12", "evaluation.robot_counts=[1, 3]")
     ga = registry.make_algorithm(run)
-    pop = jax.vmap(ga.controller.init)(jax.random.split(jax.random.key(7), 3))
+    pop = jax.jit(jax.vmap(ga.controller.init))(jax.random.split(jax.random.key(7), 3))
     keys = jax.random.split(jax.random.key(8), 2)
     hybrid = jax.jit(lambda g: ga.score(g, keys))(pop)
     c = ga.controller

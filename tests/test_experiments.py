@@ -171,15 +171,20 @@ def test_snapshots_mark_handoffs_of_the_best_champion(study):
 
 def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     s, _ = study
+    hybrids = paper._hybrids(s)
+    assert list(hybrids) == ["hybrid mean 1+2", "hybrid min 1+2", "hybrid greedy-normalised 1+2"]
+    # one hybrid evolved (each is a run like any other; evolving all three adds only time)
+    normalised = "hybrid greedy-normalised 1+2"
+    monkeypatch.setattr(paper, "_hybrids", lambda study: {normalised: hybrids[normalised]})
     r = paper.run_experiment("fig8", s)
-    labels = list(r["trained"])
-    assert labels[:2] == ["1", "2"] and len(labels) == 5  # 1, 2 robots and three hybrids
-    weighted = s.config(paper._hybrids(s)["hybrid greedy-normalised 1+2"])
+    assert list(r["trained"]) == ["1", "2", normalised]
+    assert set(r["hybrid_vs_specialist"]) == {normalised}
+    weighted = s.config(hybrids[normalised])
     greedy = [s.baseline("greedy", [f"world.n_robots={n}"], 0)["fitness"]["mean"]
               for n in (1, 2)]
     assert weighted.evaluation.robot_weights == pytest.approx(
         [1 / max(g, 1e-3) for g in greedy], rel=5e-3)
-    assert s.config(paper._hybrids(s)["hybrid min 1+2"]).evaluation.robot_combine == "min"
+    assert s.config(hybrids["hybrid min 1+2"]).evaluation.robot_combine == "min"
     two, one = r["trained"]["2"]["1"]["per_run"], r["trained"]["1"]["1"]["per_run"]
     claim = r["trained_n_alone_vs_trained_1"]["basis"]["2"]
     assert claim["mean_difference"] == pytest.approx(np.mean(np.subtract(two, one)))

@@ -77,7 +77,7 @@ def test_chunked_equals_unchunked(monkeypatch):
     run = load_run(None, ["controller=fc", "ga.population=4", "evaluation.scenarios=2",
                           "world.timesteps=30", "world.n_resources=20"])
     alg = registry.make_algorithm(run)
-    pop = jax.vmap(alg.controller.init)(jax.random.split(jax.random.key(4), 4))
+    pop = jax.jit(jax.vmap(alg.controller.init))(jax.random.split(jax.random.key(4), 4))
     keys = jax.random.split(jax.random.key(5), 2)
     monkeypatch.setattr(memory, "free_bytes", lambda: (1, "host"))  # nothing fits: b = 1
     out = {b: jax.jit(lambda g, b=b: evaluate(alg.controller, alg.params, g, keys, b,

@@ -36,7 +36,7 @@ def _episode_metrics(case, engine, population=16, scenarios=16):
     run = load_run(None, SHORT + CASES[case])
     controller = make_controller(run)
     params = WorldParams.from_config(run.world)
-    genomes = jax.vmap(controller.init)(jax.random.split(jax.random.key(3), population))
+    genomes = jax.jit(jax.vmap(controller.init))(jax.random.split(jax.random.key(3), population))
     keys = jax.random.split(jax.random.key(4), scenarios)
     out = jax.jit(lambda g, k: _episodes(controller, params, g, k, engine))(genomes, keys)
     return {k: np.asarray(v) for k, v in out.items()}
@@ -56,7 +56,7 @@ def test_hybrid_robot_counts_equal_on_both_engines():
     run = load_run(None, SHORT + ["evaluation.robot_counts=[1, 6]"])
     controller = make_controller(run)
     params = WorldParams.from_config(run.world)
-    genomes = jax.vmap(controller.init)(jax.random.split(jax.random.key(5), 8))
+    genomes = jax.jit(jax.vmap(controller.init))(jax.random.split(jax.random.key(5), 8))
     keys = jax.random.split(jax.random.key(6), 8)
     score = {e: jax.jit(lambda g, k, e=e: evaluate(controller, params, g, k, 0, (1, 6), e))
              for e in ("jax", "native")}

@@ -140,11 +140,11 @@ CONTROLLERS = {
 def test_native_control_step_matches_jax(name):
     controller = CONTROLLERS[name]()
     rng = np.random.default_rng(len(name))
-    population = jax.vmap(controller.init)(jax.random.split(jax.random.key(7), 24))
+    population = jax.jit(jax.vmap(controller.init))(jax.random.split(jax.random.key(7), 24))
     if name == "ant-ties":
         population = _coarse(population, 0.25)
     masks = np.stack([_random_masks(rng, 64) for _ in range(24)])  # [P, M]
-    phenotypes = jax.vmap(controller.develop)(population)
+    phenotypes = jax.jit(jax.vmap(controller.develop))(population)
     want = jax.jit(jax.vmap(controller.act))(phenotypes, jnp.asarray(_bits_of(masks)))
     got = native.control_bits_host(phenotypes, controller.n_behaviours, masks)
     np.testing.assert_array_equal(_bits_of(got)[..., :controller.n_behaviours],

@@ -55,7 +55,7 @@ def neat_outputs(genome, config, x):
 
 def jax_outputs(k, packed, x):
     ctl = nj.NEATController(k)
-    phen = jax.vmap(ctl.develop)(packed)
+    phen = jax.jit(jax.vmap(ctl.develop))(packed)
     return np.asarray(jax.jit(jax.vmap(ctl.act, in_axes=(0, None)))(phen, x))
 
 

@@ -68,7 +68,7 @@ def test_matmul_precision_does_not_change_episode_metrics(controller):
                           "evaluation.scenarios=3", "world.timesteps=60",
                           'evaluation.engine="jax"'])
     alg = registry.make_algorithm(run)
-    pop = jax.vmap(alg.controller.init)(jax.random.split(jax.random.key(2), 4))
+    pop = jax.jit(jax.vmap(alg.controller.init))(jax.random.split(jax.random.key(2), 4))
     keys = jax.random.split(jax.random.key(3), 3)
     out = {}
     for precision in ("bfloat16", "tensorfloat32", "float32"):
