@@ -319,8 +319,9 @@ RANK_SORT_MAX = 16  # up to this many robots, argsort by pairwise comparisons (n
 def _argsort_small(v):
     """int32[N]: ``jnp.argsort(v)`` (stable) by counting: robot r's rank is the number of
     robots before it (smaller word, or equal word and smaller index), and the j-th robot to
-    act is the one whose rank is j. [N, N] comparisons, so the program's size does not grow
-    with N (a sort per world per step is slow on every backend at these sizes)."""
+    act is the one whose rank is j. No sort (slower per world and step on a CPU at these
+    sizes), and [N, N] comparisons rather than N² scalar ones, so the program does not grow
+    with N (docs/performance.md: a 16-robot world compiles in two thirds of the time)."""
     n = v.shape[0]
     idx = jnp.arange(n, dtype=jnp.int32)
     other, me = v[None, :], v[:, None]  # [r, s]: robot s against robot r
