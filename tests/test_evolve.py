@@ -64,10 +64,10 @@ def test_resume_equals_uninterrupted_run(straight, tmp_path):
     assert [r["generation"] for r in metrics_lines(folder)] == list(range(7))
 
 
-def test_generation_step_is_traced_once(tmp_path):
-    r = runs.make_run(tmp_path, tiny())
-    state, _ = jax.jit(r.algorithm.init)(jax.random.key(0))
-    count = {"ask": 0, "score": 0, "tell": 0}
+@pytest.mark.parametrize("algorithm", ["ga", "es"])
+def test_generation_step_is_traced_once(tmp_path, algorithm):
+    r = runs.make_run(tmp_path, tiny("controller=fc", f"algorithm={algorithm}"))
+    count = {"ask_init": 0, "ask": 0, "score": 0, "tell": 0}
 
     def counted(name):
         def call(*args):
@@ -75,10 +75,11 @@ def test_generation_step_is_traced_once(tmp_path):
             return getattr(r.algorithm, name)(*args)
         return jax.jit(call)
 
-    # A generation is ask → score → tell, each compiled once for the whole run.
+    # A generation is ask → score → tell, each compiled once for the whole run, generation
+    # 0's tell (no best genome yet) included.
     r.calls = r.calls._replace(**{name: counted(name) for name in count})
-    r.evolve(state, 5, progress=None)
-    assert count == {"ask": 1, "score": 1, "tell": 1}
+    r.start(5, progress=None)
+    assert count == {"ask_init": 1, "ask": 1, "score": 1, "tell": 1}
 
 
 def test_elite_survives_and_best_is_kept(straight):

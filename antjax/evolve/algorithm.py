@@ -16,7 +16,8 @@ the host (its ``compiled()`` jits ``score`` only). ``init`` and ``step`` compose
 progress, checkpoints, signals) is :class:`antjax.evolve.loop.Run`.
 
 A *pending* state is the state between ask and tell: its keys, scenarios and generation are
-those of the population being scored; ``population`` and ``fitness`` are None until ``tell``.
+those of the population being scored; ``population`` and ``fitness`` are None until ``tell``;
+``best`` and ``best_fitness`` are the best so far (generation 0's: ``no_best``).
 A *scored* state has ``population``, ``fitness [P]``, ``scenarios``, ``generation`` (int32[],
 generations bred so far), ``best`` (the best genome seen so far) and ``best_fitness``.
 """
@@ -45,12 +46,18 @@ def _take(tree, i):
     return jax.tree_util.tree_map(lambda a: a[i], tree)
 
 
+def no_best(genome):
+    """(best genome, its fitness) before anything is scored: ``genome``, any genome of the
+    population's structure, as a placeholder with fitness −∞, which every scored individual
+    beats. Generation 0's pending state then has the structure of every later one, so
+    ``tell`` compiles once for the whole run."""
+    return genome, jnp.float32(-jnp.inf)
+
+
 def update_best(population, fitness, best, best_fitness):
-    """The best genome seen so far and its fitness, given a newly scored population
-    (``best`` None: the population's best)."""
+    """The best genome seen so far and its fitness, given a newly scored population (before
+    the first: ``no_best``)."""
     i = jnp.argmax(fitness)
-    if best is None:
-        return _take(population, i), fitness[i]
     better = fitness[i] > best_fitness
     best = jax.tree_util.tree_map(lambda new, old: jnp.where(better, new, old),
                                   _take(population, i), best)

@@ -22,7 +22,7 @@ import optax
 
 from antjax.config import ESConfig, EvaluationConfig, GAConfig
 from antjax.controllers.protocol import Controller
-from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm
+from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm, no_best
 from antjax.evolve.evaluate import scenario_keys
 from antjax.world.state import WorldParams
 
@@ -110,7 +110,7 @@ class ES(Algorithm):
                                   self.evaluation.scenarios)
         opt_state = self.optimizer.init(_floats(mean))
         return self._pending(mean, opt_state, k_next, scenarios, jnp.zeros((), jnp.int32),
-                             None, None)
+                             *no_best(mean))
 
     def update(self, state: ESState):
         """(θ', optimizer state') from the last population's scores: the centred-rank

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 
 from antjax.config import EvaluationConfig, GAConfig
 from antjax.controllers.protocol import Controller
-from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm, _take
+from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm, _take, no_best
 from antjax.evolve.evaluate import scenario_keys
 from antjax.world.state import WorldParams
 
@@ -61,9 +61,10 @@ class GA(Algorithm):
                                   self.evaluation.scenarios)
         population = jax.vmap(self.controller.init)(
             jax.random.split(k_pop, self.ga.population))
+        best, best_fitness = no_best(_take(population, 0))
         return population, GAState(population=None, fitness=None, key=k_next,
                                    scenarios=scenarios, generation=jnp.zeros((), jnp.int32),
-                                   best=None, best_fitness=None)
+                                   best=best, best_fitness=best_fitness)
 
     def breed(self, key, population, fitness):
         """The next population: the ``elite`` best unchanged, then offspring of tournament
