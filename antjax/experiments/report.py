@@ -88,8 +88,9 @@ def _condition_table(conditions: dict, label: str) -> list[str]:
     return out
 
 
-def _robots(n: str) -> str:
-    return f"{n} robot{'' if n == '1' else 's'}"
+def _count(n: str, noun: str) -> str:
+    """``n`` (a result key, e.g. "1" or "16") with ``noun`` singular or plural."""
+    return f"{n} {noun}{'' if n == '1' else 's'}"
 
 
 def _rising(c: dict) -> str:
@@ -118,12 +119,12 @@ def _density(r: dict) -> list[str]:
              f"the optimum is the largest team tried ({hi} robots): no fall seen",
              order_verdict(r["optimum_vs"].get(hi)) if best != hi else
              (NOT_REPRODUCED, "the optimum is the largest team"))]
-    rows += _beats_greedy({_robots(n): c for n, c in cond.items()})
+    rows += _beats_greedy({_count(n, "robot"): c for n, c in cond.items()})
     antagonism = ["| robots | units taken out of the dump / episode | blocked ratio |",
                   "|---:|---:|---:|"]
     antagonism += [f"| {n} | {ci(c['removed'], 1)} | {ci(c['blocked_ratio'])} |"
                    for n, c in cond.items()]
-    return (_condition_table({_robots(n): c for n, c in cond.items()}, "robots")
+    return (_condition_table({_count(n, "robot"): c for n, c in cond.items()}, "robots")
             + [""] + antagonism + [""] + _claims(rows))
 
 
@@ -266,8 +267,7 @@ def _templates(r: dict) -> list[str]:
     rows = [(f"{k}: fewer partitions, higher fitness", "71 > 59 > 49 %", pair(d), order_verdict(d))
             for k, d in r["paired"].items()]
     rows.append(("4 robots, 1 partition: 71 %", "71 ± 3 %", ci(one["fitness"], 0, 100), level))
-    rows += _beats_greedy({f"{p} partition{'' if p == '1' else 's'}": c
-                           for p, c in cond.items()})
+    rows += _beats_greedy({_count(p, "partition"): c for p, c in cond.items()})
     return table + [""] + _claims(rows)
 
 
