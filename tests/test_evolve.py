@@ -125,9 +125,9 @@ def test_chunked_evaluation_and_rollout_agree():
     genome = jax.tree_util.tree_map(lambda a: a[i], pop)
     # compiled, as `antjax evaluate` runs it (op by op, it is hundreds of small compiles)
     table = jax.jit(lambda g: episode_table(ga.controller, ga.params, g, keys))(genome)
-    replay = jax.jit(lambda k: rollout(
-        ga.params, lambda obs, _: ga.controller.act(ga.controller.develop(genome), obs), k,
-        ga.controller.behaviour_order(genome))[1])
+    ph = jax.jit(ga.controller.develop)(genome)  # once, not in every step of the episode
+    replay = jax.jit(lambda k: rollout(ga.params, lambda obs, _: ga.controller.act(ph, obs), k,
+                                       ga.controller.behaviour_order(genome))[1])
     for s in range(3):
         m = replay(keys[s])
         for k in ("fitness", "attempted", "blocked", "delivered"):
