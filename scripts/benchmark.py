@@ -1,16 +1,17 @@
 """Benchmark a GA generation: seconds per generation, robot-steps/s, compile time, memory.
 
 For ``configs/paper.toml`` (P = 100, 100 scenarios, 4 robots, 300 steps) and a small table of
-variations in P, S, robots and timesteps, on both engines side by side (``--engines``, default
-native and jax) with the native / JAX speed ratio per row; versus the NumPy reference path
-(reference world + reference tissue) timed on a slice and scaled up. JSON on stdout and, with
-``--out``, a file. ``startup_s`` is everything up to the end of generation 1: XLA compilation,
-for the native engine loading numba's cache (or compiling it, the first time in a fresh
-environment), and generations 0 and 1; XLA's compile time alone, per program and with the
-persistent cache cold and warm, is ``scripts/benchmark_compile.py``'s. Runs without the
-persistent compilation cache (start-up includes compilation).
+variations in P, S, robots, timesteps and the controller (NEAT), on both engines side by side
+(``--engines``, default native and jax) with the native / JAX speed ratio per row; versus the
+NumPy reference path (reference world + reference tissue) timed on a slice and scaled up. JSON
+on stdout and, with ``--out``, a file. ``startup_s`` is everything up to the end of generation
+1: XLA compilation, for the native engine loading numba's cache (or compiling it, the first
+time in a fresh environment), and generations 0 and 1; XLA's compile time alone, per program
+and with the persistent cache cold and warm, is ``scripts/benchmark_compile.py``'s. Runs
+without the persistent compilation cache (start-up includes compilation).
 
     python scripts/benchmark.py --out results/benchmark.json
+    python scripts/benchmark.py --rows NEAT --reference-episodes 0   # one row
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ VARIATIONS = [  # (label, overrides) on top of the paper config
     ("S=50", ["evaluation.scenarios=50"]),
     ("robots=8", ["world.n_robots=8"]),
     ("T=150", ["world.timesteps=150"]),
+    ("NEAT", ["controller=\"neat\""]),
 ]
 
 
@@ -97,12 +99,13 @@ def main() -> None:
     ap.add_argument("--config", default="configs/paper.toml")
     ap.add_argument("--generations", type=int, default=2, help="timed generations per row")
     ap.add_argument("--reference-episodes", type=int, default=1)
-    ap.add_argument("--only-paper", action="store_true", help="skip the variations table")
+    ap.add_argument("--rows", nargs="+", choices=[label for label, _ in VARIATIONS],
+                    help="only these rows (default: all)")
     ap.add_argument("--engines", nargs="+", default=["native", "jax"], choices=["native", "jax"])
     ap.add_argument("--out")
     args = ap.parse_args()
     compilation_cache.disable()  # compile times are part of the measurement
-    rows = VARIATIONS[:1] if args.only_paper else VARIATIONS
+    rows = [(label, o) for label, o in VARIATIONS if args.rows is None or label in args.rows]
     table = {}
     for label, overrides in rows:
         table[label] = {e: bench_generation(args.config, overrides + [
@@ -115,7 +118,7 @@ def main() -> None:
         "machine": machine(), "table": table,
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
-    if args.reference_episodes > 0:
+    if args.reference_episodes > 0 and "paper" in table:
         reference = bench_reference(args.config, args.reference_episodes)
         fastest = min(r["s_per_generation"] for e, r in table["paper"].items() if e in ENGINES)
         results |= {"reference": reference,

@@ -5,6 +5,8 @@ into docs/benchmarks/, then this script, which replaces the text between the ``e
 and ``engines:end`` markers of docs/performance.md.
 
     python scripts/benchmark.py --generations 3 --out docs/benchmarks/generation.json
+    python scripts/benchmark.py --rows NEAT --reference-episodes 0 \
+        --out docs/benchmarks/generation_neat.json
     python scripts/benchmark_world.py --out docs/benchmarks/world.json
     python scripts/benchmark_startup.py --out docs/benchmarks/startup.json
     python scripts/benchmark_compile.py --repeats 3 --out docs/benchmarks/compile.json
@@ -215,6 +217,13 @@ def report() -> str:
         out += ["### A GA generation, both engines", "", f"Machine: {_machine(g['machine'])}.",
                 f"Peak memory of the whole benchmark process: {g['peak_rss_mib']:.0f} MiB.", ""]
         out += generation_table(g) + [""]
+    neat = _load("generation_neat")
+    if neat:
+        out += ["### A NEAT generation, both engines", "",
+                "`scripts/benchmark.py --rows NEAT --reference-episodes 0` (NEAT on the native "
+                "engine since its genes are read on a 2⁻¹⁰ grid, docs/decisions.md). "
+                f"Machine: {_machine(neat['machine'])}.", ""]
+        out += generation_table(neat) + [""]
     if w:
         out += ["### The world alone (random bits, 4 robots, 300 steps), both engines", "",
                 f"Machine: {_machine(w['machine'])}.", ""] + world_table(w) + [""]

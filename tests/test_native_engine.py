@@ -70,7 +70,7 @@ def test_engine_choice_is_validated_and_resolved(monkeypatch):
         load_run(None, ["evaluation.engine=\"gpu\""])
     assert engines.resolve("jax", True) == "jax"
     assert engines.resolve("auto", True) == "native"  # these tests run on a CPU
-    assert engines.resolve("auto", False) == "jax"  # NEAT: the JAX engine
+    assert engines.resolve("auto", False) == "jax"  # a controller without a native step
     with pytest.raises(ValueError, match="does not cover this controller"):
         engines.resolve("native", False)
     monkeypatch.setattr(jax, "device_count", lambda: 2)  # sharding over several devices

@@ -1,4 +1,5 @@
-"""The NEAT baseline: packed JAX networks equal neat-python's, runs log, resume, determinism."""
+"""The NEAT baseline: packed networks equal neat-python's on the quantised genes, the native
+engine equals the JAX evaluator, runs log, resume, determinism."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from antjax.controllers import neat as nj
 from antjax.evolve import folder as run_folder
 from antjax.evolve import neat as neat_runs
 from antjax.evolve.checkpoint import CheckpointStore, Document
+from antjax.evolve.evaluate import _episodes
 from antjax.world.state import WorldParams
 
 GROW = {"initial_connection": "partial_direct 0.3", "node_add_prob": 0.7,
@@ -81,8 +83,8 @@ def test_packed_act_equals_neat_python(k):
 
 
 def test_unquantized_weights_agree():
-    """Continuous weights: float32 vs neat's float64 may only flip outputs whose net input
-    is within rounding of the threshold (essentially never)."""
+    """Continuous weights: ours read them on the 2**-10 grid, neat-python in float64; outputs
+    may only flip where a net input is within the rounding of the threshold (rarely)."""
     config, genomes = grown_genomes(12, 16, rounds=20, seed=5)
     x = random_inputs(120, 6)
     ours = jax_outputs(12, nj.pack(genomes, config), x)
@@ -90,13 +92,72 @@ def test_unquantized_weights_agree():
     assert np.mean(ours != ref) <= 1e-3
 
 
-def test_sigmoid_activation_agrees():
-    over = {"activation_default": "sigmoid", "activation_options": "sigmoid"}
-    config, genomes = grown_genomes(12, 8, rounds=15, seed=7, overrides=over)
-    x = random_inputs(80, 8)
-    ours = jax_outputs(12, nj.pack(genomes, config), x)
-    ref = np.stack([neat_outputs(g, config, x) for g in genomes])
-    assert np.mean(ours != ref) <= 1e-2
+def test_genes_are_read_on_the_grid_and_net_inputs_must_stay_exact():
+    """Packing rounds weights and biases to multiples of 2**-10 (ties to even), refuses a
+    response other than 1 and a node whose |bias| + Σ |w| could make a float32 net input
+    inexact (the message names the node, the sum and the limit)."""
+    config, genomes = grown_genomes(12, 4, rounds=10, seed=13)
+    g = genomes[0]
+    (a, cg), *_ = sorted(g.connections.items())
+    cg.weight, cg.enabled = 0.3 + 2 ** -12, True  # 307.25 quanta: rounds down to 307
+    g.nodes[0].bias = 2.5 * 2 ** -10  # a tie: rounds to even (2 quanta)
+    packed = nj.pack(genomes, config)
+    c = next(i for i in range(packed.conn_mask.shape[1]) if bool(packed.conn_mask[0, i])
+             and int(packed.conn_src[0, i]) == -a[0] - 1 and int(packed.conn_dst[0, i]) == a[1])
+    assert float(packed.conn_weight[0, c]) == 307 * nj.QUANTUM
+    assert float(packed.node_bias[0, 0]) == 2 * nj.QUANTUM
+    for field in (packed.conn_weight, packed.node_bias):
+        q = np.asarray(field) / nj.QUANTUM
+        np.testing.assert_array_equal(q, np.round(q))
+    g.nodes[0].response = 2.0
+    with pytest.raises(ValueError, match="response 2.0 is not supported"):
+        nj.pack(genomes, config)
+    g.nodes[0].response = 1.0
+    for key in [k for k in g.connections if k[1] == 0 and g.connections[k].enabled]:
+        g.connections[key].weight = 29.0
+    g.nodes[0].bias = nj.EXACT_LIMIT  # beyond neat's clamp, as a user's config could allow
+    with pytest.raises(ValueError, match=r"node slot 0 has \|bias\| \+ Σ \|weight\| = .* "
+                                         r"below 16384"):
+        nj.pack(genomes, config)
+
+
+def test_native_control_step_equals_the_jax_evaluator():
+    """The native engine's NEAT step (integer sums in layer order) against the JAX evaluator
+    on grown networks whose genes sit on a coarse grid, so that many net inputs are exactly 0
+    (the step's tie: fires)."""
+    from antjax.engine import native
+
+    config, genomes = grown_genomes(12, 16, rounds=25, seed=21)
+    quantize(genomes, q=0.5)
+    packed = nj.pack(genomes, config)
+    assert int(packed.depth.max()) >= 3
+    rng = np.random.default_rng(22)
+    x = rng.integers(0, 2, (len(genomes), 96, 41)).astype(bool)
+    x[..., 40] = True  # the bias bit is always on (SPEC §1.4)
+    masks = np.bitwise_or.reduce(x.astype(np.uint64) << np.arange(41, dtype=np.uint64), -1)
+    ctl = nj.NEATController(12)
+    phen = jax.jit(jax.vmap(ctl.develop))(packed)
+    want = np.asarray(jax.jit(jax.vmap(ctl.act))(phen, x))
+    got = native.control_bits_host(phen, 12, masks)
+    bits = (got[..., None] >> np.arange(12, dtype=np.uint32)) & 1 == 1
+    np.testing.assert_array_equal(bits, want)
+    z = np.asarray(jax.vmap(lambda p, xs: xs.astype(np.float32) @ p.w_in + p.bias)(phen, x))
+    assert (z == 0).mean() > 0.02 and 0.05 < want.mean() < 0.95  # ties happen; not degenerate
+
+
+def test_neat_episodes_are_the_same_on_both_engines():
+    """Whole episodes of grown networks (hidden layers, disabled connections): the native
+    engine's per-episode metrics equal the JAX engine's."""
+    config, genomes = grown_genomes(12, 8, rounds=20, seed=31)
+    packed, ctl = nj.pack(genomes, config), nj.NEATController(12)
+    params = WorldParams.from_config(WorldConfig(timesteps=40, n_resources=40))
+    keys = jax.random.split(jax.random.key(4), 6)
+    out = {e: jax.jit(lambda g, k, e=e: _episodes(ctl, params, g, k, e))(packed, keys)
+           for e in ("jax", "native")}
+    for name in out["jax"]:
+        np.testing.assert_array_equal(np.asarray(out["native"][name]),
+                                      np.asarray(out["jax"][name]), err_msg=name)
+    assert np.asarray(out["jax"]["attempted"]).mean() > 5  # the networks act
 
 
 def test_act_leading_axes_and_describe():
@@ -137,6 +198,8 @@ def test_pack_capacity_errors_and_policy():
 def test_unsupported_settings_and_gp_operators():
     with pytest.raises(ValueError, match="not supported"):
         nj.make_config(12, 10, {"activation_options": "step tanh"})
+    with pytest.raises(ValueError, match="'sigmoid' is not supported"):
+        nj.make_config(12, 10, {"activation_default": "sigmoid", "activation_options": "sigmoid"})
     with pytest.raises(ValueError, match="unknown NEAT setting"):
         nj.make_config(12, 10, {"no_such_setting": 1})
     ctl = nj.NEATController(12)
@@ -185,12 +248,13 @@ def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
 def test_neat_improves_fitness(tmp_path):
     """NEAT on a tiny world with a fixed seed: golden (best, mean) fitness of the first and
     last generation, P 32, 6 scenarios, 150 steps, seed 0, 12 generations (measured 2026-12,
-    CPU, again after issue 14's fixed-order evaluation means; they change with neat-python's
-    RNG use, the scenario streams or the means: rerun and paste)."""
+    CPU, again after issue 14's fixed-order evaluation means and after genes were read on the
+    2**-10 grid — the same on both engines; they change with neat-python's RNG use, the
+    scenario streams or the means: rerun and paste)."""
     params = WorldParams.from_config(WorldConfig(timesteps=150))
     neat_runs.neat_evolve(params, tmp_path, 12, seed=0, pop_size=32, n_scenarios=6)
     rows = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
     got = [(r["best_fitness"], r["mean_fitness"]) for r in (rows[0], rows[-1])]
     want = [(0.005555556155741215, 0.00017361112986691296),
-            (0.10000000894069672, 0.03090277872979641)]
+            (0.3222222626209259, 0.04270833730697632)]
     assert got == [pytest.approx(w, abs=1e-7) for w in want], got

@@ -15,11 +15,19 @@ Network semantics [decision]:
 - neat-python genome with 41 inputs (SPEC §1.4, bias bit included; input ``i`` is neat's key
   ``-i-1``) and K outputs (neat keys ``0..K-1``, one per behaviour), ``feed_forward = True``.
 - Activation: every node uses the custom activation ``step(z) = 1 if z >= 0 else 0``
-  (registered as ``"step"``), aggregation ``sum`` only, response fixed at 1.0. A node
-  outputs ``step(bias + response · Σ w·x)``: a threshold unit with threshold ``−bias``, like
-  the FC / PC units (SPEC §4 "behaviour k triggered iff its unit outputs 1"). Behaviour k is
-  triggered iff output node k's value is ``>= 0.5`` (for step units: iff it is 1). ``act``
-  also implements neat's ``sigmoid`` (code 1) for experiments; the config never selects it.
+  (registered as ``"step"``, the only one allowed), aggregation ``sum`` only, response fixed
+  at 1.0. A node outputs ``step(bias + Σ w·x)``: a threshold unit with threshold ``−bias``,
+  like the FC / PC units (SPEC §4 "behaviour k triggered iff its unit outputs 1"). Behaviour
+  k is triggered iff output node k outputs 1.
+- Exact arithmetic (like FC / PC's, SPEC §6.8 leaves NEAT to us): the evaluator reads
+  weights and biases at a resolution of 2**-10 (``QUANTUM``, rounded to nearest, ties to
+  even) — neat-python keeps its float64 genes and breeds on them. :func:`pack` checks that
+  every node's ``|bias| + Σ |w|`` over its enabled incoming connections is below
+  ``2**(24 − QUANTUM_BITS)`` (16,384; with neat's ±30 clamp that takes over 500 inputs to one
+  node), so every partial sum of a net input is exact in float32 in any order: the JAX
+  evaluator on any device (its matmuls at HIGHEST precision: a gene can have 15 significant
+  bits, more than TF32 or bfloat16 keep) and the native engine's integer step
+  (``antjax.engine.kernels.neat_bits``) compute the same bits.
 - Initial connectivity: ``full_direct`` with no hidden nodes — every input feeds every output
   (41·K connections, K neurons), NEAT's classic minimal start; hidden nodes arise only from
   add-node mutations. (``partial_direct 0.5`` etc. can be passed to :func:`make_config`.)
@@ -29,17 +37,18 @@ Network semantics [decision]:
   :func:`make_config` takes overrides.
 
 Packing (:func:`pack`): a genome becomes, per individual, ``max_nodes`` node slots (outputs
-at slots ``0..K-1``, hidden nodes after them in ascending neat key order) with bias,
-response, activation / aggregation codes and a *layer* index, and ``max_conns`` connection
-slots (``src`` in ``0..40`` for inputs, ``41 + slot`` for nodes; ``dst`` a node slot; weight;
-enabled; mask). Layer of a node = 0 if none of its enabled incoming connections comes from
-another node, else 1 + the largest layer among those sources (longest path over enabled
+at slots ``0..K-1``, hidden nodes after them in ascending neat key order) with a quantised
+bias and a *layer* index, and ``max_conns`` connection slots (``src`` in ``0..40`` for
+inputs, ``41 + slot`` for nodes; ``dst`` a node slot; quantised weight; enabled; mask).
+Layer of a node = 0 if none of its enabled incoming connections comes from another node,
+else 1 + the largest layer among those sources (longest path over enabled
 connections); ``depth`` = number of layers. ``develop`` scatters the connections into dense
 matrices ``w_in[41, M]`` and ``w_hid[M, M]``; ``act`` computes the input contribution once
 and then, for ``d = 0..depth−1``, updates the nodes of layer ``d`` from a masked dense matmul
 (a ``fori_loop`` with a traced trip count, so the depth never triggers a recompile). Nodes
 that neat-python prunes as not required for the outputs are evaluated too; they cannot
-influence the outputs, so the outputs equal neat-python's ``FeedForwardNetwork``.
+influence the outputs, so the outputs equal neat-python's ``FeedForwardNetwork`` on the
+quantised genes.
 
 Capacity policy: :func:`pack` raises a ``ValueError`` when a genome exceeds the given
 ``max_nodes`` / ``max_conns``; with ``None`` it uses the population maximum rounded up to a
@@ -68,7 +77,10 @@ import numpy as np
 from antjax.config import N_INPUTS
 from antjax.controllers.protocol import Controller
 
-ACTIVATIONS = ("step", "sigmoid")  # activation codes understood by ``act``
+ACTIVATIONS = ("step",)  # the activations the evaluator implements
+QUANTUM_BITS = 10
+QUANTUM = 2.0 ** -QUANTUM_BITS  # resolution at which weights and biases are read
+EXACT_LIMIT = 2.0 ** (24 - QUANTUM_BITS)  # bound on Σ |terms| of one exact float32 net input
 AGGREGATIONS = ("sum",)
 NODE_ROUND, CONN_ROUND = 16, 128  # capacity rounding of pack(…, None, None) / capacity_for
 _HIGHEST = jax.lax.Precision.HIGHEST
@@ -174,14 +186,11 @@ class PackedPopulation:
     individual). M = ``max_nodes`` node slots (outputs first), C = ``max_conns``."""
 
     node_mask: jax.Array  # bool[P, M] slot holds a node (outputs, then hidden nodes)
-    node_bias: jax.Array  # float32[P, M]
-    node_response: jax.Array  # float32[P, M]
-    node_activation: jax.Array  # int32[P, M] index into ACTIVATIONS
-    node_aggregation: jax.Array  # int32[P, M] index into AGGREGATIONS (always 0: sum)
+    node_bias: jax.Array  # float32[P, M] multiples of QUANTUM
     node_layer: jax.Array  # int32[P, M] evaluation layer, −1 for empty slots
     conn_src: jax.Array  # int32[P, C] 0..40 input bit, 41 + s node slot s
     conn_dst: jax.Array  # int32[P, C] node slot
-    conn_weight: jax.Array  # float32[P, C]
+    conn_weight: jax.Array  # float32[P, C] multiples of QUANTUM
     conn_enabled: jax.Array  # bool[P, C] expressed (mask and gene enabled)
     conn_mask: jax.Array  # bool[P, C] slot holds a connection gene (enabled or not)
     depth: jax.Array  # int32[P] number of layers
@@ -232,6 +241,25 @@ def _layers(n_outputs: int, hidden: list[int], edges: list[tuple[int, int]]) -> 
     return layer
 
 
+def quantise(x: float) -> float:
+    """``x`` rounded to the nearest multiple of ``QUANTUM`` (ties to even)."""
+    return float(np.round(x / QUANTUM) * QUANTUM)
+
+
+def _check_exact(key: int, packed: dict, n_in: int) -> None:
+    """ValueError unless every node's net input is exact in float32 in any order
+    (``|bias| + Σ |w| < EXACT_LIMIT`` over its enabled incoming connections)."""
+    on = packed["conn_enabled"]
+    total = np.abs(packed["node_bias"]).astype(np.float64)
+    np.add.at(total, packed["conn_dst"][on], np.abs(packed["conn_weight"][on]))
+    worst = int(np.argmax(total))
+    if total[worst] >= EXACT_LIMIT:
+        raise ValueError(
+            f"NEAT genome {key}: node slot {worst} has |bias| + Σ |weight| = "
+            f"{total[worst]:.1f}, which must stay below {EXACT_LIMIT:.0f} for exact net inputs "
+            "(lower weight_max_value / bias_max_value, or fewer connections per node)")
+
+
 def _pack_one(genome, genome_config, max_nodes: int, max_conns: int) -> dict:
     n_out = genome_config.num_outputs
     n_in = genome_config.num_inputs
@@ -261,9 +289,6 @@ def _pack_one(genome, genome_config, max_nodes: int, max_conns: int) -> dict:
     out = {
         "node_mask": np.zeros(max_nodes, bool),
         "node_bias": np.zeros(max_nodes, np.float32),
-        "node_response": np.zeros(max_nodes, np.float32),
-        "node_activation": np.zeros(max_nodes, np.int32),
-        "node_aggregation": np.zeros(max_nodes, np.int32),
         "node_layer": np.full(max_nodes, -1, np.int32),
         "conn_src": np.zeros(max_conns, np.int32),
         "conn_dst": np.zeros(max_conns, np.int32),
@@ -279,22 +304,24 @@ def _pack_one(genome, genome_config, max_nodes: int, max_conns: int) -> dict:
         if node.aggregation not in AGGREGATIONS:
             raise ValueError(f"NEAT genome {genome.key}, node {key}: aggregation "
                              f"{node.aggregation!r} is not supported (only 'sum')")
+        if node.response != 1.0:
+            raise ValueError(f"NEAT genome {genome.key}, node {key}: response "
+                             f"{node.response} is not supported (only 1.0: keep "
+                             "response_init_stdev and response_mutate_rate at 0)")
         out["node_mask"][s] = True
-        out["node_bias"][s] = node.bias
-        out["node_response"][s] = node.response
-        out["node_activation"][s] = ACTIVATIONS.index(node.activation)
-        out["node_aggregation"][s] = AGGREGATIONS.index(node.aggregation)
+        out["node_bias"][s] = quantise(node.bias)
     edges = []
     for c, ((a, b), cg) in enumerate(sorted(genome.connections.items())):
         if b not in slot:
             raise ValueError(f"NEAT genome {genome.key}: connection into missing node {b}")
         out["conn_src"][c] = src_index(a)
         out["conn_dst"][c] = slot[b]
-        out["conn_weight"][c] = cg.weight
+        out["conn_weight"][c] = quantise(cg.weight)
         out["conn_enabled"][c] = bool(cg.enabled)
         out["conn_mask"][c] = True
         if cg.enabled and a >= 0:
             edges.append((a, b))
+    _check_exact(genome.key, out, n_in)
     layer = _layers(n_out, hidden, edges)
     for key, v in layer.items():
         out["node_layer"][slot[key]] = v
@@ -346,15 +373,8 @@ class NEATPhenotype:
     w_in: jax.Array  # float32[41, M] input bit → node
     w_hid: jax.Array  # float32[M, M] node slot → node slot
     bias: jax.Array  # float32[M]
-    response: jax.Array  # float32[M]
-    activation: jax.Array  # int32[M]
     layer: jax.Array  # int32[M], −1 empty slot
     depth: jax.Array  # int32[]
-
-
-def _activate(code, z):
-    sigmoid = jax.nn.sigmoid(5.0 * jnp.clip(z, -60.0, 60.0))  # neat-python's sigmoid
-    return jnp.where(code == 0, (z >= 0).astype(jnp.float32), sigmoid)
 
 
 @dataclass(frozen=True)
@@ -386,9 +406,7 @@ class NEATController(Controller):
         dense = jnp.zeros((N_INPUTS + m, m), jnp.float32).at[
             genome.conn_src, genome.conn_dst].add(w)
         return NEATPhenotype(w_in=dense[:N_INPUTS], w_hid=dense[N_INPUTS:],
-                             bias=genome.node_bias, response=genome.node_response,
-                             activation=genome.node_activation, layer=genome.node_layer,
-                             depth=genome.depth)
+                             bias=genome.node_bias, layer=genome.node_layer, depth=genome.depth)
 
     def act(self, phenotype: NEATPhenotype, inputs: jax.Array) -> jax.Array:
         lead = inputs.shape[:-1]
@@ -397,9 +415,8 @@ class NEATController(Controller):
         a = jnp.matmul(x, phenotype.w_in, precision=_HIGHEST)  # [R, M]
 
         def layer(d, h):
-            z = phenotype.bias + phenotype.response * (
-                a + jnp.matmul(h, phenotype.w_hid, precision=_HIGHEST))
-            return jnp.where(phenotype.layer == d, _activate(phenotype.activation, z), h)
+            z = phenotype.bias + a + jnp.matmul(h, phenotype.w_hid, precision=_HIGHEST)
+            return jnp.where(phenotype.layer == d, (z >= 0).astype(jnp.float32), h)
 
         h = jax.lax.fori_loop(0, phenotype.depth, layer, jnp.zeros((x.shape[0], m)))
         return (h[:, :self.n_behaviours] >= 0.5).reshape(lead + (self.n_behaviours,))

@@ -4,9 +4,10 @@
   the engine for accelerators (GPU, TPU).
 - ``"native"``: numba kernels on the CPU (``antjax.engine.native``), both cores, behind
   ``jax.pure_callback``; bit-identical results (no RNG of its own; SPEC §6.8 makes the tissue's
-  arithmetic exact). Covers ANT, FC and PC, with or without co-evolved cues.
+  arithmetic exact, and FC / PC / NEAT read their weights on exact grids). Covers ANT, FC,
+  PC and NEAT, with or without co-evolved cues.
 - ``"auto"`` (default): native when JAX runs on one CPU device and numba imports, JAX
-  otherwise; a controller the native engine does not cover (NEAT) is scored by JAX. With
+  otherwise; a controller the native engine does not cover is scored by JAX. With
   several devices (``--xla_force_host_platform_device_count``, multi-device sharding of the
   population) auto takes JAX, which shards: the native engine runs inside one device's
   callback, so the other devices would wait for it at the generation's collectives (and XLA
@@ -56,7 +57,7 @@ def resolve(engine: str, supported: bool) -> str:
             raise ValueError(f"evaluation.engine = 'native' is not available here: {missing}")
         if not supported:
             raise ValueError("evaluation.engine = 'native' does not cover this controller "
-                             "(ANT, FC and PC only); use 'auto' or 'jax'")
+                             "(ANT, FC, PC and NEAT only); use 'auto' or 'jax'")
         return "native"
     if jax.default_backend() != "cpu" or jax.device_count() > 1 or not supported:
         return "jax"
@@ -67,8 +68,10 @@ def resolve(engine: str, supported: bool) -> str:
 
 
 def native_supports(phenotypes) -> bool:
-    """Whether the native engine has the control step of these phenotypes (ANT, FC, PC)."""
+    """Whether the native engine has the control step of these phenotypes (ANT, FC, PC,
+    NEAT)."""
     from antjax.controllers.fixed import FixedPhenotype
+    from antjax.controllers.neat import NEATPhenotype
     from antjax.tissue.develop import Phenotype
 
-    return isinstance(phenotypes, Phenotype | FixedPhenotype)
+    return isinstance(phenotypes, Phenotype | FixedPhenotype | NEATPhenotype)

@@ -1,5 +1,5 @@
 """The native CPU engine's numba kernels: whole episodes of the world of SPEC §1 / §6 with the
-ANT (SPEC §2.4, §6.7–6.8) or FC / PC (SPEC §4) control step, in integer arithmetic.
+ANT (SPEC §2.4, §6.7–6.8), FC / PC or NEAT (SPEC §4) control step, in integer arithmetic.
 
 Every numba function of the engine lives in this one file on purpose: numba's on-disk cache
 (``cache=True``) is invalidated only by changes to the file of the cached function itself, so a
@@ -14,8 +14,9 @@ output a uint32 mask of the K behaviour bits.
 
 Controllers are deterministic functions of the input mask, so each work unit (one individual,
 a group of its scenarios) memoises them in a small open-addressing table; a miss runs the full
-integer control step (``ant_bits`` / ``fixed_bits``). The kernels take no random numbers:
-scenarios (start states, per-step robot orders) come from JAX, so results are deterministic.
+integer control step (``ant_bits`` / ``fixed_bits`` / ``neat_bits``). The kernels take no
+random numbers: scenarios (start states, per-step robot orders) come from JAX, so results are
+deterministic.
 
 Performance notes (measured, docs/performance.md): ``sense`` and ``act`` are inlined into
 ``episodes`` and each is one function body (small helpers taking arrays are not inlined by
@@ -307,16 +308,54 @@ def fixed_bits(fixed, p, mask, on_bits, hidden):
     return bits
 
 
-ANT, FIXED, GIVEN = 0, 1, 2  # controller kinds; GIVEN: behaviour bits given per step
+@nb.njit(cache=True)
+def neat_bits(neat, p, mask, on_bits, fired, value):
+    """Behaviour mask uint32 of NEAT network ``p`` for input ``mask``
+    (``antjax.controllers.neat``): its step units in layer order, each firing iff
+    bias + Σ w over the active inputs and the units that fired before it is ≥ 0.
+
+    ``neat`` = (w_in int32[P, 41, M], w_hid int32[P, M, M] source slot → node slot,
+    bias int32[P, M], order int32[P, M] node slots by layer, n_nodes int32[P], n_out
+    int32[1]) in units of 2**-10; output node k is slot k."""
+    w_in, w_hid, bias, order, n_nodes, n_out = neat
+    n_in = 0
+    for i in range(N_INPUTS):
+        if (mask >> np.uint64(i)) & np.uint64(1):
+            on_bits[n_in] = i
+            n_in += 1
+    for u in range(bias.shape[1]):
+        value[u] = 0
+    n_fired = 0
+    for j in range(n_nodes[p]):
+        u = order[p, j]
+        num = bias[p, u]
+        for k in range(n_in):
+            num += w_in[p, on_bits[k], u]
+        for k in range(n_fired):
+            num += w_hid[p, fired[k], u]
+        if num >= 0:
+            value[u] = 1
+            fired[n_fired] = u
+            n_fired += 1
+    bits = np.uint32(0)
+    for k in range(n_out[0]):
+        if value[k]:
+            bits |= np.uint32(1) << np.uint32(k)
+    return bits
+
+
+ANT, FIXED, NEAT, GIVEN = 0, 1, 2, 3  # controller kinds; GIVEN: behaviour bits given per step
 
 
 @nb.njit(cache=True)
-def controller_bits(kind, ant, fixed, p, mask, scratch):
-    """Behaviour mask of individual ``p`` of the controller ``kind`` (ANT or FIXED; the other
-    kind's tuple holds empty arrays). ``scratch`` int32[5, L] work space."""
+def controller_bits(kind, ant, fixed, neat, p, mask, scratch):
+    """Behaviour mask of individual ``p`` of the controller ``kind`` (ANT, FIXED or NEAT; the
+    other kinds' tuples hold empty arrays). ``scratch`` int32[5, L] work space."""
     if kind == ANT:
         return ant_bits(ant, p, mask, scratch[0], scratch[1], scratch[2], scratch[3],
                         scratch[4])
+    if kind == NEAT:
+        return neat_bits(neat, p, mask, scratch[0], scratch[1], scratch[2])
     return fixed_bits(fixed, p, mask, scratch[0], scratch[1])
 
 
@@ -335,14 +374,15 @@ def memo_slot(keys, shift, mask):
 
 
 @nb.njit(cache=True, parallel=True)
-def episodes(kind, ant, fixed, given, wc, geo, colour, light, beacon, start, orders, rows,
+def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, start, orders, rows,
              n_rows, set_last, groups, table_bits, scratch_len, counts, final):
     """Every episode of P individuals × S scenarios, written to ``counts`` int32[P, S, 7]
     (units on the dumping area at the end, then the counters HANDOFFS..RELAYED) and, when
     ``final`` has P rows, the final world buffers to ``final`` int32[P, S, L].
 
-    ``kind``: ANT or FIXED (the controller tuple ``ant`` / ``fixed``; the other holds empty
-    arrays) or GIVEN (behaviour bits ``given`` uint32[S, T, N], the same for every individual).
+    ``kind``: ANT, FIXED or NEAT (the controller tuple ``ant`` / ``fixed`` / ``neat``; the
+    others hold empty arrays) or GIVEN (behaviour bits ``given`` uint32[S, T, N], the same for
+    every individual).
     ``colour`` uint8[Pw, H, W] and ``beacon`` int32[Pw, 2] with Pw = 1 (shared world) or P
     (one world per individual); ``start`` int32[S, L] start buffers; ``orders`` int32[S, T, N]
     robot orders per step; ``rows`` int32[P, M, 5] and ``n_rows`` motion rows in execution
@@ -381,7 +421,7 @@ def episodes(kind, ant, fixed, given, wc, geo, colour, light, beacon, start, ord
                     if slot >= 0 and keys[slot] == masks[i]:
                         bits[i] = vals[slot]
                         continue
-                    bits[i] = controller_bits(kind, ant, fixed, p, masks[i], scratch)
+                    bits[i] = controller_bits(kind, ant, fixed, neat, p, masks[i], scratch)
                     if slot >= 0:
                         keys[slot], vals[slot] = masks[i], bits[i]
                 act(ws, wc, geo, bits, order, rows_p, n_rows, set_last_p)

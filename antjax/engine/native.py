@@ -9,7 +9,8 @@ them), the same developed phenotypes [P], and it returns the same integer episod
 studies) is unchanged.
 
 The JAX side packs what the kernels need into integer arrays (``pack_*``): ANT genes on the
-1/128 grid of SPEC §6.8 as integers, FC / PC weights in their 2**-14 units, the light sensor as
+1/128 grid of SPEC §6.8 as integers, FC / PC weights in their 2**-14 units, NEAT's in its
+2**-10 units (``antjax.controllers.neat``), the light sensor as
 a table of (LP, LD) readings over every beacon offset and heading computed by the world's own
 ``light_of``, so both engines read the same sensor bits by construction.
 """
@@ -22,6 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from antjax.controllers import neat
 from antjax.controllers.fixed import QUANTUM_BITS, FixedPhenotype
 from antjax.engine import kernels
 from antjax.tissue.develop import Phenotype
@@ -88,6 +90,22 @@ _EMPTY_ANT = (np.zeros(0, np.int32), np.zeros((0, 0, 0), np.int32),
               np.zeros((0, 0, 9), np.int32), np.zeros((0, 0), np.int32), np.zeros(4, np.int32))
 _EMPTY_FIXED = (np.zeros((0, 0, 0), np.int32), np.zeros((0, 0), np.int32),
                 np.zeros((0, 0, 0), np.int32), np.zeros((0, 0), np.int32))
+_EMPTY_NEAT = (np.zeros((0, 0, 0), np.int32), np.zeros((0, 0, 0), np.int32),
+               np.zeros((0, 0), np.int32), np.zeros((0, 0), np.int32), np.zeros(0, np.int32),
+               np.zeros(1, np.int32))
+
+
+def pack_neat(ph: neat.NEATPhenotype, n_behaviours: int) -> tuple:
+    """The ``kernels.neat_bits`` tuple for NEAT phenotypes with a leading axis P: weights and
+    biases in units of 2**-10, and each network's node slots in evaluation order (by layer,
+    then slot; empty slots last)."""
+    scale = float(2 ** neat.QUANTUM_BITS)
+    m = ph.layer.shape[-1]
+    rank = jnp.where(ph.layer >= 0, ph.layer, m) * m + jnp.arange(m)
+    return (_scaled(ph.w_in, scale), _scaled(ph.w_hid, scale), _scaled(ph.bias, scale),
+            jnp.argsort(rank, axis=-1).astype(jnp.int32),
+            jnp.sum(ph.layer >= 0, -1, dtype=jnp.int32),
+            jnp.asarray([n_behaviours], jnp.int32))
 
 
 def light_table(params: WorldParams):
@@ -182,9 +200,11 @@ def _host(arrays, dtype=np.int32) -> tuple:
     return tuple(np.require(np.asarray(a), dtype, ("C", "W")) for a in arrays)
 
 
-def _scratch(ant: tuple, fixed: tuple) -> np.ndarray:
-    """int32[5, L] work space of the control steps: L ≥ the sites, hidden units and inputs."""
-    return np.zeros((5, max(64, ant[4].shape[-1], fixed[1].shape[-1])), np.int32)
+def _scratch(ant: tuple, fixed: tuple, neat_nets: tuple) -> np.ndarray:
+    """int32[5, L] work space of the control steps: L ≥ the sites, hidden units, NEAT node
+    slots and inputs."""
+    return np.zeros((5, max(64, ant[4].shape[-1], fixed[1].shape[-1], neat_nets[2].shape[-1])),
+                    np.int32)
 
 
 def world_constants(params: WorldParams):
@@ -195,13 +215,13 @@ def world_constants(params: WorldParams):
                             jnp.asarray(params.handoffs_on, jnp.int32)[None]])
 
 
-def run_host(kind, ant, fixed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
-             final: bool = False, given=None):
+def run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
+             behaviour_orders, final: bool = False, given=None):
     """The kernels on NumPy arrays: counts int32[P, S, 7] (and final buffers [P, S, L] when
     ``final``). ``given``: behaviour bits for ``kind`` = GIVEN, bool[S, T, N, K] or packed
     (``pack_bits``) uint32[S, T, N]."""
     rows, n_rows, set_last = motion_rows(behaviour_orders)
-    ant, fixed = _host(ant), _host(fixed)
+    ant, fixed, neat_nets = _host(ant), _host(fixed), _host(neat_nets)
     wc, start, beacon, orders = _host((wc, start, beacon, orders))
     (colour,) = _host((colour,), np.uint8)
     p, s = rows.shape[0], start.shape[0]
@@ -211,18 +231,22 @@ def run_host(kind, ant, fixed, wc, lp_ld, colour, beacon, start, orders, behavio
         given = np.zeros((0, 0, 0), np.uint32)
     elif given.dtype != np.uint32:
         given = pack_bits(given)
-    kernels.episodes(int(kind), ant, fixed, given, wc, geometry_table(int(wc[kernels.W_SONAR])),
-                     colour, _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows,
-                     set_last, _groups(p, s), TABLE_BITS, _scratch(ant, fixed).shape[1], counts,
-                     out)
+    kernels.episodes(int(kind), ant, fixed, neat_nets, given, wc,
+                     geometry_table(int(wc[kernels.W_SONAR])), colour,
+                     _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows,
+                     set_last, _groups(p, s), TABLE_BITS,
+                     _scratch(ant, fixed, neat_nets).shape[1], counts, out)
     return (counts, out) if final else counts
 
 
 def _packed(phenotypes, n_behaviours: int):
-    """(kind, ant tuple, fixed tuple) for the kernels; the unused kind gets empty arrays."""
+    """(kind, ant tuple, fixed tuple, NEAT tuple) for the kernels; the unused kinds get empty
+    arrays."""
     if isinstance(phenotypes, FixedPhenotype):
-        return kernels.FIXED, _EMPTY_ANT, pack_fixed(phenotypes)
-    return kernels.ANT, pack_ant(phenotypes, n_behaviours), _EMPTY_FIXED
+        return kernels.FIXED, _EMPTY_ANT, pack_fixed(phenotypes), _EMPTY_NEAT
+    if isinstance(phenotypes, neat.NEATPhenotype):
+        return kernels.NEAT, _EMPTY_ANT, _EMPTY_FIXED, pack_neat(phenotypes, n_behaviours)
+    return kernels.ANT, pack_ant(phenotypes, n_behaviours), _EMPTY_FIXED, _EMPTY_NEAT
 
 
 def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behaviour_orders,
@@ -231,7 +255,7 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
     states [S] with per-step robot-order keys [S, T] — the native equal of the JAX engine's
     time loop. ``worlds`` is ``params`` or, for per-individual worlds, params with a P axis
     (only their colours and beacons differ). jit-compatible (``jax.pure_callback``)."""
-    kind, ant, fixed = _packed(phenotypes, n_behaviours)
+    kind, ant, fixed, neat_nets = _packed(phenotypes, n_behaviours)
     n = params.n_robots
     orders = jax.vmap(jax.vmap(lambda k: robot_order_from(k, n)))(order_keys)
     buffers = jax.vmap(lambda st: world_buffer(params, st))(start)
@@ -241,7 +265,7 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
     p, s = behaviour_orders.shape[0], buffers.shape[0]
     shape = jax.ShapeDtypeStruct((p, s, 1 + kernels.N_COUNTERS), jnp.int32)
     counts = jax.pure_callback(
-        lambda *a: run_host(kind, *a), shape, ant, fixed, world_constants(params),
+        lambda *a: run_host(kind, *a), shape, ant, fixed, neat_nets, world_constants(params),
         light_table(params),
         colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers,
         orders.astype(jnp.int32), behaviour_orders.astype(jnp.int32), vmap_method="sequential")
@@ -270,7 +294,8 @@ def rollout_given(params: WorldParams, start: WorldState, bits, orders,
     k = params.n_behaviours
     order = np.arange(k) if behaviour_order is None else np.asarray(behaviour_order)
     buffers = np.asarray(_world_buffers(params, start))
-    _, final = run_host(kernels.GIVEN, _EMPTY_ANT, _EMPTY_FIXED, *_world_arrays(params),
+    _, final = run_host(kernels.GIVEN, _EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT,
+                        *_world_arrays(params),
                         buffers, np.asarray(orders, np.int32), order[None], final=True,
                         given=bits)
     return state_from_buffers(params, final[0], np.asarray(start.t) + t,
@@ -290,8 +315,9 @@ def observe_host(params: WorldParams, state: WorldState) -> np.ndarray:
 def control_bits_host(phenotypes, n_behaviours: int, masks: np.ndarray) -> np.ndarray:
     """uint32[P, M] behaviour masks of phenotypes [P] for input masks uint64[P, M]: the
     native control step alone, for parity checks."""
-    kind, ant, fixed = _packed(phenotypes, n_behaviours)
-    ant, fixed = _host(ant), _host(fixed)
-    scratch = _scratch(ant, fixed)
-    return np.array([[kernels.controller_bits(kind, ant, fixed, p, m, scratch) for m in row]
+    kind, ant, fixed, neat_nets = _packed(phenotypes, n_behaviours)
+    ant, fixed, neat_nets = _host(ant), _host(fixed), _host(neat_nets)
+    scratch = _scratch(ant, fixed, neat_nets)
+    return np.array([[kernels.controller_bits(kind, ant, fixed, neat_nets, p, m, scratch)
+                      for m in row]
                      for p, row in enumerate(np.asarray(masks, np.uint64))], np.uint32)

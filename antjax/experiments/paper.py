@@ -54,9 +54,7 @@ METHODS = {  # Fig. 7: every method on the same world, budget and training scena
     "ANT primitives": ["controller=ant", *PRIMITIVES],
     "FC": ["controller=fc"],
     "PC": ["controller=pc"],
-    # the JAX engine on every device: its robot loop unrolled (same bits, faster long runs on
-    # a CPU; not part of the folder name, docs/decisions.md)
-    "NEAT": ["controller=neat", "evaluation.robot_unroll=4"],
+    "NEAT": ["controller=neat"],
     "ES (FC)": ["controller=fc", "algorithm=es"],
 }
 BRIGADE_CONTROLLERS = {  # Fig. 9: whose champions are searched for bucket brigades
