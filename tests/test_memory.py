@@ -117,3 +117,18 @@ def test_dry_run_prints_the_plan_and_writes_nothing(tmp_path, monkeypatch, capsy
     assert plan["batch_size"]["chunks"] * chosen == 100
     assert plan["robot_unroll"] == {"config": "auto", "chosen": 1}  # rolled on this CPU
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("overrides, engine", [
+    (['controller="neat"'], "native"),  # neat-python's host state: no abstract trace
+    (['controller="fc"', 'algorithm="es"'], "native"),
+    (['controller="pc"', "cues.evolve=true"], "native"),
+])
+def test_dry_run_plans_every_algorithm(tmp_path, monkeypatch, capsys, overrides, engine):
+    monkeypatch.chdir(tmp_path)
+    config = str(Path(__file__).parent.parent / PAPER)
+    sets = [x for o in overrides for x in ("--set", o)]
+    assert cli.main(["evolve", config, "--dry-run", *sets]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    assert plan["engine"] == engine and plan["shapes"]["worlds"] == [100, 100]
+    assert not list(tmp_path.iterdir())

@@ -118,6 +118,11 @@ class Algorithm:
         """(next population [P], pending state) from a scored state."""
         raise NotImplementedError
 
+    def population_shape(self, key):
+        """The initial population's leaves as ``jax.ShapeDtypeStruct`` (for ``--dry-run``):
+        traced abstractly, nothing computed."""
+        return jax.eval_shape(self.ask_init, key)[0]
+
     def score(self, population, scenarios) -> dict:
         """Mean episode metrics [P] of a population on scenario keys [S]."""
         ev = self.evaluation

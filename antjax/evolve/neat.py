@@ -144,6 +144,13 @@ class NEAT(Algorithm):
             random.setstate(outer)
         return self.ask(NEATState(pop, rng, None, -math.inf, (0, 0), self._scenarios(key)))
 
+    def population_shape(self, key):
+        """The initial population's leaves as ``jax.ShapeDtypeStruct``: made on the host (its
+        state is neat-python objects, which JAX cannot trace; a fresh population is cheap)."""
+        population, _ = self.ask_init(key)
+        return jax.tree_util.tree_map(lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype),
+                                      population)
+
     def ask(self, state: NEATState):
         """The population to evaluate, packed and padded (P a multiple of the batch size)."""
         pop = state.population

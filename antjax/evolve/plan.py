@@ -18,7 +18,7 @@ def dry_run(run: RunConfig) -> dict:
     """The plan of ``run``'s generations as a JSON-ready dict (bytes are estimates)."""
     alg = make_algorithm(run)
     ev = run.evaluation
-    population, _ = jax.eval_shape(alg.ask_init, jax.random.key(run.seed))
+    population = alg.population_shape(jax.random.key(run.seed))
     p = jax.tree_util.tree_leaves(population)[0].shape[0]
     auto, chosen_from = auto_batch_size(alg.controller, alg.params, population, ev.scenarios,
                                         ev.robot_counts, ev.engine)
