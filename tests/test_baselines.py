@@ -1,6 +1,7 @@
 """Hand-designed baselines (``antjax.world.scripted``, ``antjax.evolve.baseline``): the greedy
 controller's decisions on hand-made sensor readings, one hand-worked delivery in the world, its
-level against SPEC §1.6's calibration, and the ``antjax baseline`` command."""
+level against SPEC §1.6's calibration, the native engine against the JAX one, and the
+``antjax baseline`` command."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import pytest
 
 from antjax import cli
 from antjax.config import WorldConfig, load_run
-from antjax.evolve.baseline import evaluate_baseline
+from antjax.evolve.baseline import baseline_table, evaluate_baseline
 from antjax.evolve.champion import summarise
 from antjax.world.behaviours import NAMES
 from antjax.world.layout import BLUE, FLOOR, RED
@@ -113,6 +114,50 @@ def test_greedy_is_calibrated_and_random_is_not_a_forager():
     rand = evaluate_baseline("random", run, 48)["fitness"]["mean"]
     assert 0.10 < one < 0.30 and 0.45 < four < 0.75 and rand < 0.08
     assert four > 2 * one
+
+
+def _structured_readings(rng, n: int) -> np.ndarray:
+    """bool[n, 41] random sensor readings with SPEC §1.4's structure (one-hot colours, LP, LD;
+    the bias bit), light levels and dump-ring colours frequent enough for every branch."""
+    obs = np.zeros((n, INPUT.size), bool)
+    obs[:, INPUT.V] = rng.random((n, 4)) < 0.4
+    colours = rng.choice([FLOOR, BLUE, RED, 3], (n, 4), p=[0.4, 0.25, 0.25, 0.1])
+    obs[np.arange(n)[:, None], INPUT.C.start + 4 * np.arange(4) + colours] = True
+    obs[:, INPUT.S] = rng.random((n, 2)) < 0.3
+    obs[np.arange(n), INPUT.LP.start + rng.integers(0, 3, n)] = True
+    obs[np.arange(n), INPUT.LD.start + rng.choice([0, 1, 2, 3, 6, 10], n)] = True
+    obs[:, INPUT.M] = rng.random((n, 4)) < 0.5
+    obs[:, INPUT.BIAS] = True
+    return obs
+
+
+def test_native_greedy_decides_like_the_jax_greedy():
+    """The native engine's greedy step (``kernels.greedy_bits``) against ``greedy_policy`` on
+    4,096 structured readings and the same random words."""
+    from antjax.engine import kernels
+    from antjax.world.sim import policy_words
+
+    obs = _structured_readings(np.random.default_rng(5), 4096)
+    key = jax.random.key(6)
+    want = np.asarray(GREEDY(obs, key))
+    words = np.asarray(policy_words(key, len(obs)))
+    masks = (obs.astype(np.uint64) << np.arange(41, dtype=np.uint64)).sum(-1, dtype=np.uint64)
+    got = np.array([kernels.greedy_bits(m, w) for m, w in zip(masks, words, strict=True)])
+    np.testing.assert_array_equal((got[:, None] >> np.arange(K, dtype=np.uint32)) & 1 == 1, want)
+    fired = want.mean(0)
+    assert all(fired[B[name]] > 0.01 for name in (*MOTIONS, "set_bit_1", "set_bit_2"))
+
+
+@pytest.mark.parametrize("name, overrides, robots", [
+    ("greedy", ["world.partitions=16", "world.capacity=3"], 16),
+    ("random", ["world.beacon_on=false", "world.handoffs=false"], 4),
+])
+def test_baselines_score_the_same_on_both_engines(name, overrides, robots):
+    tables = {e: baseline_table(name, load_run(None, [*overrides, f'evaluation.engine="{e}"']),
+                                12, n_robots=robots) for e in ("jax", "native")}
+    for metric, want in tables["jax"].items():
+        np.testing.assert_array_equal(tables["native"][metric], want, err_msg=metric)
+    assert tables["jax"]["attempted"].mean() > 100  # the robots act
 
 
 def test_unknown_baseline_and_too_few_behaviours_are_refused():

@@ -42,9 +42,14 @@ NO_LOAD, RELAY_MIN = -1, 2  # as antjax.world.state / step
 G_FORWARD, G_RIGHT, G_AHEAD, G_FRONT, G_SONAR = 0, 2, 4, 12, 16
 # columns of the world constants wc[:] (W_HANDOFFS: 1 when hand-offs are allowed)
 W_WIDTH, W_HEIGHT, W_ROBOTS, W_CAPACITY, W_SONAR, W_X0, W_Y0, W_X1, W_Y1, W_HANDOFFS = range(10)
-ORANGE = 3
 # the input layout (SPEC §6.4, ``antjax.world.sensors.INPUT``; native.py checks they agree)
 N_INPUTS, BIAS_BIT, MEMORY_BIT, SONAR_BIT, COLOUR_BIT = 41, 40, 36, 20, 4
+LP_BIT, LD_BIT, LD_LEVELS, N_COLOURS, LP_LEFT, LP_CENTER, LP_RIGHT = 22, 25, 11, 4, 0, 1, 2
+BLUE, RED, ORANGE = 1, 2, 3  # colours (antjax.world.layout)
+NEAR_BEACON = 2  # the greedy controller's dump rings (antjax.world.scripted)
+# behaviour bits the greedy controller triggers (``antjax.world.behaviours.NAMES``)
+B_DUMP, B_FORWARD, B_TURN_RIGHT, B_TURN_LEFT = 0, 1, 2, 3
+B_SET_LOADED, B_CLEAR_LOADED, B_SET_ON_RED, B_CLEAR_ON_RED = 4, 5, 6, 7
 TABLE_PROBES = 16
 BIG = 1 << 30  # stands for ±∞ thresholds of the activation encoding (|net| < 2**20)
 
@@ -344,7 +349,62 @@ def neat_bits(neat, p, mask, on_bits, fired, value):
     return bits
 
 
-ANT, FIXED, NEAT, GIVEN = 0, 1, 2, 3  # controller kinds; GIVEN: behaviour bits given per step
+@nb.njit(cache=True, inline="always")
+def _bit(mask, i):
+    """Input bit ``i`` of ``mask`` as 0 / 1."""
+    return int((mask >> np.uint64(i)) & np.uint64(1))
+
+
+@nb.njit(cache=True, inline="always")
+def _one_hot_index(mask, start, size):
+    """The index of the first set bit of the one-hot field [start, start + size), else 0
+    (``argmax`` of the field)."""
+    for k in range(size):
+        if _bit(mask, start + k):
+            return k
+    return 0
+
+
+@nb.njit(cache=True)
+def greedy_bits(mask, word):
+    """Behaviour mask uint32 of the greedy controller (``antjax.world.scripted``) for input
+    ``mask`` and the robot's random word of the step (bits 0–2 a coin of eight, bit 3 the
+    side of an obstacle turn), the same decisions as ``scripted.greedy_policy``."""
+    coin = int(word & np.uint32(7))
+    turn_right = int((word >> np.uint32(3)) & np.uint32(1))
+    loaded, on_red = _bit(mask, MEMORY_BIT), _bit(mask, MEMORY_BIT + 1)
+    blocked = _bit(mask, SONAR_BIT) | _bit(mask, SONAR_BIT + 1)
+    lp = _one_hot_index(mask, LP_BIT, 3)
+    level = _one_hot_index(mask, LD_BIT, LD_LEVELS)
+    cell1, cell2 = COLOUR_BIT + N_COLOURS, COLOUR_BIT + 2 * N_COLOURS  # V2, V3's cells
+    red_ahead = _bit(mask, cell1 + RED) | _bit(mask, cell2 + RED)
+    blue_ahead = _bit(mask, cell1 + BLUE) | _bit(mask, cell2 + BLUE)
+    in_rings = red_ahead | (blue_ahead & int(level >= 1) & int(level <= NEAR_BEACON))
+    unit_ahead = _bit(mask, 1) | _bit(mask, 2)
+    dump = loaded & on_red
+    arm = loaded & (1 - on_red) & red_ahead & (1 - blocked)
+    homing = loaded & (1 - on_red) & (1 - arm) & int(level > 0)
+    toward = homing & int(lp != LP_CENTER) & (blocked | int(coin < 4))
+    take = (1 - loaded) & unit_ahead & (1 - in_rings) & (1 - blocked)
+    walk = (1 - dump) & (1 - arm) & (1 - take) & (1 - homing)
+    keep_out = (1 - loaded) & unit_ahead & in_rings
+    forward = arm | take | (homing & (1 - toward) & (1 - blocked)) | (
+        walk & (1 - blocked) & (1 - keep_out) & int(coin >= 2))
+    aside = (homing & (1 - toward) & blocked) | walk
+    forced = blocked | keep_out
+    walk_left = aside & ((forced & (1 - turn_right)) | ((1 - forced) & int(coin == 0)))
+    walk_right = aside & ((forced & turn_right) | ((1 - forced) & int(coin == 1)))
+    left = (toward & int(lp == LP_LEFT)) | walk_left
+    right = (toward & int(lp == LP_RIGHT)) | walk_right
+    bits = (dump << B_DUMP) | (forward << B_FORWARD) | (left << B_TURN_LEFT)
+    bits |= (right << B_TURN_RIGHT) | (take << B_SET_LOADED) | (dump << B_CLEAR_LOADED)
+    bits |= (arm << B_SET_ON_RED) | (dump << B_CLEAR_ON_RED)
+    return np.uint32(bits)
+
+
+# controller kinds; GIVEN: behaviour bits given per step; GREEDY: the greedy controller with
+# one random word per robot and step given
+ANT, FIXED, NEAT, GIVEN, GREEDY = 0, 1, 2, 3, 4
 
 
 @nb.njit(cache=True)
@@ -381,8 +441,8 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
     ``final`` has P rows, the final world buffers to ``final`` int32[P, S, L].
 
     ``kind``: ANT, FIXED or NEAT (the controller tuple ``ant`` / ``fixed`` / ``neat``; the
-    others hold empty arrays) or GIVEN (behaviour bits ``given`` uint32[S, T, N], the same for
-    every individual).
+    others hold empty arrays), GIVEN (behaviour bits ``given`` uint32[S, T, N], the same for
+    every individual) or GREEDY (the greedy controller, ``given`` its random words).
     ``colour`` uint8[Pw, H, W] and ``beacon`` int32[Pw, 2] with Pw = 1 (shared world) or P
     (one world per individual); ``start`` int32[S, L] start buffers; ``orders`` int32[S, T, N]
     robot orders per step; ``rows`` int32[P, M, 5] and ``n_rows`` motion rows in execution
@@ -416,6 +476,11 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
                     act(ws, wc, geo, bits, order, rows_p, n_rows, set_last_p)
                     continue
                 sense(ws, wc, geo, floor, light, bx, by, masks)
+                if kind == GREEDY:
+                    for i in range(n):
+                        bits[i] = greedy_bits(masks[i], given[s, t, i])
+                    act(ws, wc, geo, bits, order, rows_p, n_rows, set_last_p)
+                    continue
                 for i in range(n):
                     slot = memo_slot(keys, shift, masks[i])
                     if slot >= 0 and keys[slot] == masks[i]:

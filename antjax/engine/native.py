@@ -27,8 +27,8 @@ from antjax.controllers import neat
 from antjax.controllers.fixed import QUANTUM_BITS, FixedPhenotype
 from antjax.engine import kernels
 from antjax.tissue.develop import Phenotype
-from antjax.world import behaviours, geometry
-from antjax.world.sensors import INPUT, light_of
+from antjax.world import behaviours, geometry, layout, scripted
+from antjax.world.sensors import INPUT, LD_LEVELS, LP_CENTER, LP_LEFT, LP_RIGHT, N_COLOURS, light_of
 from antjax.world.state import MAX_ROBOTS, NO_LOAD, OFFERED, UNIT_SHIFT, WorldParams, WorldState
 from antjax.world.step import RELAY_MIN, robot_order_from
 
@@ -41,6 +41,19 @@ if (kernels.N_INPUTS, kernels.BIAS_BIT, kernels.MEMORY_BIT, kernels.SONAR_BIT,
         kernels.COLOUR_BIT) != (INPUT.size, INPUT.BIAS, INPUT.M.start, INPUT.S.start,
                                 INPUT.C.start):
     raise ImportError("antjax.engine.kernels' input bits disagree with sensors.INPUT")
+if ((kernels.LP_BIT, kernels.LD_BIT, kernels.LD_LEVELS, kernels.N_COLOURS, kernels.LP_LEFT,
+     kernels.LP_CENTER, kernels.LP_RIGHT) != (INPUT.LP.start, INPUT.LD.start, LD_LEVELS,
+                                              N_COLOURS, LP_LEFT, LP_CENTER, LP_RIGHT)
+        or (kernels.BLUE, kernels.RED, kernels.ORANGE) != (layout.BLUE, layout.RED, layout.ORANGE)
+        or kernels.NEAR_BEACON != scripted.NEAR_BEACON
+        or (kernels.B_DUMP, kernels.B_FORWARD, kernels.B_TURN_RIGHT, kernels.B_TURN_LEFT,
+            kernels.B_SET_LOADED, kernels.B_CLEAR_LOADED, kernels.B_SET_ON_RED,
+            kernels.B_CLEAR_ON_RED) != (scripted.DUMP, scripted.FORWARD, scripted.TURN_RIGHT,
+                                        scripted.TURN_LEFT, scripted.SET_LOADED,
+                                        scripted.CLEAR_LOADED, scripted.SET_ON_RED,
+                                        scripted.CLEAR_ON_RED)):
+    raise ImportError("antjax.engine.kernels' greedy controller disagrees with "
+                      "antjax.world.scripted / sensors / layout")
 if (kernels.UNIT_SHIFT, kernels.OFFERED, kernels.MAX_ROBOTS, kernels.NO_LOAD,
         kernels.RELAY_MIN) != (UNIT_SHIFT, OFFERED, MAX_ROBOTS, NO_LOAD, RELAY_MIN):
     raise ImportError("antjax.engine.kernels' cell packing or relay rule disagrees with the "
@@ -231,6 +244,7 @@ def run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orde
         given = np.zeros((0, 0, 0), np.uint32)
     elif given.dtype != np.uint32:
         given = pack_bits(given)
+    (given,) = _host((given,), np.uint32)
     kernels.episodes(int(kind), ant, fixed, neat_nets, given, wc,
                      geometry_table(int(wc[kernels.W_SONAR])), colour,
                      _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows,
@@ -256,6 +270,24 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
     time loop. ``worlds`` is ``params`` or, for per-individual worlds, params with a P axis
     (only their colours and beacons differ). jit-compatible (``jax.pure_callback``)."""
     kind, ant, fixed, neat_nets = _packed(phenotypes, n_behaviours)
+    return _counts(params, worlds, kind, (ant, fixed, neat_nets), behaviour_orders, start,
+                   order_keys, jnp.zeros((0, 0, 0), jnp.uint32))
+
+
+def scripted_counts(params: WorldParams, kind: int, given, start: WorldState,
+                    order_keys) -> dict:
+    """Integer episode totals (``COUNTS``, each int32[1, S]) of a policy without genes on start
+    states [S]: ``kind`` = ``kernels.GIVEN`` with behaviour masks ``given`` uint32[S, T, N]
+    (bit k = behaviour k), or ``kernels.GREEDY`` with each robot's random word of each step.
+    jit-compatible."""
+    order = jnp.arange(params.n_behaviours, dtype=jnp.int32)[None]
+    return _counts(params, params, kind, (_EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT), order, start,
+                   order_keys, given.astype(jnp.uint32))
+
+
+def _counts(params, worlds, kind, nets, behaviour_orders, start, order_keys, given) -> dict:
+    """The kernels behind ``jax.pure_callback``: robot orders from the keys, start buffers,
+    world tables; the counts int32[P, S, 7] as ``COUNTS``."""
     n = params.n_robots
     orders = jax.vmap(jax.vmap(lambda k: robot_order_from(k, n)))(order_keys)
     buffers = jax.vmap(lambda st: world_buffer(params, st))(start)
@@ -265,10 +297,10 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
     p, s = behaviour_orders.shape[0], buffers.shape[0]
     shape = jax.ShapeDtypeStruct((p, s, 1 + kernels.N_COUNTERS), jnp.int32)
     counts = jax.pure_callback(
-        lambda *a: run_host(kind, *a), shape, ant, fixed, neat_nets, world_constants(params),
-        light_table(params),
-        colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers,
-        orders.astype(jnp.int32), behaviour_orders.astype(jnp.int32), vmap_method="sequential")
+        lambda *a: run_host(kind, *a[:-1], given=a[-1]), shape, *nets, world_constants(params),
+        light_table(params), colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers,
+        orders.astype(jnp.int32), behaviour_orders.astype(jnp.int32), given,
+        vmap_method="sequential")
     total = jnp.broadcast_to(start.total_units[None, :], (p, s))
     counters = {name: counts[..., 1 + c] for c, name in enumerate(COUNTER_NAMES)}
     return {"inside": counts[..., 0], "total_units": total, **counters}

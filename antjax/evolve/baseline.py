@@ -1,10 +1,13 @@
 """Hand-designed baselines (``antjax.world.scripted``) scored like champions.
 
 A baseline is scored on a run config's held-out scenarios (``champion.held_out_keys``: the
-same start states and robot orders a champion of a run with that seed is reported on), by the
-JAX engine (a scripted policy draws random words each step, which the native engine's
-controllers do not), and summarised by ``champion.summarise``, so its JSON has the fields of
-``antjax evaluate``.
+same start states and robot orders a champion of a run with that seed is reported on) by the
+run's ``evaluation.engine``, and summarised by ``champion.summarise``, so its JSON has the
+fields of ``antjax evaluate``. Both policies draw one random word per robot and step from the
+step's policy key (``sim.policy_words``); the native engine is given those words, computed
+here in JAX: ``random``'s behaviour bits are the low K bits of each word (``GIVEN``), the
+greedy controller decides from its sensors and the word in the kernel (``GREEDY``). The same
+integer totals on both engines (tests/test_baselines.py).
 """
 
 from __future__ import annotations
@@ -15,17 +18,39 @@ import jax
 import numpy as np
 
 from antjax.config import RunConfig
+from antjax.engine import choose as engines
 from antjax.evolve.champion import check_scenarios, held_out_keys, summarise, with_world
+from antjax.world.metrics import metrics_from_counts
 from antjax.world.scripted import baseline_policy
-from antjax.world.sim import rollout
+from antjax.world.sim import policy_words, reset, rollout, step_keys
 from antjax.world.state import WorldParams
 
 
-@functools.partial(jax.jit, static_argnums=(0, 1))
-def _table(name: str, n_behaviours: int, params: WorldParams, keys):
-    """Per-scenario episode metrics (arrays [S]) of baseline ``name`` on scenario keys [S]."""
+@functools.partial(jax.jit, static_argnums=(0, 1, 2))
+def _table(name: str, n_behaviours: int, engine: str, params: WorldParams, keys):
+    """Per-scenario episode metrics (arrays [S]) of baseline ``name`` on scenario keys [S],
+    run by ``engine`` ("jax" or "native")."""
+    if engine == "native":
+        return _native_table(name, params, keys)
     policy = baseline_policy(name, n_behaviours)
     return jax.vmap(lambda k: rollout(params, policy, k)[1])(keys)
+
+
+def _native_table(name: str, params: WorldParams, keys):
+    """``_table`` on the native engine: ``rollout``'s start states, robot-order keys and policy
+    words, the episodes in the kernels."""
+    from antjax.engine import kernels, native  # numba is imported only when it is used
+
+    k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
+    start = jax.vmap(lambda k: reset(params, k))(k_reset)
+    policy_keys, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)
+    words = jax.vmap(jax.vmap(lambda k: policy_words(k, params.n_robots)))(policy_keys)
+    if name == "random":  # sim.random_policy(K): bit k of the word triggers behaviour k
+        kind, given = kernels.GIVEN, words & ((1 << params.n_behaviours) - 1)
+    else:
+        kind, given = kernels.GREEDY, words
+    counts = native.scripted_counts(params, kind, given, start, order_keys)
+    return metrics_from_counts({k: v[0] for k, v in counts.items()})
 
 
 def baseline_table(name: str, run: RunConfig, scenarios: int | None = None, **world) -> dict:
@@ -35,7 +60,8 @@ def baseline_table(name: str, run: RunConfig, scenarios: int | None = None, **wo
     run = with_world(run, **world)
     baseline_policy(name, run.world.n_behaviours)  # refuse an unknown name before compiling
     check_scenarios(run, scenarios)
-    table = _table(name, run.world.n_behaviours, WorldParams.from_config(run.world),
+    engine = engines.resolve(run.evaluation.engine, supported=True)
+    table = _table(name, run.world.n_behaviours, engine, WorldParams.from_config(run.world),
                    held_out_keys(run, scenarios))
     return {k: np.asarray(v) for k, v in table.items()}
 

@@ -23,13 +23,12 @@ greedy controller is a ``sim.Policy`` and its episodes replay exactly like a cha
 
 from __future__ import annotations
 
-import jax
 import jax.numpy as jnp
 
 from antjax.world import behaviours
 from antjax.world.layout import BLUE, RED
 from antjax.world.sensors import INPUT, LP_CENTER, LP_LEFT, LP_RIGHT, N_COLOURS
-from antjax.world.sim import Policy, random_policy
+from antjax.world.sim import Policy, policy_words, random_policy
 
 DUMP, FORWARD, TURN_RIGHT, TURN_LEFT = (behaviours.NAMES.index(n) for n in (
     "dump", "move_forward", "turn_right", "turn_left"))
@@ -52,7 +51,7 @@ def greedy_policy(n_behaviours: int) -> Policy:
 
     def policy(obs, key):
         n = obs.shape[0]
-        word = jax.random.bits(key, (n,), jnp.uint32)
+        word = policy_words(key, n)
         coin = (word & 7).astype(jnp.int32)  # 0..7: 0 turn left, 1 turn right, else forward
         turn_right = (word >> 3) & 1 == 1  # side of an obstacle turn
         loaded, on_red = obs[:, INPUT.M.start], obs[:, INPUT.M.start + 1]

@@ -153,6 +153,13 @@ def rollout(params: WorldParams, policy: Policy, key, behaviour_order=None,
                         trajectory, unroll)
 
 
+def policy_words(key, n: int):
+    """uint32[N]: one random word per robot from a step's policy key — what the random
+    policy (p = ½) and the greedy controller (``scripted``) draw each step, and what the
+    native engine is given to replay them."""
+    return jax.random.bits(key, (n,), jnp.uint32)
+
+
 def random_policy(n_behaviours: int, p: float = 0.5) -> Policy:
     """Each behaviour of each robot triggered independently with probability ``p``.
 
@@ -162,7 +169,7 @@ def random_policy(n_behaviours: int, p: float = 0.5) -> Policy:
     def policy(obs, key):
         n = obs.shape[0]
         if p == 0.5 and n_behaviours <= 32:
-            words = jax.random.bits(key, (n,), jnp.uint32)
+            words = policy_words(key, n)
             return (words[:, None] >> jnp.arange(n_behaviours, dtype=jnp.uint32)) & 1 == 1
         return jax.random.bernoulli(key, p, (n, n_behaviours))
     return policy
