@@ -396,3 +396,29 @@ def test_table3_section_compares_partitions_and_the_greedy_baseline():
     assert "| 4 robots, 1 partition: 71 % | 71 ± 3 % | 72 [67, 77] | **reproduced** |" in text
     assert "evolution beats a designer (1 partition) | — | ANT − greedy: +0.140" in text
     assert "(4 partitions) | — | ANT − greedy: −0.023" in text and "**not reproduced**" in text
+
+
+def test_cue_claims_read_the_control_the_other_way():
+    """docs/results.md's cue claims: a co-evolved layout should beat the fixed designed cues,
+    the control (a fixed random layout) should lose to them — the same paired difference
+    reads as reproduced for one and not for the other."""
+    from antjax.experiments import report
+
+    def condition(per_run, control=False):
+        return {"fitness": mean_ci(per_run), "fitness_per_run": per_run,
+                "held_out_solutions": 0, "vs_greedy": None, "control": control,
+                "layouts": None, "plateau": {"plateaued": True}}
+
+    base, higher, lower = [0.5, 0.6, 0.7], [0.6, 0.75, 0.8], [0.3, 0.45, 0.5]
+    r = {"conditions": {"fixed designed cues, T=100": condition(base),
+                        "co-evolved from random, T=100": condition(higher),
+                        "fixed random layout, T=100": condition(lower, control=True)},
+         "vs_fixed_designed": {"co-evolved from random, T=100": paired(higher, base),
+                               "fixed random layout, T=100": paired(lower, base)},
+         "dump": [8, 8, 4]}
+    rows = [line for line in report._cues(r) if "vs fixed designed cues" in line]
+    assert len(rows) == 2 and all("**reproduced**" in line for line in rows)
+    assert "(control)" in rows[1] and "(control)" not in rows[0]
+    r["vs_fixed_designed"]["fixed random layout, T=100"] = paired(higher, base)
+    control = [line for line in report._cues(r) if "(control)" in line]
+    assert len(control) == 1 and "**not reproduced**" in control[0]

@@ -186,7 +186,7 @@ def cues_figure(r: dict) -> Figure:
         b.scatter(xs, ys, color=f"C{i + 1}", s=40, alpha=0.8, zorder=4, label=label)
     b.set(xlim=(0, w), ylim=(h, 0), aspect="equal", xlabel="x", ylabel="y",
           title="champions' beacon vertices")
-    b.legend(fontsize=6, loc="upper center")
+    b.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1))  # beside the grid
     return fig
 
 

@@ -334,11 +334,12 @@ def snapshots(study: Study, candidates: int = 20) -> dict:
             "png": str(png), "gif": str(gif)}
 
 
+CUE_CONTROL = "fixed random layout"  # the control: cue genes that never mutate
 CUE_CONDITIONS = {  # condition label: overrides (4 robots; the episode length is added)
     "fixed designed cues": [],
     "co-evolved from random": ["cues.evolve=true"],
     "co-evolved from designed": ["cues.evolve=true", 'cues.init="designed"'],
-    "fixed random layout": ["cues.evolve=true", "cues.layout_seed=1", "cues.p_mutation=0.0"],
+    CUE_CONTROL: ["cues.evolve=true", "cues.layout_seed=1", "cues.p_mutation=0.0"],
 }
 
 
@@ -356,7 +357,7 @@ def cues(study: Study) -> dict:
             folders = study.runs(overrides)
             evals = _held_out(study, folders)
             out[key] = _summary(study, folders, evals, _baselines(study, overrides)) | {
-                "evolved": bool(extra), "timesteps": t,
+                "evolved": bool(extra), "control": name == CUE_CONTROL, "timesteps": t,
                 "layouts": [e["cues"] for e in evals] if extra else None}
             base = base or out[key]
             if extra:

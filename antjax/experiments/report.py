@@ -272,8 +272,18 @@ def _templates(r: dict) -> list[str]:
 
 
 def _cues(r: dict) -> list[str]:
-    rows = [(f"{k} vs fixed designed cues", "co-evolved cues help under time pressure",
-             pair(d), order_verdict(d)) for k, d in r["vs_fixed_designed"].items()]
+    """Each condition against the fixed designed cues: co-evolved cues should help (the
+    paper's claim), the control — a fixed random layout — should do worse (cue placement
+    matters)."""
+    rows = []
+    for k, d in r["vs_fixed_designed"].items():
+        if r["conditions"][k].get("control"):
+            rows.append((f"{k} vs fixed designed cues", "(control) the placement of the cues "
+                         "matters: a fixed random layout does worse", pair(d),
+                         order_verdict(d, direction=-1)))
+        else:
+            rows.append((f"{k} vs fixed designed cues", "co-evolved cues help under time "
+                         "pressure", pair(d), order_verdict(d)))
     layouts = []
     for k, c in r["conditions"].items():
         if c["layouts"]:
@@ -294,10 +304,10 @@ def _beacon_inside(vertex, dump) -> bool:
 def _snapshots(r: dict) -> list[str]:
     m = r["metrics"]
     return [f"Champion `{r['run']}`, held-out scenario {r['scenario']}, snapshots at "
-            f"t = {', '.join(map(str, r['timesteps']))}: fitness {_num(m['fitness'])}, "
-            f"{m['handoffs']} hand-offs (any), {m['relayed']} relayed deliveries of "
-            f"{m['delivered']} delivered; of {len(r['handoff_events'])} located hand-off "
-            f"events {r['relay_offer_events']} took a relay offer."]
+            f"t = {', '.join(map(str, r['timesteps']))}: fitness {_num(m['fitness'])}; "
+            f"hand-offs (any): {m['handoffs']}; units delivered: {m['delivered']}, of them "
+            f"relayed: {m['relayed']}; located hand-off events: {len(r['handoff_events'])}, "
+            f"of them taking a relay offer: {r['relay_offer_events']}."]
 
 
 SECTIONS = {  # name: (title, body)
