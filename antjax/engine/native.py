@@ -274,12 +274,11 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
                    order_keys, jnp.zeros((0, 0, 0), jnp.uint32))
 
 
-def scripted_counts(params: WorldParams, kind: int, given, start: WorldState,
-                    order_keys) -> dict:
+def scripted_counts(params: WorldParams, kind, given, start: WorldState, order_keys) -> dict:
     """Integer episode totals (``COUNTS``, each int32[1, S]) of a policy without genes on start
-    states [S]: ``kind`` = ``kernels.GIVEN`` with behaviour masks ``given`` uint32[S, T, N]
-    (bit k = behaviour k), or ``kernels.GREEDY`` with each robot's random word of each step.
-    jit-compatible."""
+    states [S]: ``kind`` (an int or a traced int32[]) = ``kernels.GIVEN`` with behaviour masks
+    ``given`` uint32[S, T, N] (bit k = behaviour k), or ``kernels.GREEDY`` with each robot's
+    random word of each step. jit-compatible."""
     order = jnp.arange(params.n_behaviours, dtype=jnp.int32)[None]
     return _counts(params, params, kind, (_EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT), order, start,
                    order_keys, given.astype(jnp.uint32))
@@ -297,10 +296,10 @@ def _counts(params, worlds, kind, nets, behaviour_orders, start, order_keys, giv
     p, s = behaviour_orders.shape[0], buffers.shape[0]
     shape = jax.ShapeDtypeStruct((p, s, 1 + kernels.N_COUNTERS), jnp.int32)
     counts = jax.pure_callback(
-        lambda *a: run_host(kind, *a[:-1], given=a[-1]), shape, *nets, world_constants(params),
-        light_table(params), colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers,
-        orders.astype(jnp.int32), behaviour_orders.astype(jnp.int32), given,
-        vmap_method="sequential")
+        lambda k, *a: run_host(int(k), *a[:-1], given=a[-1]), shape,
+        jnp.asarray(kind, jnp.int32), *nets, world_constants(params), light_table(params),
+        colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers, orders.astype(jnp.int32),
+        behaviour_orders.astype(jnp.int32), given, vmap_method="sequential")
     total = jnp.broadcast_to(start.total_units[None, :], (p, s))
     counters = {name: counts[..., 1 + c] for c, name in enumerate(COUNTER_NAMES)}
     return {"inside": counts[..., 0], "total_units": total, **counters}

@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import RunConfig
@@ -25,31 +26,33 @@ from antjax.world.scripted import baseline_policy
 from antjax.world.sim import policy_words, reset, rollout, step_keys
 from antjax.world.state import WorldParams
 
+NATIVE = ("random", "greedy")  # the baselines the native engine replays
 
-@functools.partial(jax.jit, static_argnums=(0, 1, 2))
-def _table(name: str, n_behaviours: int, engine: str, params: WorldParams, keys):
+
+@functools.partial(jax.jit, static_argnums=(0, 1))
+def _jax_table(name: str, n_behaviours: int, params: WorldParams, keys):
     """Per-scenario episode metrics (arrays [S]) of baseline ``name`` on scenario keys [S],
-    run by ``engine`` ("jax" or "native")."""
-    if engine == "native":
-        return _native_table(name, params, keys)
+    on the JAX engine."""
     policy = baseline_policy(name, n_behaviours)
     return jax.vmap(lambda k: rollout(params, policy, k)[1])(keys)
 
 
-def _native_table(name: str, params: WorldParams, keys):
-    """``_table`` on the native engine: ``rollout``'s start states, robot-order keys and policy
-    words, the episodes in the kernels."""
+@jax.jit
+def _native_table(greedy, params: WorldParams, keys):
+    """``_jax_table`` on the native engine for ``random`` or (``greedy`` bool[] true) the
+    greedy controller — a traced choice, so both share one compiled program per world:
+    ``rollout``'s start states, robot-order keys and policy words, the episodes in the
+    kernels."""
     from antjax.engine import kernels, native  # numba is imported only when it is used
 
     k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
     start = jax.vmap(lambda k: reset(params, k))(k_reset)
     policy_keys, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)
     words = jax.vmap(jax.vmap(lambda k: policy_words(k, params.n_robots)))(policy_keys)
-    if name == "random":  # sim.random_policy(K): bit k of the word triggers behaviour k
-        kind, given = kernels.GIVEN, words & ((1 << params.n_behaviours) - 1)
-    else:
-        kind, given = kernels.GREEDY, words
-    counts = native.scripted_counts(params, kind, given, start, order_keys)
+    random_bits = words & ((1 << params.n_behaviours) - 1)  # sim.random_policy: bit k → k
+    kind = jnp.where(greedy, kernels.GREEDY, kernels.GIVEN)
+    counts = native.scripted_counts(params, kind, jnp.where(greedy, words, random_bits), start,
+                                    order_keys)
     return metrics_from_counts({k: v[0] for k, v in counts.items()})
 
 
@@ -60,9 +63,11 @@ def baseline_table(name: str, run: RunConfig, scenarios: int | None = None, **wo
     run = with_world(run, **world)
     baseline_policy(name, run.world.n_behaviours)  # refuse an unknown name before compiling
     check_scenarios(run, scenarios)
-    engine = engines.resolve(run.evaluation.engine, supported=True)
-    table = _table(name, run.world.n_behaviours, engine, WorldParams.from_config(run.world),
-                   held_out_keys(run, scenarios))
+    params, keys = WorldParams.from_config(run.world), held_out_keys(run, scenarios)
+    if engines.resolve(run.evaluation.engine, supported=name in NATIVE) == "native":
+        table = _native_table(jnp.asarray(name == "greedy"), params, keys)
+    else:
+        table = _jax_table(name, run.world.n_behaviours, params, keys)
     return {k: np.asarray(v) for k, v in table.items()}
 
 
