@@ -5,7 +5,7 @@
 - ``"native"``: numba kernels on the CPU (``antjax.engine.native``), both cores, behind
   ``jax.pure_callback``; bit-identical results (no RNG of its own; SPEC §6.8 makes the tissue's
   arithmetic exact, and FC / PC / NEAT read their weights on exact grids). Covers ANT, FC,
-  PC and NEAT, with or without co-evolved cues.
+  PC and NEAT, with or without co-evolved cues, and the hand-designed baselines.
 - ``"auto"`` (default): native when JAX runs on one CPU device and numba imports, JAX
   otherwise; a controller the native engine does not cover is scored by JAX. With
   several devices (``--xla_force_host_platform_device_count``, multi-device sharding of the
