@@ -5,7 +5,7 @@ into docs/benchmarks/, then this script, which replaces the text between the ``e
 and ``engines:end`` markers of docs/performance.md.
 
     python scripts/benchmark.py --generations 3 --out docs/benchmarks/generation.json
-    python scripts/benchmark.py --rows NEAT --reference-episodes 0 \
+    python scripts/benchmark.py --rows NEAT --reference-episodes 0 --generations 3 \
         --out docs/benchmarks/generation_neat.json
     python scripts/benchmark_world.py --out docs/benchmarks/world.json
     python scripts/benchmark_startup.py --out docs/benchmarks/startup.json
@@ -220,8 +220,9 @@ def report() -> str:
     neat = _load("generation_neat")
     if neat:
         out += ["### A NEAT generation, both engines", "",
-                "`scripts/benchmark.py --rows NEAT --reference-episodes 0` (NEAT on the native "
-                "engine since its genes are read on a 2⁻¹⁰ grid, docs/decisions.md). "
+                "`scripts/benchmark.py --rows NEAT --reference-episodes 0 --generations 3`, "
+                "quiet (NEAT on the native engine since its genes are read on a 2⁻¹⁰ grid, "
+                "docs/decisions.md). "
                 f"Machine: {_machine(neat['machine'])}.", ""]
         out += generation_table(neat) + [""]
     if w:
