@@ -473,22 +473,19 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
                 if kind == GIVEN:
                     for i in range(n):
                         bits[i] = given[s, t, i]
-                    act(ws, wc, geo, bits, order, rows_p, n_rows, set_last_p)
-                    continue
-                sense(ws, wc, geo, floor, light, bx, by, masks)
-                if kind == GREEDY:
+                else:  # sense and act are inlined once each: one call site apiece
+                    sense(ws, wc, geo, floor, light, bx, by, masks)
                     for i in range(n):
-                        bits[i] = greedy_bits(masks[i], given[s, t, i])
-                    act(ws, wc, geo, bits, order, rows_p, n_rows, set_last_p)
-                    continue
-                for i in range(n):
-                    slot = memo_slot(keys, shift, masks[i])
-                    if slot >= 0 and keys[slot] == masks[i]:
-                        bits[i] = vals[slot]
-                        continue
-                    bits[i] = controller_bits(kind, ant, fixed, neat, p, masks[i], scratch)
-                    if slot >= 0:
-                        keys[slot], vals[slot] = masks[i], bits[i]
+                        if kind == GREEDY:
+                            bits[i] = greedy_bits(masks[i], given[s, t, i])
+                            continue
+                        slot = memo_slot(keys, shift, masks[i])
+                        if slot >= 0 and keys[slot] == masks[i]:
+                            bits[i] = vals[slot]
+                            continue
+                        bits[i] = controller_bits(kind, ant, fixed, neat, p, masks[i], scratch)
+                        if slot >= 0:
+                            keys[slot], vals[slot] = masks[i], bits[i]
                 act(ws, wc, geo, bits, order, rows_p, n_rows, set_last_p)
             inside = 0
             for y in range(wc[W_Y0], wc[W_Y1]):
