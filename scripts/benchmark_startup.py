@@ -34,8 +34,8 @@ start = reset(params, jax.random.key(0))
 buffers = np.asarray(native.world_buffer(params, start))[None]
 arrays = native._world_arrays(params)
 t1 = time.perf_counter()
-native.run_host(kernels.GIVEN, native._EMPTY_ANT, native._EMPTY_FIXED, *arrays, buffers,
-                np.zeros((1, 2, 4), np.int32), np.arange(12)[None],
+native.run_host(kernels.GIVEN, native._EMPTY_ANT, native._EMPTY_FIXED, native._EMPTY_NEAT,
+                *arrays, buffers, np.zeros((1, 2, 4), np.int32), np.arange(12)[None],
                 given=np.zeros((1, 2, 4), np.uint32))
 t2 = time.perf_counter()
 print(json.dumps({"imports_and_jax_s": t1 - t0, "first_native_call_s": t2 - t1}))
