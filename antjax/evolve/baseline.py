@@ -23,7 +23,7 @@ from antjax.engine import choose as engines
 from antjax.evolve.champion import check_scenarios, held_out_keys, summarise, with_world
 from antjax.world.metrics import metrics_from_counts
 from antjax.world.scripted import baseline_policy
-from antjax.world.sim import policy_words, reset, rollout, step_keys
+from antjax.world.sim import policy_words, rollout, scenario_streams
 from antjax.world.state import WorldParams
 
 NATIVE = ("random", "greedy")  # the baselines the native engine replays
@@ -45,9 +45,7 @@ def _native_table(greedy, params: WorldParams, keys):
     kernels."""
     from antjax.engine import kernels, native  # numba is imported only when it is used
 
-    k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
-    start = jax.vmap(lambda k: reset(params, k))(k_reset)
-    policy_keys, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)
+    start, policy_keys, order_keys = scenario_streams(params, keys)
     words = jax.vmap(jax.vmap(lambda k: policy_words(k, params.n_robots)))(policy_keys)
     random_bits = words & ((1 << params.n_behaviours) - 1)  # sim.random_policy: bit k → k
     kind = jnp.where(greedy, kernels.GREEDY, kernels.GIVEN)

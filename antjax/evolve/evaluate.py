@@ -25,7 +25,7 @@ from antjax.engine import choose as engines
 from antjax.engine import memory
 from antjax.world.metrics import episode_counts, metrics_from_counts
 from antjax.world.sensors import observe
-from antjax.world.sim import reset, step_keys
+from antjax.world.sim import scenario_streams
 from antjax.world.state import WorldParams
 from antjax.world.step import step
 
@@ -59,9 +59,7 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
     """
     phenotypes = jax.vmap(controller.develop)(genomes)
     orders = jax.vmap(controller.behaviour_order)(genomes)  # [P, K]
-    k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
-    start = jax.vmap(lambda k: reset(params, k))(k_reset)  # [S]
-    _, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)  # [S, T]
+    start, _, order_keys = scenario_streams(params, keys)  # [S], [S, T]
     if controller.has_own_world:
         worlds, p_axis = jax.vmap(lambda g: controller.world(params, g))(genomes), 0
     else:

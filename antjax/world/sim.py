@@ -145,6 +145,16 @@ def rollout_from(params: WorldParams, state: WorldState, policy: Policy, key,
     return final, episode_metrics(params, final), states
 
 
+def scenario_streams(params: WorldParams, keys):
+    """What ``rollout`` derives from scenario keys [S]: start states [S], and per-step policy
+    and robot-order keys, each [S, T] — for evaluators that run the time loop elsewhere (the
+    population evaluator, the native engine)."""
+    k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
+    start = jax.vmap(lambda k: reset(params, k))(k_reset)
+    policy_keys, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)
+    return start, policy_keys, order_keys
+
+
 def rollout(params: WorldParams, policy: Policy, key, behaviour_order=None,
             trajectory: bool = False, unroll: int | None = None):
     """A whole episode of one scenario: ``reset`` from the key, then ``rollout_from``."""
