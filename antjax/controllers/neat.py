@@ -246,7 +246,7 @@ def quantise(x: float) -> float:
     return float(np.round(x / QUANTUM) * QUANTUM)
 
 
-def _check_exact(key: int, packed: dict, n_in: int) -> None:
+def _check_exact(key: int, packed: dict) -> None:
     """ValueError unless every node's net input is exact in float32 in any order
     (``|bias| + Σ |w| < EXACT_LIMIT`` over its enabled incoming connections)."""
     on = packed["conn_enabled"]
@@ -321,7 +321,7 @@ def _pack_one(genome, genome_config, max_nodes: int, max_conns: int) -> dict:
         out["conn_mask"][c] = True
         if cg.enabled and a >= 0:
             edges.append((a, b))
-    _check_exact(genome.key, out, n_in)
+    _check_exact(genome.key, out)
     layer = _layers(n_out, hidden, edges)
     for key, v in layer.items():
         out["node_layer"][slot[key]] = v
