@@ -296,6 +296,12 @@ def test_solution_probability_experiment(study, monkeypatch):
                 for f in folders]
         assert m["held_out_per_run"] == pytest.approx(held)
         assert m["held_out_solved"] == sum(h > 0.9 for h in held)
+        greedy = [s.baseline("greedy", [], seed)["fitness"]["mean"] for seed in range(TINY.seeds)]
+        assert m["vs_greedy"] == paired(held, greedy)
+    one, two = (r["methods"][k]["held_out_per_run"] for k in methods)
+    assert r["wins"]["one robot"]["two robots"] == np.sum(np.greater(one, two))
+    assert r["wins"]["two robots"]["one robot"] == np.sum(np.greater(two, one))
+    assert r["paired"]["two robots"]["one robot"] == paired(two, one)
     assert json.loads((s.out / "fig7.json").read_text())["methods"] == r["methods"]
     with Image.open(s.out / "fig7.png") as png:
         assert png.size == (11 * 110, 4 * 110)  # two 5.5 x 4 in panels at 110 dpi
@@ -396,6 +402,42 @@ def test_table3_section_compares_partitions_and_the_greedy_baseline():
     assert "| 4 robots, 1 partition: 71 % | 71 ± 3 % | 72 [67, 77] | **reproduced** |" in text
     assert "evolution beats a designer (1 partition) | — | ANT − greedy: +0.140" in text
     assert "(4 partitions) | — | ANT − greedy: −0.023" in text and "**not reproduced**" in text
+
+
+def test_fig7_section_compares_methods_seed_by_seed():
+    """Fig. 7's page from a hand-made result (3 seeds): the wins table, the paper's claims on
+    its own methods with their verdicts, and no claim on a method of ours (ES)."""
+    from antjax.experiments import report
+
+    per_run = {"ANT basis": [0.50, 0.56, 0.60], "ANT primitives": [0.92, 0.70, 0.80],
+               "FC": [0.60, 0.65, 0.70], "PC": [0.40, 0.45, 0.50], "ES (FC)": [0.1, 0.2, 0.3]}
+
+    def method(v, in_paper=True):
+        solved = sum(x > 0.9 for x in v)
+        return {"runs": 3, "solved": solved, "held_out_per_run": v,
+                "held_out_solved": solved, "held_out_solved_ci95": list(wilson(solved, 3)),
+                "held_out_fitness": mean_ci(v), "vs_greedy": paired(v, [0.5] * 3),
+                "in_paper": in_paper}
+
+    r = {"methods": {k: method(v, k != "ES (FC)") for k, v in per_run.items()},
+         "greedy": mean_ci([0.5] * 3),
+         "wins": {a: {b: int(np.sum(np.greater(va, vb))) for b, vb in per_run.items()
+                      if b != a} for a, va in per_run.items()},
+         "paired": {a: {b: paired(va, vb) for b, vb in per_run.items() if b != a}
+                    for a, va in per_run.items()}}
+    text = "\n".join(report._solutions(r))
+    assert "| FC | 3 | 0 | — | 3 | 3 |" in text  # FC beat ANT basis in all 3 runs
+    assert "| ANT basis beats FC | higher | ANT basis − FC: −0.097 [−0.111, −0.082]" in text
+    claims = {line.split(" | ")[0][2:]: line for line in text.splitlines()
+              if "**" in line}
+    assert "**reproduced** | the most solutions" in claims[
+        "ANT, particularly with primitives, is the most likely to find a solution"]
+    assert "**not reproduced**" in claims["ANT basis beats FC"]
+    assert "**reproduced**" in claims["ANT basis beats PC"]  # +0.10, +0.11, +0.10
+    assert "**not reproduced** | another method is lower" in claims["FC is the worst method"]
+    assert "**reproduced**" in claims["FC finds no solution"]
+    assert not any("ES" in k for k in claims)  # shown in the tables, no paper claim on it
+    assert "| ES (FC) | 0/3 [0.00, 0.56] | 0/3 |" in text
 
 
 def test_cue_claims_read_the_control_the_other_way():

@@ -57,6 +57,7 @@ METHODS = {  # Fig. 7: every method on the same world, budget and training scena
     "NEAT": ["controller=neat"],
     "ES (FC)": ["controller=fc", "algorithm=es"],
 }
+NOT_IN_PAPER = ("ES (FC)",)  # Fig. 7 methods of ours: shown, but no claim of the paper on them
 BRIGADE_CONTROLLERS = {  # Fig. 9: whose champions are searched for bucket brigades
     "ANT basis": [],
     "ANT primitives": PRIMITIVES,
@@ -190,8 +191,12 @@ def solutions(study: Study) -> dict:
     """Fig. 7: probability of a solution per method, every method with the study's budget
     (population, generations, training scenarios: the same number of episode evaluations).
     A run counts as solved when its champion's mean fitness on the held-out scenarios exceeds
-    ``evaluation.solution_threshold`` (the training-scenario count is kept for reference)."""
+    ``evaluation.solution_threshold`` (the training-scenario count is kept for reference).
+    Champions of the same seed are scored on the same held-out scenarios, so methods are also
+    compared seed by seed: ``wins[a][b]`` runs in which a's champion beat b's, and
+    ``paired[a][b]`` the paired a − b; ``vs_greedy`` per method likewise."""
     threshold = study.base.evaluation.solution_threshold
+    greedy = _baselines(study, [])["greedy"]
     out = {}
     for name, overrides in METHODS.items():
         folders = study.runs(overrides)
@@ -200,13 +205,19 @@ def solutions(study: Study) -> dict:
         out[name] = solved_summary(study.curves(folders, "best_fitness"), threshold) | {
             "held_out_fitness": mean_ci(held_out), "held_out_per_run": held_out,
             "held_out_solved": solved, "held_out_solved_fraction": solved / len(folders),
-            "held_out_solved_ci95": list(wilson(solved, len(folders)))}
+            "held_out_solved_ci95": list(wilson(solved, len(folders))),
+            "vs_greedy": _compare(held_out, greedy["per_run"]["fitness"]),
+            "in_paper": name not in NOT_IN_PAPER}
         if study.progress is not None:
             print(f"{name:15s} solved {solved}/{len(folders)} held out "
                   f"({out[name]['solved']} on training scenarios)  held-out fitness "
                   f"{out[name]['held_out_fitness']['mean']:.3f}", file=study.progress, flush=True)
-    return {"methods": out, "solution_threshold": threshold,
-            "greedy": _baselines(study, [])["greedy"]["fitness"]}
+    per_run = {name: m["held_out_per_run"] for name, m in out.items()}
+    return {"methods": out, "solution_threshold": threshold, "greedy": greedy["fitness"],
+            "wins": {a: {b: int(sum(x > y for x, y in zip(per_run[a], per_run[b], strict=True)))
+                         for b in per_run if b != a} for a in per_run},
+            "paired": {a: {b: _compare(per_run[a], per_run[b]) for b in per_run if b != a}
+                       for a in per_run}}
 
 
 def _scalability_rows(study: Study, trained: dict[str, list[str]]) -> dict:

@@ -129,23 +129,66 @@ def _density(r: dict) -> list[str]:
 
 
 def _solutions(r: dict) -> list[str]:
+    """Fig. 7: solutions per method on held-out and training scenarios, held-out fitness, the
+    methods seed by seed (wins, paired differences) and the paper's claims about them."""
     methods = r["methods"]
     table = ["| method | solved on held-out scenarios [95 % Wilson] | solved on training "
-             "scenarios | held-out fitness [95 % CI] |", "|---|---|---|---|"]
+             "scenarios | held-out fitness [95 % CI] | per run | vs greedy (paired) |",
+             "|---|---|---|---|---|---|"]
     for name, m in methods.items():
-        lo, hi = m["held_out_solved_ci95"]
-        table.append(f"| {name} | {m['held_out_solved']}/{m['runs']} [{_num(lo, 2)}, "
-                     f"{_num(hi, 2)}] | {m['solved']}/{m['runs']} | "
-                     f"{ci(m['held_out_fitness'])} |")
-    best = max(methods, key=lambda k: methods[k]["held_out_fitness"]["mean"])
-    any_solved = any(m["held_out_solved"] for m in methods.values())
-    verdict = (REPRODUCED if best.startswith("ANT primitives") and any_solved else
-               WEAKER if best.startswith("ANT") else NOT_REPRODUCED,
-               f"best held-out fitness: {best}" + ("" if any_solved else "; no run solves"))
-    return table + [""] + _claims([(
-        "ANT, particularly with primitives, is the most likely to find a solution",
-        "ANT primitives highest", f"highest held-out fitness: {best}; greedy "
-        f"{ci(r['greedy'])}", verdict)])
+        runs = ", ".join(_num(v) for v in m["held_out_per_run"])
+        held = _wilson_cell(m["held_out_solved"], m["runs"], m["held_out_solved_ci95"])
+        table.append(f"| {name} | {held} | {m['solved']}/{m['runs']} | "
+                     f"{ci(m['held_out_fitness'])} | {runs} | {pair(m['vs_greedy'])} |")
+    names = list(methods)
+    wins = [f"Seed by seed (the same held-out scenarios): in how many of the "
+            f"{methods[names[0]]['runs']} runs the row's champion beat the column's.", "",
+            "| beat → | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    wins += [f"| {a} | " + " | ".join("—" if a == b else str(r["wins"][a][b]) for b in names)
+             + " |" for a in names]
+    return table + [""] + wins + [""] + _claims(_method_claims(r))
+
+
+def _method_claims(r: dict) -> list[tuple]:
+    """The paper's Fig. 7 claims on its own methods: ANT (with primitives most) beats the
+    conventional networks; FC is the worst and finds no solution."""
+    methods = {k: m for k, m in r["methods"].items() if m.get("in_paper", True)}
+    solved = {k: m["held_out_solved"] for k, m in methods.items()}
+    fitness = {k: m["held_out_fitness"]["mean"] for k, m in methods.items()}
+    best, most = max(fitness, key=fitness.get), max(solved.values())
+    leaders = [k for k, v in solved.items() if v == most]
+    counts = ", ".join(f"{k} {v}" for k, v in solved.items())
+    prims = "ANT primitives"
+    rows = [("ANT, particularly with primitives, is the most likely to find a solution",
+             "ANT primitives highest", f"held-out solutions: {counts}; highest held-out "
+             f"fitness: {best}; greedy {ci(r['greedy'])}",
+             (NOT_REPRODUCED, "no run solves") if most == 0 else
+             (REPRODUCED, "the most solutions") if leaders == [prims] else
+             (WEAKER, "tied for the most solutions") if prims in leaders else
+             (NOT_REPRODUCED, f"the most solutions: {', '.join(leaders)}"))]
+    ants = [k for k in methods if k.startswith("ANT")]
+    others = [k for k in methods if not k.startswith("ANT")]
+    if prims in ants:
+        rows += [(f"{prims} beats {b}", "higher", f"{prims} − {b}: {pair(r['paired'][prims][b])}",
+                  order_verdict(r["paired"][prims][b])) for b in ants if b != prims]
+    rows += [(f"{a} beats {b}", "higher", f"{a} − {b}: {pair(r['paired'][a][b])}",
+              order_verdict(r["paired"][a][b])) for a in ants for b in others]
+    if "FC" in methods:
+        rest = [k for k in methods if k != "FC"]
+        lowest = min(fitness, key=fitness.get) == "FC"
+        separated = all(order_verdict(r["paired"][k]["FC"])[0] == REPRODUCED for k in rest)
+        rows += [("FC is the worst method", "lower than all others",
+                  f"FC's held-out fitness {ci(methods['FC']['held_out_fitness'])}; lowest mean: "
+                  f"{min(fitness, key=fitness.get)}",
+                  (REPRODUCED, "the lowest mean, every paired interval excludes 0") if
+                  lowest and separated else
+                  (WEAKER, "the lowest mean, not every paired interval excludes 0") if lowest
+                  else (NOT_REPRODUCED, "another method is lower")),
+                 ("FC finds no solution", "0 solutions", f"{solved['FC']} of "
+                  f"{methods['FC']['runs']} on held-out scenarios",
+                  (REPRODUCED, "no FC champion solves") if solved["FC"] == 0 else
+                  (NOT_REPRODUCED, "an FC champion solves"))]
+    return rows
 
 
 def _scalability(r: dict) -> list[str]:
