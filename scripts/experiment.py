@@ -12,7 +12,6 @@
     python scripts/experiment.py fig5 fig9 --out results     # several, in this order
     python scripts/experiment.py fig5 --scale paper          # the paper's budget (a GPU job)
     python scripts/experiment.py fig8 --set world.behaviours=primitives   # as in the paper
-    python scripts/experiment.py fig7 --scale fig7-cpu       # budget of docs/results.md's Fig. 7
 
 Every experiment is made of ordinary run folders under OUT/runs/<condition>/seed-<k>, shared
 between experiments (Fig. 5, 8 and 9 use the same robot-count runs). Interrupt it at any time

@@ -270,11 +270,14 @@ def test_solved_summary_hand_worked():
     assert paper.solved_summary(curves, 0.35)["solved"] == 3
 
 
-def test_fig7_cpu_scale_keeps_the_published_budget():
-    # docs/results.md's Fig. 7 numbers: 3 runs x 20 generations, P 32, 6 scenarios, 150 steps.
-    assert study_module.SCALES["fig7-cpu"] == Scale(
-        seeds=3, generations=20, held_out=1,
-        overrides=("ga.population=32", "evaluation.scenarios=6", "world.timesteps=150"))
+def test_cpu_scale_is_the_papers_generation():
+    """``--scale cpu`` (docs/results.md): the paper's population, scenarios and episode length
+    for its 200 generations, with at least five seeds and 1,000 held-out scenarios."""
+    s = Study("unused", "cpu", progress=None)
+    run = s.config([])
+    assert (run.ga.population, run.evaluation.scenarios, run.world.timesteps) == (100, 100, 300)
+    assert s.scale.generations == run.ga.generations == 200
+    assert s.seeds >= 5 and s.scale.held_out == 1000
 
 
 def test_solution_probability_experiment(study, monkeypatch):

@@ -13,7 +13,7 @@ Conditions and the paper's reference values:
 * ``fig7`` solutions — the probability that a run finds a solution (best training fitness >
   ``evaluation.solution_threshold``, SPEC §1.7) per method: ANT with basis behaviours, ANT
   with primitives and an evolved order, FC, PC, NEAT, OpenAI-ES over FC, all with the study's
-  budget (paper Fig. 7). Its published CPU numbers use the scale ``fig7-cpu``.
+  budget (paper Fig. 7), compared seed by seed.
 * ``fig8`` scalability — champions evolved with n robots, and by hybrid training on 1 and
   n_max robots together, each evaluated with 1..16 robots (paper Fig. 8).
 * ``fig9`` bucket brigades — the fraction of runs whose champion is a bucket-brigade

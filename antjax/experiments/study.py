@@ -50,10 +50,6 @@ SCALES = {
     "cpu": Scale(seeds=5, generations=200, held_out=1000, overrides=()),
     # The paper's budget (configs/paper.toml: P 100, 100 scenarios, 300 steps); a GPU job.
     "paper": Scale(seeds=10, generations=200, held_out=1000, overrides=()),
-    # The budget of Fig. 7's published CPU numbers (docs/results.md; scores no champion).
-    "fig7-cpu": Scale(seeds=3, generations=20, held_out=1,
-                      overrides=("ga.population=32", "evaluation.scenarios=6",
-                                 "world.timesteps=150")),
 }
 
 
