@@ -179,6 +179,12 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     r = paper.run_experiment("fig8", s)
     assert list(r["trained"]) == ["1", "2", normalised]
     assert set(r["hybrid_vs_specialist"]) == {normalised}
+    row, greedy_at = r["trained"][normalised], r["greedy"]
+    assert r["hybrid_choice"] == {"chosen": normalised, "worst_vs_greedy": {normalised: min(
+        row[m]["mean"] / max(greedy_at[m]["mean"], 1e-3) for m in ("1", "2"))}}
+    from antjax.experiments import report
+
+    assert f"chosen: **{normalised}**" in "\n".join(report._scalability(r))
     weighted = s.config(hybrids[normalised])
     greedy = [s.baseline("greedy", [f"world.n_robots={n}"], 0)["fitness"]["mean"]
               for n in (1, 2)]
@@ -191,6 +197,20 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     assert set(r["trained_primitives"]) == {"1", "2"}
     assert s.config(["world.n_robots=2", *paper.PRIMITIVES]).world.behaviours == "primitives"
     assert (s.out / "fig8.png").exists()
+
+
+def test_hybrid_choice_takes_the_best_worse_count():
+    """Hand-worked: greedy 0.2 (1 robot) and 0.8 (16). "mean" 0.3 / 0.9 → 1.5×, 1.125×
+    (worse 1.125); "min" 0.25 / 0.85 → 1.25×, 1.0625× (worse 1.0625); "norm" 0.4 / 0.7 →
+    2×, 0.875× (worse 0.875): "mean" is chosen although "norm" is best alone."""
+    def row(one, sixteen):
+        return {"1": {"mean": one}, "16": {"mean": sixteen}}
+
+    out = paper.hybrid_choice({"mean": row(0.3, 0.9), "min": row(0.25, 0.85),
+                               "norm": row(0.4, 0.7)}, row(0.2, 0.8), ("1", "16"))
+    assert out["chosen"] == "mean"
+    assert out["worst_vs_greedy"] == pytest.approx({"mean": 1.125, "min": 1.0625, "norm": 0.875})
+    assert paper.hybrid_choice({}, row(0.2, 0.8), ("1", "16"))["chosen"] is None
 
 
 def test_plateau_reads_the_last_quarter_of_best_so_far():

@@ -236,7 +236,7 @@ def scalability(study: Study) -> dict:
     training on 1 and n_max robots (three weightings, basis behaviours), each evaluated with
     1..16 robots; the greedy baseline at every count; paired tests of the paper's claim that
     teams trained with more robots do worse alone, and of each hybrid against the specialist
-    at 1 and at n_max robots."""
+    at 1 and at n_max robots; the hybrid weighting chosen (``hybrid_choice``)."""
     basis = _scalability_rows(study, {str(n): _robots(n) for n in ROBOTS} | _hybrids(study))
     prims = _scalability_rows(study, {str(n): [*_robots(n), *PRIMITIVES] for n in ROBOTS})
     greedy = {str(m): _greedy(study, m) for m in ROBOTS}
@@ -249,7 +249,17 @@ def scalability(study: Study) -> dict:
                  for label, row in basis.items() if label.startswith(HYBRID)}
     return {"robots": list(ROBOTS), "trained": basis, "trained_primitives": prims,
             "greedy": greedy, "trained_n_alone_vs_trained_1": alone,
-            "hybrid_vs_specialist": hybrid_vs}
+            "hybrid_vs_specialist": hybrid_vs,
+            "hybrid_choice": hybrid_choice({k: basis[k] for k in hybrid_vs}, greedy, (lo, hi))}
+
+
+def hybrid_choice(hybrids: dict, greedy: dict, counts: tuple[str, ...]) -> dict:
+    """Fig. 8's choice among hybrid weightings: each one's worse count, its mean held-out
+    fitness over the greedy baseline's (``hybrids[label][m]``, ``greedy[m]``: mean dicts per
+    robot count ``m`` in ``counts``), and the weighting whose worse count is highest."""
+    worst = {label: min(row[m]["mean"] / max(greedy[m]["mean"], 1e-3) for m in counts)
+             for label, row in hybrids.items()}
+    return {"worst_vs_greedy": worst, "chosen": max(worst, key=worst.get) if worst else None}
 
 
 def _greedy(study: Study, n: int) -> dict:

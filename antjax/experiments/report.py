@@ -216,6 +216,12 @@ def _scalability(r: dict) -> list[str]:
                   _not_worse(by_m[robots[0]])),
                  (f"{label} vs trained {hi}, at {hi} robots", "—", pair(by_m[hi]),
                   _not_worse(by_m[hi]))]
+    choice = r["hybrid_choice"]
+    if choice["chosen"]:
+        out += [f"Hybrid weightings by the worse of their two counts (held-out fitness ÷ "
+                f"greedy's, at {robots[0]} and at {hi} robots): "
+                + ", ".join(f"{k} {_num(v, 2)}" for k, v in choice["worst_vs_greedy"].items())
+                + f"; chosen: **{choice['chosen']}**.", ""]
     return out + _claims(rows)
 
 
