@@ -1,0 +1,69 @@
+"""The scripts and the pages they write: every script starts, the generated pages of docs/ are
+what their generators make of the committed JSON (numbers in the docs come from files, never by
+hand), and the benchmarks' own probes still run against the library they measure."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = ROOT / "scripts"
+
+
+def _script(name: str):
+    """The module of scripts/NAME.py (its ``main`` not run)."""
+    spec = importlib.util.spec_from_file_location(f"script_{name}", SCRIPTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in SCRIPTS.glob("*.py")
+                                        if "argparse" in p.read_text()))
+def test_every_script_answers_help(name, monkeypatch, capsys):
+    """Imports resolve and the command line parses (a renamed import or option fails here)."""
+    monkeypatch.setattr(sys, "argv", [f"{name}.py", "--help"])
+    with pytest.raises(SystemExit) as done:
+        _script(name).main()
+    assert done.value.code == 0 and "usage:" in capsys.readouterr().out
+
+
+def test_results_page_is_what_its_json_renders(tmp_path):
+    """docs/results.md = ``results_report`` of the JSON in docs/figures (no results folder: the
+    committed copies only). Fails when the page is edited by hand or the report code changes
+    without the page being regenerated (``python scripts/results_report.py``)."""
+    figures = tmp_path / "figures"
+    shutil.copytree(ROOT / "docs" / "figures", figures)
+    out = tmp_path / "results.md"
+    args = ["--results", str(tmp_path / "no-results"), "--figures", str(figures),
+            "--out", str(out)]
+    assert _script("results_report").main(args) == 0
+    assert out.read_text() == (ROOT / "docs" / "results.md").read_text()
+
+
+def test_performance_page_is_what_its_json_renders():
+    """The engine section of docs/performance.md = ``perf_report.report()`` of
+    docs/benchmarks/*.json (regenerate with ``python scripts/perf_report.py``)."""
+    perf = _script("perf_report")
+    text = (ROOT / "docs" / "performance.md").read_text()
+    section = text.split(perf.BEGIN)[1].split(perf.END)[0]
+    assert section == f"\n{perf.report()}\n"
+
+
+def test_startup_probe_runs_against_the_kernels():
+    """benchmark_startup's probe calls the native engine's internals directly; it broke once
+    when their arguments changed. Run it as the benchmark does (the numba cache as it is)."""
+    probe = _script("benchmark_startup").PROBE
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert set(out) == {"imports_and_jax_s", "first_native_call_s"}
+    assert all(v > 0 for v in out.values())
