@@ -41,13 +41,16 @@ def mean_ci(x) -> dict:
 
 
 def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """95 % Wilson score interval of a binomial proportion (sensible at 0 and n)."""
+    """95 % Wilson score interval of a binomial proportion (sensible at 0 and n).
+
+    The interval always holds ``successes / n``: at 0 and n the float arithmetic of the
+    formula can miss the exact bound (0 or 1) by a rounding error, which is clamped."""
     if n == 0:
         return (0.0, 1.0)
     p = successes / n
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    return (min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half)))
 
 
 def _betacf(a: float, b: float, x: float) -> float:

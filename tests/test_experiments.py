@@ -32,6 +32,17 @@ def test_wilson_interval(k, n, lo, hi):
     assert a == pytest.approx(lo, abs=1e-4) and b == pytest.approx(hi, abs=1e-4)
 
 
+def test_wilson_interval_holds_the_proportion():
+    """At 0 and n the formula's float arithmetic missed the exact bound by one rounding (0 of
+    3 gave a lower bound of 5.6e-17, 10 of 10 an upper one below 1), and matplotlib refuses
+    the negative error bar that makes."""
+    for n in range(1, 60):
+        assert wilson(0, n)[0] == 0.0 and wilson(n, n)[1] == 1.0
+        for k in range(n + 1):
+            lo, hi = wilson(k, n)
+            assert 0.0 <= lo <= k / n <= hi <= 1.0
+
+
 def test_wilson_without_runs_is_uninformative():
     assert wilson(0, 0) == (0.0, 1.0)
 
@@ -327,7 +338,7 @@ def test_solution_probability_experiment(study, monkeypatch):
     assert r["paired"]["two robots"]["one robot"] == paired(two, one)
     assert json.loads((s.out / "fig7.json").read_text())["methods"] == r["methods"]
     with Image.open(s.out / "fig7.png") as png:
-        assert png.size == (11 * 110, 4 * 110)  # two 5.5 x 4 in panels at 110 dpi
+        assert png.size == (int(16.5 * 110), 4 * 110)  # three 5.5 x 4 in panels at 110 dpi
 
 
 def test_order_verdicts_hand_worked():

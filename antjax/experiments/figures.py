@@ -191,9 +191,11 @@ def cues_figure(r: dict) -> Figure:
 
 
 def solutions_figure(r: dict) -> Figure:
-    """Fig. 7: probability of a solution per method on held-out scenarios (Wilson CI), and
-    the mean best-so-far training curve of each method with the greedy baseline's level."""
-    fig, (bars, curves) = _figure(2, 5.5)
+    """Fig. 7: probability of a solution per method on held-out scenarios (Wilson CI); the
+    champions' held-out fitness per method (mean, 95 % CI, and each run, seeds joined by
+    lines) with the greedy baseline's level; the mean best-so-far training curve of each
+    method."""
+    fig, (bars, held, curves) = _figure(3, 5.5)
     methods = r["methods"]
     names = list(methods)
     _bars(bars, names, [{"mean": m["held_out_solved_fraction"], "ci95": m["held_out_solved_ci95"]}
@@ -202,6 +204,16 @@ def solutions_figure(r: dict) -> Figure:
           "probability of a solution (95 % Wilson CI)")
     bars.set(ylim=(0, 1))
     bars.tick_params(axis="x", rotation=30)
+    xs = np.arange(len(names))
+    runs = np.array([m["held_out_per_run"] for m in methods.values()])  # [methods, seeds]
+    held.plot(xs, runs, color="#bbbbbb", linewidth=0.8, marker=".", zorder=1)
+    _errorbars(held, xs, [m["held_out_fitness"] for m in methods.values()], color="#3f6fd8",
+               linestyle="none", zorder=2, label="mean (95 % CI); grey: each seed")
+    held.axhline(r["greedy"]["mean"], label="greedy (baseline)", **BASELINE_STYLE["greedy"])
+    held.set(xticks=xs, xticklabels=names, ylim=(0, 1), ylabel="champion fitness, held out",
+             title="held-out fitness, seed by seed")
+    held.tick_params(axis="x", rotation=30)
+    held.legend(fontsize=7)
     for n in names:
         m = np.array(methods[n]["curve_mean"])
         curves.plot(np.arange(len(m)), m, label=n)
