@@ -10,8 +10,8 @@ Conditions and the paper's reference values:
 
 * ``fig5`` density — 1, 2, 4, 8, 16 robots, resources fixed: best fitness per generation and
   the optimal density (paper Fig. 5).
-* ``fig7`` solutions — the probability that a run finds a solution (best training fitness >
-  ``evaluation.solution_threshold``, SPEC §1.7) per method: ANT with basis behaviours, ANT
+* ``fig7`` solutions — the probability that a run finds a solution (its champion's held-out
+  fitness > ``evaluation.solution_threshold``, SPEC §1.7) per method: ANT with basis behaviours, ANT
   with primitives and an evolved order, FC, PC, NEAT, OpenAI-ES over FC, all with the study's
   budget (paper Fig. 7), compared seed by seed.
 * ``fig8`` scalability — champions evolved with n robots, and by hybrid training on 1 and
