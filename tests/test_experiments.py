@@ -98,6 +98,7 @@ def test_welch_hand_worked():
 # ------------------------------------------------------------------ studies and experiments
 
 # FC: the study machinery is controller-agnostic and FC compiles far faster than ANT.
+FLAT = {"trend": "plateau", "gain": mean_ci([0.0, 0.0])}  # a hand-made flat curve
 TINY = Scale(seeds=2, generations=1, held_out=4,
              overrides=("controller=fc", "ga.population=4", "evaluation.scenarios=2",
                         "world.timesteps=12", "world.n_resources=12", "ga.checkpoint_every=1"))
@@ -228,11 +229,17 @@ def test_plateau_reads_the_last_quarter_of_best_so_far():
     rising = np.array([[0.1, 0.2, 0.3, 0.4, 0.6], [0.0, 0.1, 0.2, 0.3, 0.51]])
     out = paper.plateau(rising)
     assert (out["from_generation"], out["to_generation"]) == (3, 4)
-    assert out["gain"]["mean"] == pytest.approx(0.205) and not out["plateaued"]
+    assert out["gain"]["mean"] == pytest.approx(0.205) and out["trend"] == "rising"
     noisy = np.array([[0.1, 0.2, 0.3, 0.4, 0.5], [0.0, 0.1, 0.2, 0.3, 0.6]])
-    assert paper.plateau(noisy)["plateaued"]  # gains 0.1 and 0.3: t₁ says nothing
+    assert paper.plateau(noisy)["trend"] == "unclear"  # gains 0.1 and 0.3: t₁ says little
     flat = np.array([[0.1, 0.5, 0.5, 0.5, 0.4], [0.2, 0.6, 0.6, 0.6, 0.6]])
-    assert paper.plateau(flat)["plateaued"] and paper.plateau(flat)["gain"]["mean"] == 0
+    assert paper.plateau(flat)["trend"] == "plateau" and paper.plateau(flat)["gain"]["mean"] == 0
+    # gains 0.005, 0.01, 0: mean 0.005, half width 4.303 · 0.005 / √3 = 0.0124 → below 0.02
+    small = np.array([[0.5, 0.5, 0.5, 0.5, 0.505], [0.4, 0.4, 0.4, 0.4, 0.41],
+                      [0.3, 0.3, 0.3, 0.3, 0.3]])
+    assert paper.plateau(small)["trend"] == "plateau"
+    assert paper.plateau(small, tolerance=0.01)["trend"] == "unclear"
+    assert paper.plateau(rising[:1])["trend"] == "rising"  # one run: 0.2 ≥ 0.02
 
 
 def test_study_rejects_bad_scale_and_seeds(tmp_path):
@@ -325,6 +332,8 @@ def test_solution_probability_experiment(study, monkeypatch):
         curves = Study.curves(folders, "best_fitness")
         m = r["methods"][name]
         assert m["final_best"] == curves.max(1).tolist() and m["runs"] == TINY.seeds
+        assert m["folders"] == [str(f) for f in folders]  # results_report's generation time
+        assert m["plateau"] == paper.plateau(Study.curves(folders))
         assert m["solved"] == int((curves.max(1) > 0.9).sum())
         held = [champions.evaluate_champion(f, TINY.held_out)["fitness"]["mean"]
                 for f in folders]
@@ -424,7 +433,7 @@ def test_table3_section_compares_partitions_and_the_greedy_baseline():
         runs = np.array(values)
         return {"fitness": mean_ci(runs), "fitness_per_run": list(runs),
                 "baselines": {"greedy": {"fitness": mean_ci([greedy] * len(runs))}},
-                "paper_percent": [71, 3], "plateau": {"plateaued": True},
+                "paper_percent": [71, 3], "plateau": FLAT,
                 "vs_greedy": paired(runs, [greedy] * len(runs))}
 
     conditions = {"1": cond([0.70, 0.72, 0.74], 0.58), "4": cond([0.50, 0.62, 0.55], 0.58),
@@ -451,7 +460,7 @@ def test_fig7_section_compares_methods_seed_by_seed():
         return {"runs": 3, "solved": solved, "held_out_per_run": v,
                 "held_out_solved": solved, "held_out_solved_ci95": list(wilson(solved, 3)),
                 "held_out_fitness": mean_ci(v), "vs_greedy": paired(v, [0.5] * 3),
-                "in_paper": in_paper}
+                "in_paper": in_paper, "plateau": FLAT}
 
     r = {"methods": {k: method(v, k != "ES (FC)") for k, v in per_run.items()},
          "greedy": mean_ci([0.5] * 3),
@@ -483,7 +492,7 @@ def test_cue_claims_read_the_control_the_other_way():
     def condition(per_run, control=False):
         return {"fitness": mean_ci(per_run), "fitness_per_run": per_run,
                 "held_out_solutions": 0, "vs_greedy": None, "control": control,
-                "layouts": None, "plateau": {"plateaued": True}}
+                "layouts": None, "plateau": FLAT}
 
     base, higher, lower = [0.5, 0.6, 0.7], [0.6, 0.75, 0.8], [0.3, 0.45, 0.5]
     r = {"conditions": {"fixed designed cues, T=100": condition(base),

@@ -146,17 +146,26 @@ def _compare(a: list[float], b: list[float]) -> dict | None:
     return paired(a, b) if len(a) >= 2 else None
 
 
-def plateau(curves: np.ndarray, window: float = 0.25) -> dict:
-    """Whether best-so-far training fitness still rose at the end of the runs: its mean gain
-    over the last ``window`` of the generations (per run, then the mean with a 95 %
-    t-interval). A gain whose interval includes 0 reads as a plateau."""
+PLATEAU_GAIN = 0.02  # fitness gained over the last quarter below which a curve is flat
+
+
+def plateau(curves: np.ndarray, window: float = 0.25, tolerance: float = PLATEAU_GAIN) -> dict:
+    """Whether best-so-far training fitness still rose at the end of the runs: its gain over
+    the last ``window`` of the generations (per run, then the mean with a 95 % t-interval),
+    and the ``trend`` it shows: "rising" when the interval lies above 0, "plateau" when it
+    lies below ``tolerance`` (the runs gain less than that, with confidence), else "unclear"
+    (some runs may still rise; the seeds cannot tell). One run: its gain against
+    ``tolerance``."""
     best = np.maximum.accumulate(np.asarray(curves, np.float64), axis=1)
     g = best.shape[1] - 1
     start = max(0, g - max(1, int(round(window * g))))
     gain = mean_ci(best[:, -1] - best[:, start])
     lo, hi = gain["ci95"]
-    flat = gain["mean"] == 0 if math.isnan(lo) else lo <= 0 <= hi
-    return {"from_generation": start, "to_generation": g, "gain": gain, "plateaued": bool(flat)}
+    if math.isnan(lo):
+        lo = hi = gain["mean"]
+    trend = "rising" if lo > 0 and hi >= tolerance else "plateau" if hi < tolerance else \
+        "unclear"
+    return {"from_generation": start, "to_generation": g, "gain": gain, "trend": trend}
 
 
 def _paired_runs(a: dict, b: dict, metric: str = "fitness") -> dict | None:
@@ -203,11 +212,12 @@ def solutions(study: Study) -> dict:
         held_out = [e["fitness"]["mean"] for e in _held_out(study, folders)]
         solved = int(sum(f > threshold for f in held_out))
         out[name] = solved_summary(study.curves(folders, "best_fitness"), threshold) | {
+            "plateau": plateau(study.curves(folders)),
             "held_out_fitness": mean_ci(held_out), "held_out_per_run": held_out,
             "held_out_solved": solved, "held_out_solved_fraction": solved / len(folders),
             "held_out_solved_ci95": list(wilson(solved, len(folders))),
             "vs_greedy": _compare(held_out, greedy["per_run"]["fitness"]),
-            "in_paper": name not in NOT_IN_PAPER}
+            "in_paper": name not in NOT_IN_PAPER, "folders": [str(f) for f in folders]}
         if study.progress is not None:
             print(f"{name:15s} solved {solved}/{len(folders)} held out "
                   f"({out[name]['solved']} on training scenarios)  held-out fitness "

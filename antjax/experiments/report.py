@@ -94,10 +94,11 @@ def _count(n: str, noun: str) -> str:
 
 
 def _rising(c: dict) -> str:
-    """Whether a condition's best-so-far curves still rose over their last quarter."""
-    if c["plateau"]["plateaued"]:
-        return "no (plateau)"
-    return f"yes (+{_num(c['plateau']['gain']['mean'])} over the last quarter)"
+    """Whether a condition's best-so-far curves still rose over their last quarter
+    (``paper.plateau``'s trend), with the gain: mean over runs [95 % CI]."""
+    p = c["plateau"]
+    word = {"rising": "yes", "plateau": "no: plateau", "unclear": "unclear"}[p["trend"]]
+    return f"{word} (+{ci(p['gain'])} over the last quarter)"
 
 
 def _beats_greedy(conditions: dict) -> list[tuple]:
@@ -133,13 +134,14 @@ def _solutions(r: dict) -> list[str]:
     methods seed by seed (wins, paired differences) and the paper's claims about them."""
     methods = r["methods"]
     table = ["| method | solved on held-out scenarios [95 % Wilson] | solved on training "
-             "scenarios | held-out fitness [95 % CI] | per run | vs greedy (paired) |",
-             "|---|---|---|---|---|---|"]
+             "scenarios | held-out fitness [95 % CI] | per run | vs greedy (paired) | still "
+             "rising at the end? |", "|---|---|---|---|---|---|---|"]
     for name, m in methods.items():
         runs = ", ".join(_num(v) for v in m["held_out_per_run"])
         held = _wilson_cell(m["held_out_solved"], m["runs"], m["held_out_solved_ci95"])
         table.append(f"| {name} | {held} | {m['solved']}/{m['runs']} | "
-                     f"{ci(m['held_out_fitness'])} | {runs} | {pair(m['vs_greedy'])} |")
+                     f"{ci(m['held_out_fitness'])} | {runs} | {pair(m['vs_greedy'])} | "
+                     f"{_rising(m)} |")
     names = list(methods)
     wins = [f"Seed by seed (the same held-out scenarios): in how many of the "
             f"{methods[names[0]]['runs']} runs the row's champion beat the column's.", "",
