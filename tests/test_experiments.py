@@ -473,8 +473,12 @@ def test_fig7_section_compares_methods_seed_by_seed():
     assert "| ANT basis beats FC | higher | ANT basis − FC: −0.097 [−0.111, −0.082]" in text
     claims = {line.split(" | ")[0][2:]: line for line in text.splitlines()
               if "**" in line}
-    assert "**reproduced** | the most solutions" in claims[
-        "ANT, particularly with primitives, is the most likely to find a solution"]
+    most_likely = "ANT, particularly with primitives, is the most likely to find a solution"
+    assert "**weaker** | the most solutions, but the Wilson intervals overlap" in \
+        claims[most_likely]  # 1 of 3 vs 0 of 3
+    r["methods"]["ANT primitives"] |= {"held_out_solved": 3, "held_out_solved_ci95": [0.6, 1.0]}
+    again = "\n".join(report._solutions(r))
+    assert "**reproduced** | the most solutions; the Wilson intervals separate" in again
     assert "**not reproduced**" in claims["ANT basis beats FC"]
     assert "**reproduced**" in claims["ANT basis beats PC"]  # +0.10, +0.11, +0.10
     assert "**not reproduced** | another method is lower" in claims["FC is the worst method"]

@@ -161,11 +161,17 @@ def _method_claims(r: dict) -> list[tuple]:
     leaders = [k for k, v in solved.items() if v == most]
     counts = ", ".join(f"{k} {v}" for k, v in solved.items())
     prims = "ANT primitives"
+    apart = prims in methods and all(
+        methods[prims]["held_out_solved_ci95"][0] > m["held_out_solved_ci95"][1]
+        for k, m in methods.items() if k != prims)
     rows = [("ANT, particularly with primitives, is the most likely to find a solution",
              "ANT primitives highest", f"held-out solutions: {counts}; highest held-out "
              f"fitness: {best}; greedy {ci(r['greedy'])}",
              (NOT_REPRODUCED, "no run solves") if most == 0 else
-             (REPRODUCED, "the most solutions") if leaders == [prims] else
+             (REPRODUCED, "the most solutions; the Wilson intervals separate") if
+             leaders == [prims] and apart else
+             (WEAKER, "the most solutions, but the Wilson intervals overlap") if
+             leaders == [prims] else
              (WEAKER, "tied for the most solutions") if prims in leaders else
              (NOT_REPRODUCED, f"the most solutions: {', '.join(leaders)}"))]
     ants = [k for k in methods if k.startswith("ANT")]
