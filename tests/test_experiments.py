@@ -125,6 +125,51 @@ def study(tmp_path_factory):
     mp.undo()
 
 
+def _run_checking_conditions(name: str, s: Study, monkeypatch) -> dict:
+    """``paper.run_experiment`` that also checks ``paper.CONDITIONS[name]`` declares every
+    condition the experiment evolves (the runs evolved first, before any summary waits)."""
+    used, runs = [], s.runs
+    monkeypatch.setattr(s, "runs", lambda overrides: used.append(overrides) or runs(overrides))
+    result = paper.run_experiment(name, s)
+    declared = {s.folder(o, 0) for o in paper.CONDITIONS[name](s)}
+    assert used and {s.folder(o, 0) for o in used} <= declared
+    return result
+
+
+def test_every_experiment_declares_distinct_loadable_conditions(study):
+    s, _ = study
+    assert set(paper.CONDITIONS) == set(paper.EXPERIMENTS)
+    expected = {"fig5": 2, "fig7": 6, "fig8": 2 + 3 + 2, "fig9": 3 * 2, "fig10": 4,
+                "table3": 3, "fig6": 1, "cues": 8}  # the tiny study: 1 and 2 robots
+    for name, conditions in paper.CONDITIONS.items():
+        folders = [s.folder(o, 0) for o in conditions(s)]  # each config loads
+        assert len(folders) == expected[name], name
+    # distinct within an experiment, except where conditions coincide by design (Fig. 9's
+    # ANT basis counts are Fig. 5's runs; in the tiny study FC is the base controller)
+    assert len(set(map(str, (s.folder(o, 0) for o in paper.CONDITIONS["cues"](s))))) == 8
+
+
+def test_an_experiment_evolves_every_free_run_before_it_waits(study, monkeypatch):
+    """Two conditions, seed 0 of the first busy in another process: the free runs of both
+    come first, then the wait for the busy one — not a wait at the end of each condition."""
+    s, _ = study
+    order = []
+
+    def fake(config, overrides, folder, generations, progress=None, wait=True):
+        order.append((folder.parent.name, folder.name, wait))
+        if (folder.parent.name, folder.name) == ("world.n_robots=1", "seed-0") and not wait:
+            raise Busy(str(folder))
+
+    monkeypatch.setattr(study_module, "run_or_resume", fake)
+    one, two = ["world.n_robots=1"], ["world.n_robots=2"]
+    s.evolve([one, two])
+    s.runs(one)
+    s.runs(two)
+    free = [("world.n_robots=1", "seed-0", False), ("world.n_robots=1", "seed-1", False),
+            ("world.n_robots=2", "seed-0", False), ("world.n_robots=2", "seed-1", False)]
+    assert order[:4] == free and order[4:7] == free[:2] + [("world.n_robots=1", "seed-0", True)]
+
+
 def test_density_experiment_summarises_seeds(study):
     s, r = study
     saved = json.loads((s.out / "fig5.json").read_text())
@@ -164,7 +209,7 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
 
     monkeypatch.setattr(champions, "evaluate_champion", no_evaluation)
     monkeypatch.setattr(paper, "BRIGADE_CONTROLLERS", {"FC": []})  # the tiny study's base
-    r = paper.run_experiment("fig9", s)  # same runs as Fig. 5, same evaluations
+    r = _run_checking_conditions("fig9", s, monkeypatch)  # Fig. 5's runs and evaluations
     assert sorted((s.out / "runs").rglob("metrics.jsonl")) == before
     assert [p.stat().st_mtime_ns for p in before] == stamps
     assert set(r["controllers"]["FC"]) == {"1", "2"}
@@ -173,9 +218,9 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     assert set(c["baselines"]) == {"greedy", "random"}
 
 
-def test_snapshots_mark_handoffs_of_the_best_champion(study):
+def test_snapshots_mark_handoffs_of_the_best_champion(study, monkeypatch):
     s, _ = study
-    r = paper.run_experiment("fig6", s)
+    r = _run_checking_conditions("fig6", s, monkeypatch)
     assert r["timesteps"] == [0, 2, 6, 12] and Path(r["png"]).exists()
     assert r["metrics"]["handoffs"] == sum(e["count"] for e in {e["t"]: e for e in
                                                                  r["handoff_events"]}.values())
@@ -188,7 +233,7 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     # one hybrid evolved (each is a run like any other; evolving all three adds only time)
     normalised = "hybrid greedy-normalised 1+2"
     monkeypatch.setattr(paper, "_hybrids", lambda study: {normalised: hybrids[normalised]})
-    r = paper.run_experiment("fig8", s)
+    r = _run_checking_conditions("fig8", s, monkeypatch)
     assert list(r["trained"]) == ["1", "2", normalised]
     assert set(r["hybrid_vs_specialist"]) == {normalised}
     row, greedy_at = r["trained"][normalised], r["greedy"]
@@ -325,7 +370,7 @@ def test_solution_probability_experiment(study, monkeypatch):
     # Two "methods" whose runs Fig. 5 already evolved: the experiment only reads their curves.
     methods = {"one robot": ["world.n_robots=1"], "two robots": ["world.n_robots=2"]}
     monkeypatch.setattr(paper, "METHODS", methods)
-    r = paper.run_experiment("fig7", s)
+    r = _run_checking_conditions("fig7", s, monkeypatch)
     assert list(r["methods"]) == list(methods) and r["solution_threshold"] == 0.9
     for name, overrides in methods.items():
         folders = s.runs(overrides)

@@ -173,10 +173,14 @@ def _paired_runs(a: dict, b: dict, metric: str = "fitness") -> dict | None:
     return _compare(a["per_run"][metric], b["per_run"][metric])
 
 
+def _density_conditions() -> dict[str, list[str]]:
+    return {str(n): _robots(n) for n in ROBOTS}
+
+
 def density(study: Study) -> dict:
     """Fig. 5: best fitness per generation for each robot count; the optimal density, and the
     optimum's paired difference from every other count."""
-    by_n = {str(n): _condition(study, _robots(n)) for n in ROBOTS}
+    by_n = {n: _condition(study, overrides) for n, overrides in _density_conditions().items()}
     best = max(by_n, key=lambda n: by_n[n]["fitness"]["mean"])
     return {"robots": list(ROBOTS), "conditions": by_n, "optimal_robots": int(best),
             "optimum_vs": {n: _paired_runs(by_n[best], c) for n, c in by_n.items() if n != best}}
@@ -241,14 +245,22 @@ def _scalability_rows(study: Study, trained: dict[str, list[str]]) -> dict:
     return rows
 
 
+def _scalability_conditions(study: Study) -> tuple[dict, dict]:
+    """Fig. 8's trained conditions: label → overrides, basis behaviours (with the hybrids) and
+    behaviour primitives."""
+    return ({str(n): _robots(n) for n in ROBOTS} | _hybrids(study),
+            {str(n): [*_robots(n), *PRIMITIVES] for n in ROBOTS})
+
+
 def scalability(study: Study) -> dict:
     """Fig. 8: champions trained with n robots (basis behaviours and primitives) and by hybrid
     training on 1 and n_max robots (three weightings, basis behaviours), each evaluated with
     1..16 robots; the greedy baseline at every count; paired tests of the paper's claim that
     teams trained with more robots do worse alone, and of each hybrid against the specialist
     at 1 and at n_max robots; the hybrid weighting chosen (``hybrid_choice``)."""
-    basis = _scalability_rows(study, {str(n): _robots(n) for n in ROBOTS} | _hybrids(study))
-    prims = _scalability_rows(study, {str(n): [*_robots(n), *PRIMITIVES] for n in ROBOTS})
+    trained_basis, trained_prims = _scalability_conditions(study)
+    basis = _scalability_rows(study, trained_basis)
+    prims = _scalability_rows(study, trained_prims)
     greedy = {str(m): _greedy(study, m) for m in ROBOTS}
     alone = {name: {n: _compare(rows[n]["1"]["per_run"], rows["1"]["1"]["per_run"])
                     for n in map(str, ROBOTS[1:])}
@@ -277,6 +289,12 @@ def _greedy(study: Study, n: int) -> dict:
     return _baselines(study, _robots(n))["greedy"]["fitness"]
 
 
+def _brigade_conditions() -> dict[tuple[str, int], list[str]]:
+    """Fig. 9's conditions: (controller label, robots) → overrides."""
+    return {(label, n): [*_robots(n), *extra] for label, extra in BRIGADE_CONTROLLERS.items()
+            for n in ROBOTS}
+
+
 def brigades(study: Study) -> dict:
     """Fig. 9: probability that a run's champion is a bucket-brigade solution per robot count,
     for each of ``BRIGADE_CONTROLLERS``: on relays (``bucket_brigade``: relayed deliveries,
@@ -286,51 +304,56 @@ def brigades(study: Study) -> dict:
     robot dropped outside the dump (``world.handoffs = false``), whose fitness loss (paired by
     seed) is what the hand-offs were worth."""
     out = {}
-    for label, extra in BRIGADE_CONTROLLERS.items():
-        per_n = {}
-        for n in ROBOTS:
-            overrides = [*_robots(n), *extra]
-            folders = study.runs(overrides)
-            evals = _held_out(study, folders)
-            c = _summary(study, folders, evals, _baselines(study, overrides))
-            k, runs = c["bucket_brigade_runs"], len(folders)
-            k_any = int(sum(e["handoff_brigade"] for e in evals))
-            ablated = [e["fitness"]["mean"] for e in _held_out(study, folders, handoffs=False)]
-            per_n[str(n)] = {
-                "brigade_runs": k, "runs": runs, "probability": k / runs,
-                "ci95": list(wilson(k, runs)),
-                "handoff_brigade_runs": k_any, "handoff_probability": k_any / runs,
-                "handoff_ci95": list(wilson(k_any, runs)),
-                **{m: c[m] for m in c["per_run"]}, "per_run": c["per_run"],
-                "baselines": c["baselines"],
-                "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
-                "handoffs_worth": _compare(c["per_run"]["fitness"], ablated)}
-        out[label] = per_n
+    for (label, n), overrides in _brigade_conditions().items():
+        folders = study.runs(overrides)
+        evals = _held_out(study, folders)
+        c = _summary(study, folders, evals, _baselines(study, overrides))
+        k, runs = c["bucket_brigade_runs"], len(folders)
+        k_any = int(sum(e["handoff_brigade"] for e in evals))
+        ablated = [e["fitness"]["mean"] for e in _held_out(study, folders, handoffs=False)]
+        out.setdefault(label, {})[str(n)] = {
+            "brigade_runs": k, "runs": runs, "probability": k / runs,
+            "ci95": list(wilson(k, runs)),
+            "handoff_brigade_runs": k_any, "handoff_probability": k_any / runs,
+            "handoff_ci95": list(wilson(k_any, runs)),
+            **{m: c[m] for m in c["per_run"]}, "per_run": c["per_run"],
+            "baselines": c["baselines"],
+            "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
+            "handoffs_worth": _compare(c["per_run"]["fitness"], ablated)}
     ev = study.base.evaluation
     return {"robots": list(ROBOTS), "controllers": out,
             "thresholds": {"relay_units": ev.relay_units, "relay_share": ev.relay_share,
                            "brigade_ratio": ev.brigade_ratio, "handoffs": ev.brigade_handoffs}}
 
 
+def _beacon_conditions() -> dict[tuple[bool, int], list[str]]:
+    """Fig. 10's conditions: (beacon on, episode length) → overrides."""
+    return {(on, t): [f"world.beacon_on={str(on).lower()}", f"world.timesteps={t}",
+                      *_robots(TEAM)] for on, t in itertools.product((True, False), (LONG, SHORT))}
+
+
 def beacon(study: Study) -> dict:
     """Fig. 10: beacon on / off for long and short episodes (4 robots); on vs off paired by
     seed at each episode length."""
     out = {}
-    for on, t in itertools.product((True, False), (LONG, SHORT)):
-        key = f"beacon {'on' if on else 'off'}, T={t}"
-        out[key] = _condition(study, [f"world.beacon_on={str(on).lower()}", f"world.timesteps={t}",
-                                      *_robots(TEAM)]) | {"beacon_on": on, "timesteps": t}
+    for (on, t), overrides in _beacon_conditions().items():
+        out[f"beacon {'on' if on else 'off'}, T={t}"] = _condition(study, overrides) | {
+            "beacon_on": on, "timesteps": t}
     on_vs_off = {str(t): _paired_runs(out[f"beacon on, T={t}"], out[f"beacon off, T={t}"])
                  for t in (LONG, SHORT)}
     return {"conditions": out, "on_vs_off": on_vs_off}
+
+
+def _template_conditions() -> dict[int, list[str]]:
+    return {p: [f"world.partitions={p}", *_robots(TEAM)] for p in PARTITIONS}
 
 
 def templates(study: Study) -> dict:
     """Table 3: template partitions 1, 4, 16 with 4 robots, held-out fitness in %, with the
     greedy baseline per layout and the partitions compared pairwise, paired by seed."""
     out = {}
-    for p in PARTITIONS:
-        c = _condition(study, [f"world.partitions={p}", *_robots(TEAM)])
+    for p, overrides in _template_conditions().items():
+        c = _condition(study, overrides)
         f = c["fitness"]
         out[str(p)] = c | {"fitness_percent": {"mean": 100 * f["mean"],
                                                "ci95": [100 * v for v in f["ci95"]]},
@@ -366,12 +389,19 @@ def snapshots(study: Study, candidates: int = 20) -> dict:
 
 
 CUE_CONTROL = "fixed random layout"  # the control: cue genes that never mutate
+CUE_BASE = "fixed designed cues"  # what every other cue condition is compared with
 CUE_CONDITIONS = {  # condition label: overrides (4 robots; the episode length is added)
-    "fixed designed cues": [],
+    CUE_BASE: [],
     "co-evolved from random": ["cues.evolve=true"],
     "co-evolved from designed": ["cues.evolve=true", 'cues.init="designed"'],
     CUE_CONTROL: ["cues.evolve=true", "cues.layout_seed=1", "cues.p_mutation=0.0"],
 }
+
+
+def _cue_conditions() -> dict[tuple[int, str], list[str]]:
+    """The cue experiment's conditions: (episode length, condition label) → overrides."""
+    return {(t, name): [f"world.timesteps={t}", *_robots(TEAM), *extra]
+            for t in (LONG, SHORT) for name, extra in CUE_CONDITIONS.items()}
 
 
 def cues(study: Study) -> dict:
@@ -380,19 +410,15 @@ def cues(study: Study) -> dict:
     fixed random layout as the control, for long and short episodes; the champions' layouts;
     each condition paired by seed with the fixed designed cues."""
     out, vs_fixed = {}, {}
-    for t in (LONG, SHORT):
-        base = None
-        for name, extra in CUE_CONDITIONS.items():
-            key = f"{name}, T={t}"
-            overrides = [f"world.timesteps={t}", *_robots(TEAM), *extra]
-            folders = study.runs(overrides)
-            evals = _held_out(study, folders)
-            out[key] = _summary(study, folders, evals, _baselines(study, overrides)) | {
-                "evolved": bool(extra), "control": name == CUE_CONTROL, "timesteps": t,
-                "layouts": [e["cues"] for e in evals] if extra else None}
-            base = base or out[key]
-            if extra:
-                vs_fixed[key] = _paired_runs(out[key], base)
+    for (t, name), overrides in _cue_conditions().items():
+        key, evolved = f"{name}, T={t}", bool(CUE_CONDITIONS[name])
+        folders = study.runs(overrides)
+        evals = _held_out(study, folders)
+        out[key] = _summary(study, folders, evals, _baselines(study, overrides)) | {
+            "evolved": evolved, "control": name == CUE_CONTROL, "timesteps": t,
+            "layouts": [e["cues"] for e in evals] if evolved else None}
+        if evolved:  # the fixed designed cues come first at each length
+            vs_fixed[key] = _paired_runs(out[key], out[f"{CUE_BASE}, T={t}"])
     w = study.base.world
     return {"conditions": out, "vs_fixed_designed": vs_fixed, "grid": [w.width, w.height],
             "dump": [*w.dump_origin, w.dump_size]}
@@ -400,6 +426,16 @@ def cues(study: Study) -> dict:
 
 EXPERIMENTS = {"fig5": density, "fig7": solutions, "fig8": scalability, "fig9": brigades,
                "fig10": beacon, "table3": templates, "fig6": snapshots, "cues": cues}
+CONDITIONS = {  # name: study → every condition (overrides) whose runs the experiment needs
+    "fig5": lambda study: list(_density_conditions().values()),
+    "fig7": lambda study: list(METHODS.values()),
+    "fig8": lambda study: [o for rows in _scalability_conditions(study) for o in rows.values()],
+    "fig9": lambda study: list(_brigade_conditions().values()),
+    "fig10": lambda study: list(_beacon_conditions().values()),
+    "table3": lambda study: list(_template_conditions().values()),
+    "fig6": lambda study: [_robots(TEAM)],
+    "cues": lambda study: list(_cue_conditions().values()),
+}
 
 
 def run_experiment(name: str, study: Study) -> dict:
@@ -407,6 +443,7 @@ def run_experiment(name: str, study: Study) -> dict:
     if name not in EXPERIMENTS:
         raise ValueError(f"experiment {name!r} is not known: choose from {sorted(EXPERIMENTS)}")
     base = study.base
+    study.evolve(CONDITIONS[name](study))  # every free run first: processes meet at the end
     result = EXPERIMENTS[name](study) | {"scale": study.scale_name, "seeds": study.seeds,
                                          "generations": study.scale.generations,
                                          "held_out": study.scale.held_out,

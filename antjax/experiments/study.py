@@ -128,19 +128,34 @@ class Study:
         """Evolve (or resume, or skip when done) every seed of a condition; its folders.
         Seeds another process is evolving are left for later, so processes that share a
         condition work on different seeds at once."""
-        folders = [self.folder(overrides, seed) for seed in range(self.seeds)]
-        waiting = []
-        for wait in (False, True):
-            for seed in waiting if wait else range(self.seeds):
-                if self.progress is not None:
-                    print(f"== {folders[seed]}", file=self.progress, flush=True)
-                try:
-                    run_or_resume(self.config_path, self._overrides(overrides, seed),
-                                  folders[seed], self.scale.generations,
-                                  progress=self.progress, wait=wait)
-                except Busy:
-                    waiting.append(seed)
-        return folders
+        for seed in self._free_seeds_evolved(overrides):
+            self._run(overrides, seed, wait=True)
+        return [self.folder(overrides, seed) for seed in range(self.seeds)]
+
+    def evolve(self, conditions: list[list[str]]) -> None:
+        """Evolve every seed of every condition that no other process is evolving, without
+        waiting. An experiment first calls this on all its conditions (``paper.CONDITIONS``),
+        so that two processes sharing it wait for each other only at its very end, not at the
+        end of every condition (where one would idle for up to a whole run)."""
+        for overrides in conditions:
+            self._free_seeds_evolved(overrides)
+
+    def _free_seeds_evolved(self, overrides: list[str]) -> list[int]:
+        """Evolve the seeds of a condition that no other process holds; the busy ones."""
+        busy = []
+        for seed in range(self.seeds):
+            try:
+                self._run(overrides, seed, wait=False)
+            except Busy:
+                busy.append(seed)
+        return busy
+
+    def _run(self, overrides: list[str], seed: int, wait: bool) -> None:
+        folder = self.folder(overrides, seed)
+        if self.progress is not None:
+            print(f"== {folder}", file=self.progress, flush=True)
+        run_or_resume(self.config_path, self._overrides(overrides, seed), folder,
+                      self.scale.generations, progress=self.progress, wait=wait)
 
     @staticmethod
     def curves(folders: list[Path], column: str = "best_ever_fitness") -> np.ndarray:
