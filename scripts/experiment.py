@@ -16,8 +16,10 @@
 Every experiment is made of ordinary run folders under OUT/runs/<condition>/seed-<k>, shared
 between experiments (Fig. 5, 8 and 9 use the same robot-count runs). Interrupt it at any time
 and run the same command again: unfinished runs resume from their last checkpoint, finished
-runs and champion evaluations are reused. Writes OUT/NAME.json (means with 95 % confidence
-intervals over seeds) and OUT/NAME.png.
+runs and champion evaluations are reused. Every free run of all the experiments named is
+evolved before any of them is summarised, so processes that share the work (several commands
+on one OUT) wait for each other's runs only at the end. Writes OUT/NAME.json (means with 95 %
+confidence intervals over seeds) and OUT/NAME.png.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import argparse
 import sys
 
 from antjax.experiments.common import script_exit_code
-from antjax.experiments.paper import EXPERIMENTS, run_experiment
+from antjax.experiments.paper import CONDITIONS, EXPERIMENTS, run_experiment
 from antjax.experiments.study import SCALES, Study
 
 
@@ -49,6 +51,7 @@ def main(argv: list[str] | None = None) -> int:
         study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
                       progress=None if args.quiet else sys.stderr)
         names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
+        study.evolve([c for name in names for c in CONDITIONS[name](study)])
         for name in names:
             run_experiment(name, study)
             print(f"{name}: wrote {study.out / name}.json", flush=True)

@@ -67,3 +67,25 @@ def test_startup_probe_runs_against_the_kernels():
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert set(out) == {"imports_and_jax_s", "first_native_call_s"}
     assert all(v > 0 for v in out.values())
+
+
+def test_experiment_script_evolves_all_named_experiments_before_summarising(tmp_path,
+                                                                             monkeypatch):
+    """``experiment.py fig9 fig5``: one pass over the free runs of both experiments' conditions
+    comes first, then each experiment in the order named."""
+    script = _script("experiment")
+    calls = []
+
+    class Recording:
+        def __init__(self, out, *args, **kwargs):
+            self.out = Path(out)
+
+        def evolve(self, conditions):
+            calls.append(("evolve", conditions))
+
+    monkeypatch.setattr(script, "Study", Recording)
+    monkeypatch.setattr(script, "run_experiment", lambda name, study: calls.append(("run", name)))
+    assert script.main(["fig9", "fig5", "--out", str(tmp_path), "--quiet"]) == 0
+    conditions = script.CONDITIONS
+    assert calls == [("evolve", conditions["fig9"](None) + conditions["fig5"](None)),
+                     ("run", "fig9"), ("run", "fig5")]
