@@ -183,11 +183,12 @@ def _method_claims(r: dict) -> list[tuple]:
               order_verdict(r["paired"][a][b])) for a in ants for b in others]
     if "FC" in methods:
         rest = [k for k in methods if k != "FC"]
-        lowest = min(fitness, key=fitness.get) == "FC"
+        worst = min(fitness, key=fitness.get)
+        lowest = worst == "FC"
         separated = all(order_verdict(r["paired"][k]["FC"])[0] == REPRODUCED for k in rest)
         rows += [("FC is the worst method", "lower than all others",
                   f"FC's held-out fitness {ci(methods['FC']['held_out_fitness'])}; lowest mean: "
-                  f"{min(fitness, key=fitness.get)}",
+                  f"{worst}",
                   (REPRODUCED, "the lowest mean, every paired interval excludes 0") if
                   lowest and separated else
                   (WEAKER, "the lowest mean, not every paired interval excludes 0") if lowest
