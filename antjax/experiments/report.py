@@ -7,9 +7,10 @@ JSON (a paired difference between conditions that share seeds, an ordering, a le
 verdict follows from the numbers:
 
 - **reproduced** — the paired difference has the paper's sign and its 95 % t-interval
-  excludes 0 (for a level: the paper's value lies in our 95 % interval);
+  excludes 0 (for a level: the paper's value lies in our 95 % interval; for two proportions,
+  such as solutions or brigades per run: their Wilson intervals separate);
 - **weaker** — the paper's sign, but the interval includes 0 (or the level is below the
-  paper's interval);
+  paper's interval, or the Wilson intervals overlap);
 - **not reproduced** — the opposite sign (or nothing to compare, e.g. no run solves).
 """
 
@@ -18,6 +19,7 @@ from __future__ import annotations
 import math
 
 from antjax.experiments.study import SCALES
+from antjax.stats import wilson
 
 PAPER_EPISODES_PER_RUN = 100 * (SCALES["paper"].generations + 1) * 100  # P × (G + 1) × S
 REPRODUCED, WEAKER, NOT_REPRODUCED = "reproduced", "weaker", "not reproduced"
@@ -270,36 +272,60 @@ def _brigades(r: dict) -> list[str]:
              if any(b["bucket_brigade"])]
     out += ["", "Null controllers that pass the relay rule: "
             + (", ".join(f"{name} with {n} robots" for _, n, name in nulls) or "none") + "."]
-    rows = []
-    ctrl = r["controllers"]
-    for label in ctrl:
-        per_n = ctrl[label]
+    return out + [""] + _claims(_brigade_claims(r))
+
+
+def _pooled(per_n: dict) -> tuple[int, int]:
+    """Brigade champions and runs of one controller over the team sizes that can relay (> 1)."""
+    teams = [c for n, c in per_n.items() if int(n) > 1]
+    return sum(c["brigade_runs"] for c in teams), sum(c["runs"] for c in teams)
+
+
+def _more_often(k: tuple[int, int], j: tuple[int, int]) -> tuple[str, str]:
+    """Verdict of "k's runs are brigades more often than j's" (successes, runs): the paper's
+    direction with separated Wilson intervals, the direction only, or neither."""
+    if k[0] / k[1] <= j[0] / j[1]:
+        return NOT_REPRODUCED, "not more often"
+    if wilson(*k)[0] > wilson(*j)[1]:
+        return REPRODUCED, "more often; the Wilson intervals separate"
+    return WEAKER, "more often, but the Wilson intervals overlap"
+
+
+def _brigade_claims(r: dict) -> list[tuple]:
+    """The paper's Fig. 9 claims: more robots, more brigades (each controller, smallest vs
+    largest team that can relay); ANT with primitives forms more than with basis behaviours;
+    fixed networks fail to use brigades; brigades make the group more efficient (the paired
+    fitness lost when hand-offs are impossible, at the largest team)."""
+    ctrl, rows = r["controllers"], []
+    for label, per_n in ctrl.items():
         ns = [n for n in per_n if int(n) > 1]
         lo, hi = per_n[ns[0]], per_n[ns[-1]]
-        rise = hi["probability"] - lo["probability"]
-        apart = hi["ci95"][0] > lo["ci95"][1]
         rows.append((f"more robots, more brigades ({label})", "rising",
                      f"{ns[0]} robots {_wilson_cell(lo['brigade_runs'], lo['runs'], lo['ci95'])}"
                      f" → {ns[-1]} robots "
                      f"{_wilson_cell(hi['brigade_runs'], hi['runs'], hi['ci95'])}",
-                     (REPRODUCED, "the Wilson intervals separate") if rise > 0 and apart else
-                     (WEAKER, "rising, intervals overlap") if rise > 0 else
-                     (NOT_REPRODUCED, "not rising")))
-    totals = {label: sum(c["brigade_runs"] for c in per_n.values())
-              for label, per_n in ctrl.items()}
-    if {"ANT primitives", "ANT basis"} <= set(totals):
-        p_, b_ = totals["ANT primitives"], totals["ANT basis"]
-        rows.append(("ANT with primitives forms more brigades than with basis behaviours",
-                     "more", f"{p_} vs {b_} brigade champions over all counts",
-                     (REPRODUCED if p_ > b_ else NOT_REPRODUCED, "counts over all team sizes")))
-    ants = [v for k, v in totals.items() if k.startswith("ANT")]
-    if "FC" in totals and ants:
-        ant = max(ants)
-        rows.append(("fixed networks do not form brigades", "FC fewer than ANT",
-                     f"FC {totals['FC']} vs best ANT {ant}",
-                     (REPRODUCED if totals["FC"] < ant else NOT_REPRODUCED,
-                      "counts over all team sizes")))
-    return out + [""] + _claims(rows)
+                     _more_often((hi["brigade_runs"], hi["runs"]),
+                                 (lo["brigade_runs"], lo["runs"]))))
+    pooled = {label: _pooled(per_n) for label, per_n in ctrl.items()}
+    counts = {label: f"{label} {k}/{n}" for label, (k, n) in pooled.items()}
+    prims, basis = "ANT primitives", "ANT basis"
+    if {prims, basis} <= set(pooled):
+        rows.append((f"{prims} forms more brigades than {basis}", "more",
+                     f"brigade champions over teams of 2+ robots: {counts[prims]} vs "
+                     f"{counts[basis]}", _more_often(pooled[prims], pooled[basis])))
+    ants = [k for k in pooled if k.startswith("ANT")]
+    if "FC" in pooled and ants:
+        ant = max(ants, key=lambda k: pooled[k][0] / pooled[k][1])
+        rows.append(("fixed networks fail to use brigades", "FC fewer than ANT",
+                     f"brigade champions over teams of 2+ robots: {counts[ant]} vs "
+                     f"{counts['FC']}", _more_often(pooled[ant], pooled["FC"])))
+    for label, per_n in ctrl.items():
+        n = max(per_n, key=int)
+        d = per_n[n]["handoffs_worth"]
+        rows.append((f"hand-offs make the team more efficient ({label}, {n} robots)",
+                     "beneficial", f"fitness − fitness without hand-offs: {pair(d)}",
+                     order_verdict(d)))
+    return rows
 
 
 def _beacon(r: dict) -> list[str]:
@@ -404,8 +430,9 @@ def render(results: dict[str, dict]) -> str:
            "proportions 95 % Wilson; conditions that share seeds are compared seed by seed "
            "(paired t, and the exact sign-flip test, whose smallest two-sided p with 5 seeds "
            "is 1/16). Verdicts: **reproduced** = the paper's direction with a paired interval "
-           "that excludes 0 (a level: the paper's value inside our interval); **weaker** = the "
-           "paper's direction, interval includes 0; **not reproduced** = the opposite "
+           "that excludes 0 (a level: the paper's value inside our interval; proportions: "
+           "their Wilson intervals separate); **weaker** = the paper's direction, interval "
+           "includes 0 (or overlap); **not reproduced** = the opposite "
            "direction, or nothing to compare.", ""]
     if results:
         out += _budget(results) + [""]
