@@ -237,8 +237,13 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     assert list(r["trained"]) == ["1", "2", normalised]
     assert set(r["hybrid_vs_specialist"]) == {normalised}
     row, greedy_at = r["trained"][normalised], r["greedy"]
-    assert r["hybrid_choice"] == {"chosen": normalised, "worst_vs_greedy": {normalised: min(
-        row[m]["mean"] / max(greedy_at[m]["mean"], 1e-3) for m in ("1", "2"))}}
+    worst = [min(row[m]["per_run"][i] / max(greedy_at[m]["mean"], 1e-3) for m in ("1", "2"))
+             for i in range(TINY.seeds)]
+    assert r["scalability"]["basis"][normalised]["per_run"] == pytest.approx(worst)
+    assert r["hybrid_choice"] == {"chosen": normalised,
+                                  "scalability": {normalised: pytest.approx(np.mean(worst))}}
+    assert set(r["hybrid_vs_specialists_scalability"][normalised]) == {"1", "2"}
+    assert set(r["scalability"]["primitives"]) == set(r["primitives_vs_basis"]) == {"1", "2"}
     from antjax.experiments import report
 
     assert f"chosen: **{normalised}**" in "\n".join(report._scalability(r))
@@ -256,18 +261,71 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     assert (s.out / "fig8.png").exists()
 
 
-def test_hybrid_choice_takes_the_best_worse_count():
-    """Hand-worked: greedy 0.2 (1 robot) and 0.8 (16). "mean" 0.3 / 0.9 → 1.5×, 1.125×
-    (worse 1.125); "min" 0.25 / 0.85 → 1.25×, 1.0625× (worse 1.0625); "norm" 0.4 / 0.7 →
-    2×, 0.875× (worse 0.875): "mean" is chosen although "norm" is best alone."""
+def test_scalability_is_the_worst_count_over_greedy_and_picks_the_hybrid():
+    """Hand-worked: greedy 0.2 (1 robot) and 0.8 (16). Per run, "mean" 0.3 / 0.9 → 1.5×,
+    1.125× (worst 1.125) and 0.2 / 0.8 → 1; "norm" 0.4 / 0.7 → 2×, 0.875× and 0.5 / 0.8 →
+    2.5×, 1: mean scalability 1.0625 vs 0.9375, so "mean" is chosen although "norm" is the
+    better one-robot controller in both runs."""
     def row(one, sixteen):
-        return {"1": {"mean": one}, "16": {"mean": sixteen}}
+        return {"1": {"per_run": one}, "16": {"per_run": sixteen}}
 
-    out = paper.hybrid_choice({"mean": row(0.3, 0.9), "min": row(0.25, 0.85),
-                               "norm": row(0.4, 0.7)}, row(0.2, 0.8), ("1", "16"))
-    assert out["chosen"] == "mean"
-    assert out["worst_vs_greedy"] == pytest.approx({"mean": 1.125, "min": 1.0625, "norm": 0.875})
-    assert paper.hybrid_choice({}, row(0.2, 0.8), ("1", "16"))["chosen"] is None
+    greedy = {"1": {"mean": 0.2}, "16": {"mean": 0.8}}
+    scores = {"mean": paper.scalability_scores(row([0.3, 0.2], [0.9, 0.8]), greedy),
+              "norm": paper.scalability_scores(row([0.4, 0.5], [0.7, 0.8]), greedy)}
+    assert scores == {"mean": pytest.approx([1.125, 1.0]), "norm": pytest.approx([0.875, 1.0])}
+    out = paper.hybrid_choice(scores)
+    assert out == {"chosen": "mean", "scalability": pytest.approx({"mean": 1.0625,
+                                                                   "norm": 0.9375})}
+    assert paper.hybrid_choice({})["chosen"] is None
+
+
+def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
+    """Fig. 8's page from a hand-made result (3 seeds, 1 and 16 robots): the scalability
+    column, "primitives beat basis", and "a hybrid shows the best scalability" reproduced only
+    when it is above every specialist with every paired interval excluding 0."""
+    from antjax.experiments import report
+
+    def row(one, sixteen):
+        return {"1": mean_ci(one) | {"per_run": one}, "16": mean_ci(sixteen) | {"per_run": sixteen}}
+
+    greedy = {"1": mean_ci([0.2] * 3), "16": mean_ci([0.8] * 3)}
+    basis = {"1": row([0.30, 0.32, 0.28], [0.60, 0.62, 0.58]),
+             "16": row([0.10, 0.12, 0.08], [0.90, 0.92, 0.88]),
+             "hybrid mean 1+16": row([0.40, 0.44, 0.42], [0.88, 0.90, 0.86])}
+    prims = {"1": row([0.35, 0.36, 0.33], [0.7, 0.7, 0.7]), "16": row([0.2] * 3, [0.5] * 3)}
+    scores = {k: paper.scalability_scores(v, greedy) for k, v in basis.items()}
+    hybrid = "hybrid mean 1+16"
+    r = {"robots": [1, 16], "trained": basis, "trained_primitives": prims, "greedy": greedy,
+         "trained_n_alone_vs_trained_1": {"basis": {"16": paired(basis["16"]["1"]["per_run"],
+                                                                 basis["1"]["1"]["per_run"])}},
+         "primitives_vs_basis": {m: paired(prims[m][m]["per_run"], basis[m][m]["per_run"])
+                                 for m in ("1", "16")},
+         "hybrid_vs_specialist": {},
+         "scalability": {"basis": {k: mean_ci(v) for k, v in scores.items()},
+                         "primitives": {k: mean_ci(paper.scalability_scores(v, greedy))
+                                        for k, v in prims.items()}},
+         "hybrid_vs_specialists_scalability": {hybrid: {m: paired(scores[hybrid], scores[m])
+                                                        for m in ("1", "16")}},
+         "hybrid_choice": paper.hybrid_choice({hybrid: scores[hybrid]})}
+    lines = report._scalability(r)
+    claims = {line.split(" | ")[0][2:]: line for line in lines if "**" in line}
+    # scalability: trained 1 → 0.75, 0.775, 0.725 (at 16 robots: 0.60 / 0.8 …), trained
+    # 16 → 0.5 (at 1 robot: 0.10 / 0.2 …), the hybrid 1.1, 1.125, 1.075
+    assert any(line.startswith("| 1 | 0.300") and line.endswith("| 0.75 [0.69, 0.81] |")
+               for line in lines)
+    assert "**reproduced** | above every specialist" in claims[f"{hybrid} shows the best "
+                                                                "scalability"]
+    assert "the best-scaling specialist (trained 1)" in claims[f"{hybrid} shows the best "
+                                                              "scalability"]
+    assert "**reproduced**" in claims["behaviour primitives beat basis behaviours (1 robots)"]
+    assert "**not reproduced**" in claims["behaviour primitives beat basis behaviours (16 "
+                                          "robots)"]
+    assert "**reproduced**" in claims["teams trained with 16 robots do worse alone (basis)"]
+    assert f"chosen: **{hybrid}**" in "\n".join(lines)
+    noisy = {"1": paired([1.0, 0.5, 0.9], [0.75, 0.75, 0.75]), "16": None}
+    assert report._scales_best(noisy)[0] == report.NOT_REPRODUCED  # too few seeds for one
+    noisy["16"] = paired([1.0, 0.5, 0.9], [0.5, 0.5, 0.5])
+    assert report._scales_best(noisy)[0] == report.WEAKER
 
 
 def test_plateau_reads_the_last_quarter_of_best_so_far():

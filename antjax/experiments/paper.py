@@ -255,9 +255,10 @@ def _scalability_conditions(study: Study) -> tuple[dict, dict]:
 def scalability(study: Study) -> dict:
     """Fig. 8: champions trained with n robots (basis behaviours and primitives) and by hybrid
     training on 1 and n_max robots (three weightings, basis behaviours), each evaluated with
-    1..16 robots; the greedy baseline at every count; paired tests of the paper's claim that
-    teams trained with more robots do worse alone, and of each hybrid against the specialist
-    at 1 and at n_max robots; the hybrid weighting chosen (``hybrid_choice``)."""
+    1..16 robots; the greedy baseline at every count; each trained condition's scalability
+    (``scalability_scores``); paired tests of the paper's claims — teams trained with more
+    robots do worse alone, primitives beat basis behaviours, hybrids scale best — and of each
+    hybrid against the specialist at 1 and at n_max robots; the hybrid weighting chosen."""
     trained_basis, trained_prims = _scalability_conditions(study)
     basis = _scalability_rows(study, trained_basis)
     prims = _scalability_rows(study, trained_prims)
@@ -266,22 +267,42 @@ def scalability(study: Study) -> dict:
                     for n in map(str, ROBOTS[1:])}
              for name, rows in (("basis", basis), ("primitives", prims))}
     lo, hi = str(min(ROBOTS)), str(max(ROBOTS))
-    hybrid_vs = {label: {m: _compare(row[m]["per_run"], basis[m][m]["per_run"])
-                         for m in (lo, hi)}
-                 for label, row in basis.items() if label.startswith(HYBRID)}
+    hybrids = [label for label in basis if label.startswith(HYBRID)]
+    hybrid_vs = {label: {m: _compare(basis[label][m]["per_run"], basis[m][m]["per_run"])
+                         for m in (lo, hi)} for label in hybrids}
+    scores = {kind: {label: scalability_scores(row, greedy) for label, row in rows.items()}
+              for kind, rows in (("basis", basis), ("primitives", prims))}
+    specialists = [label for label in basis if label not in hybrids]
     return {"robots": list(ROBOTS), "trained": basis, "trained_primitives": prims,
             "greedy": greedy, "trained_n_alone_vs_trained_1": alone,
+            "primitives_vs_basis": {m: _compare(prims[m][m]["per_run"], basis[m][m]["per_run"])
+                                    for m in map(str, ROBOTS)},
             "hybrid_vs_specialist": hybrid_vs,
-            "hybrid_choice": hybrid_choice({k: basis[k] for k in hybrid_vs}, greedy, (lo, hi))}
+            "scalability": {kind: {label: mean_ci(v) | {"per_run": v}
+                                   for label, v in by_label.items()}
+                            for kind, by_label in scores.items()},
+            "hybrid_vs_specialists_scalability": {
+                h: {m: _compare(scores["basis"][h], scores["basis"][m]) for m in specialists}
+                for h in hybrids},
+            "hybrid_choice": hybrid_choice({h: scores["basis"][h] for h in hybrids})}
 
 
-def hybrid_choice(hybrids: dict, greedy: dict, counts: tuple[str, ...]) -> dict:
-    """Fig. 8's choice among hybrid weightings: each one's worse count, its mean held-out
-    fitness over the greedy baseline's (``hybrids[label][m]``, ``greedy[m]``: mean dicts per
-    robot count ``m`` in ``counts``), and the weighting whose worse count is highest."""
-    worst = {label: min(row[m]["mean"] / max(greedy[m]["mean"], 1e-3) for m in counts)
-             for label, row in hybrids.items()}
-    return {"worst_vs_greedy": worst, "chosen": max(worst, key=worst.get) if worst else None}
+def scalability_scores(row: dict, greedy: dict) -> list[float]:
+    """A trained condition's scalability, per run: the worst over the evaluated robot counts
+    of its champion's held-out fitness divided by the greedy baseline's mean at that count
+    (``row[m]["per_run"]``, ``greedy[m]["mean"]`` per count ``m``). Dividing by greedy puts a
+    lone robot's 0.2 and a team's 0.9 on one scale; the worst count is what a controller meant
+    for any team size is worth."""
+    counts = list(row)
+    return [min(row[m]["per_run"][i] / max(greedy[m]["mean"], 1e-3) for m in counts)
+            for i in range(len(row[counts[0]]["per_run"]))]
+
+
+def hybrid_choice(scores: dict[str, list[float]]) -> dict:
+    """Fig. 8's choice among hybrid weightings: the one with the highest mean scalability
+    (``scalability_scores`` per run, by label)."""
+    means = {label: float(np.mean(v)) for label, v in scores.items()}
+    return {"scalability": means, "chosen": max(means, key=means.get) if means else None}
 
 
 def _greedy(study: Study, n: int) -> dict:

@@ -203,37 +203,61 @@ def _method_claims(r: dict) -> list[tuple]:
 
 
 def _scalability(r: dict) -> list[str]:
+    """Fig. 8: every trained condition evaluated with every robot count, its scalability, and
+    the paper's claims (trained with more robots, worse alone; primitives beat basis
+    behaviours; hybrids scale best), the hybrids against the specialists, the weighting chosen."""
     robots = [str(m) for m in r["robots"]]
-    out = []
-    for title, key in (("basis behaviours", "trained"), ("behaviour primitives",
-                                                          "trained_primitives")):
+    lo, hi = robots[0], robots[-1]
+    out = [f"Scalability = the worst over {lo}–{hi} robots of a champion's held-out fitness ÷ "
+           "greedy's at that count (per run, then mean and interval; greedy itself is 1).", ""]
+    for title, key, kind in (("basis behaviours", "trained", "basis"),
+                             ("behaviour primitives", "trained_primitives", "primitives")):
         out += [f"**{title}** (rows: trained with; columns: evaluated with)", "",
-                "| trained | " + " | ".join(f"{m} robots" for m in robots) + " |",
-                "|---|" + "---|" * len(robots)]
+                "| trained | " + " | ".join(f"{m} robots" for m in robots) + " | scalability |",
+                "|---|" + "---|" * (len(robots) + 1)]
         for label, row in r[key].items():
-            out.append(f"| {label} | " + " | ".join(ci(row[m]) for m in robots) + " |")
+            out.append(f"| {label} | " + " | ".join(ci(row[m]) for m in robots)
+                       + f" | {ci(r['scalability'][kind][label], 2)} |")
         out.append("| greedy (baseline) | " + " | ".join(ci(r["greedy"][m]) for m in robots)
-                   + " |")
+                   + " | 1 |")
         out.append("")
     rows = []
     for kind, claims in r["trained_n_alone_vs_trained_1"].items():
         rows += [(f"teams trained with {n} robots do worse alone ({kind})", "worse",
                   f"(trained {n}) − (trained 1), 1 robot: {pair(d)}", order_verdict(d, -1))
                  for n, d in claims.items()]
-    hi = robots[-1]
+    rows += [(f"behaviour primitives beat basis behaviours ({m} robots)", "higher",
+              f"primitives − basis, trained and evaluated with {m}: {pair(d)}", order_verdict(d))
+             for m, d in r["primitives_vs_basis"].items()]
+    scores = r["scalability"]["basis"]
+    for label, vs in r["hybrid_vs_specialists_scalability"].items():
+        best = max(vs, key=lambda m: scores[m]["mean"])
+        rows.append((f"{label} shows the best scalability", "best",
+                     f"{ci(scores[label], 2)}; − the best-scaling specialist (trained {best}): "
+                     f"{pair(vs[best])}", _scales_best(vs)))
     for label, by_m in r["hybrid_vs_specialist"].items():
         rows += [(f"{label} keeps the one-robot skill", "—",
-                  f"{label} − trained 1, at 1 robot: {pair(by_m[robots[0]])}",
-                  _not_worse(by_m[robots[0]])),
+                  f"{label} − trained {lo}, at {lo} robot: {pair(by_m[lo])}",
+                  _not_worse(by_m[lo])),
                  (f"{label} vs trained {hi}, at {hi} robots", "—", pair(by_m[hi]),
                   _not_worse(by_m[hi]))]
     choice = r["hybrid_choice"]
     if choice["chosen"]:
-        out += [f"Hybrid weightings by the worse of their two counts (held-out fitness ÷ "
-                f"greedy's, at {robots[0]} and at {hi} robots): "
-                + ", ".join(f"{k} {_num(v, 2)}" for k, v in choice["worst_vs_greedy"].items())
+        out += ["Hybrid weightings by mean scalability: "
+                + ", ".join(f"{k} {_num(v, 2)}" for k, v in choice["scalability"].items())
                 + f"; chosen: **{choice['chosen']}**.", ""]
     return out + _claims(rows)
+
+
+def _scales_best(vs: dict[str, dict | None]) -> tuple[str, str]:
+    """A hybrid's "best scalability": its paired scalability minus every specialist's."""
+    verdicts = {m: order_verdict(d)[0] for m, d in vs.items()}
+    if all(v == REPRODUCED for v in verdicts.values()):
+        return REPRODUCED, "above every specialist; every paired interval excludes 0"
+    behind = [m for m, v in verdicts.items() if v == NOT_REPRODUCED]
+    if not behind:
+        return WEAKER, "above every specialist, but not every paired interval excludes 0"
+    return NOT_REPRODUCED, "trained " + ", ".join(behind) + " scale at least as well"
 
 
 def _not_worse(d: dict | None) -> tuple[str, str]:
