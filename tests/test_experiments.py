@@ -244,6 +244,10 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
                                   "scalability": {normalised: pytest.approx(np.mean(worst))}}
     assert set(r["hybrid_vs_specialists_scalability"][normalised]) == {"1", "2"}
     assert set(r["scalability"]["primitives"]) == set(r["primitives_vs_basis"]) == {"1", "2"}
+    assert set(r["random"]) == set(r["greedy"]) == {"1", "2"}
+    assert r["random"]["2"]["mean"] == pytest.approx(np.mean(
+        [s.baseline("random", ["world.n_robots=2"], k)["fitness"]["mean"]
+         for k in range(TINY.seeds)]))
     from antjax.experiments import report
 
     assert f"chosen: **{normalised}**" in "\n".join(report._scalability(r))
@@ -296,6 +300,7 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
     scores = {k: paper.scalability_scores(v, greedy) for k, v in basis.items()}
     hybrid = "hybrid mean 1+16"
     r = {"robots": [1, 16], "trained": basis, "trained_primitives": prims, "greedy": greedy,
+         "random": {"1": mean_ci([0.01] * 3), "16": mean_ci([0.06] * 3)},
          "trained_n_alone_vs_trained_1": {"basis": {"16": paired(basis["16"]["1"]["per_run"],
                                                                  basis["1"]["1"]["per_run"])}},
          "primitives_vs_basis": {m: paired(prims[m][m]["per_run"], basis[m][m]["per_run"])
@@ -322,6 +327,7 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
                                           "robots)"]
     assert "**reproduced**" in claims["teams trained with 16 robots do worse alone (basis)"]
     assert f"chosen: **{hybrid}**" in "\n".join(lines)
+    assert "| random (baseline) | 0.010 [0.010, 0.010] | 0.060 [0.060, 0.060] | — |" in lines
     noisy = {"1": paired([1.0, 0.5, 0.9], [0.75, 0.75, 0.75]), "16": None}
     assert report._scales_best(noisy)[0] == report.NOT_REPRODUCED  # too few seeds for one
     noisy["16"] = paired([1.0, 0.5, 0.9], [0.5, 0.5, 0.5])

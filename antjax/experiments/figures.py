@@ -105,7 +105,8 @@ def scalability_figure(r: dict) -> Figure:
             _errorbars(ax, r["robots"], [row[str(m)] for m in r["robots"]],
                        label=label if hybrid else f"trained with {label}",
                        linestyle="--" if hybrid else "-")
-        _reference(ax, r["robots"], [r["greedy"][str(m)] for m in r["robots"]], "greedy")
+        for name in BASELINE_STYLE:
+            _reference(ax, r["robots"], [r[name][str(m)] for m in r["robots"]], name)
         _robot_axis(ax, r["robots"], xlabel="robots evaluated",
                     ylabel="champion fitness, held out (95 % CI)",
                     title=f"Fig. 8: scalability, {title}")

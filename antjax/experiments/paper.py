@@ -262,7 +262,9 @@ def scalability(study: Study) -> dict:
     trained_basis, trained_prims = _scalability_conditions(study)
     basis = _scalability_rows(study, trained_basis)
     prims = _scalability_rows(study, trained_prims)
-    greedy = {str(m): _greedy(study, m) for m in ROBOTS}
+    baselines = {name: {str(m): _baselines(study, _robots(m))[name]["fitness"] for m in ROBOTS}
+                 for name in BASELINES}
+    greedy = baselines["greedy"]
     alone = {name: {n: _compare(rows[n]["1"]["per_run"], rows["1"]["1"]["per_run"])
                     for n in map(str, ROBOTS[1:])}
              for name, rows in (("basis", basis), ("primitives", prims))}
@@ -274,7 +276,8 @@ def scalability(study: Study) -> dict:
               for kind, rows in (("basis", basis), ("primitives", prims))}
     specialists = [label for label in basis if label not in hybrids]
     return {"robots": list(ROBOTS), "trained": basis, "trained_primitives": prims,
-            "greedy": greedy, "trained_n_alone_vs_trained_1": alone,
+            "greedy": greedy, "random": baselines["random"],
+            "trained_n_alone_vs_trained_1": alone,
             "primitives_vs_basis": {m: _compare(prims[m][m]["per_run"], basis[m][m]["per_run"])
                                     for m in map(str, ROBOTS)},
             "hybrid_vs_specialist": hybrid_vs,
@@ -303,11 +306,6 @@ def hybrid_choice(scores: dict[str, list[float]]) -> dict:
     (``scalability_scores`` per run, by label)."""
     means = {label: float(np.mean(v)) for label, v in scores.items()}
     return {"scalability": means, "chosen": max(means, key=means.get) if means else None}
-
-
-def _greedy(study: Study, n: int) -> dict:
-    """The greedy baseline with ``n`` robots over the study's seeds (mean, 95 % CI)."""
-    return _baselines(study, _robots(n))["greedy"]["fitness"]
 
 
 def _brigade_conditions() -> dict[tuple[str, int], list[str]]:

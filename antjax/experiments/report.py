@@ -220,6 +220,8 @@ def _scalability(r: dict) -> list[str]:
                        + f" | {ci(r['scalability'][kind][label], 2)} |")
         out.append("| greedy (baseline) | " + " | ".join(ci(r["greedy"][m]) for m in robots)
                    + " | 1 |")
+        out.append("| random (baseline) | " + " | ".join(ci(r["random"][m]) for m in robots)
+                   + " | — |")
         out.append("")
     rows = []
     for kind, claims in r["trained_n_alone_vs_trained_1"].items():
