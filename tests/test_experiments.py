@@ -629,7 +629,7 @@ def test_fig9_claims_compare_brigade_counts_by_wilson_intervals():
     from antjax.experiments import report
 
     def cell(k, worth):
-        one = mean_ci([1.0, 2.0])
+        one = mean_ci([0.01, 0.02])
         return {"brigade_runs": k, "runs": 5, "ci95": list(wilson(k, 5)),
                 "handoff_brigade_runs": 5, "handoff_ci95": list(wilson(5, 5)),
                 "relayed": one, "relay_share": one, "handoffs": one,
@@ -637,27 +637,30 @@ def test_fig9_claims_compare_brigade_counts_by_wilson_intervals():
                                          "bucket_brigade": [False] * 5}},
                 "handoffs_worth": paired(worth, [0.5] * 5)}
 
-    gain, loss = [0.7, 0.8, 0.75, 0.72, 0.78], [0.4, 0.5, 0.45, 0.42, 0.48]
+    # fitness with hand-offs vs 0.5 without them: hand-offs help, or hurt
+    helps, hurts = [0.7, 0.8, 0.75, 0.72, 0.78], [0.4, 0.5, 0.45, 0.42, 0.48]
     r = {"thresholds": {"relay_units": 3, "relay_share": 0.1, "brigade_ratio": 0.1,
                         "handoffs": 1},
-         "controllers": {"ANT basis": {"1": cell(0, gain), "2": cell(1, gain),
-                                       "4": cell(1, gain), "16": cell(3, gain)},
-                         "ANT primitives": {"1": cell(0, gain), "2": cell(0, gain),
-                                            "4": cell(2, gain), "16": cell(5, gain)},
-                         "FC": {n: cell(0, loss) for n in ("1", "2", "4", "16")}}}
+         "controllers": {"ANT basis": {"1": cell(0, helps), "2": cell(1, helps),
+                                       "4": cell(1, helps), "16": cell(3, helps)},
+                         "ANT primitives": {"1": cell(0, helps), "2": cell(0, helps),
+                                            "4": cell(2, helps), "16": cell(5, hurts)},
+                         "FC": {n: cell(0, helps) for n in ("1", "2", "4", "16")}}}
     claims = {line.split(" | ")[0][2:]: line for line in report._brigades(r) if "**" in line}
     assert "**reproduced** | more often; the Wilson intervals separate" in \
         claims["more robots, more brigades (ANT primitives)"]  # 0/5 → 5/5
     assert "**weaker**" in claims["more robots, more brigades (ANT basis)"]  # 1/5 → 3/5
-    assert "**not reproduced**" in claims["more robots, more brigades (FC)"]
+    assert "**not reproduced** | no brigade champion in either" in \
+        claims["more robots, more brigades (FC)"]
     # pooled over teams of 2+ robots: primitives 7/15 [0.25, 0.70], basis 5/15 (overlap),
     # FC 0/15 [0, 0.20]
     assert "ANT primitives 7/15 vs ANT basis 5/15 | **weaker**" in \
         claims["ANT primitives forms more brigades than ANT basis"]
     assert "ANT primitives 7/15 vs FC 0/15 | **reproduced**" in \
         claims["fixed networks fail to use brigades"]
-    assert "**reproduced**" in claims["hand-offs make the team more efficient (ANT basis, 16 "
-                                      "robots)"]
-    assert "**not reproduced**" in claims["hand-offs make the team more efficient (FC, 16 "
-                                          "robots)"]
+    worth = "a bucket brigade makes the team more efficient ({}, 16 robots)"
+    assert "**reproduced**" in claims[worth.format("ANT basis")]  # 3/5 brigades; they help
+    assert "**not reproduced**" in claims[worth.format("ANT primitives")]  # hand-offs hurt
+    assert "**not reproduced** | no brigade champion: the ablation's loss" in \
+        claims[worth.format("FC")]  # they help, but no brigade
     assert "Null controllers that pass the relay rule: none." in report._brigades(r)

@@ -62,10 +62,11 @@ BASELINE_STYLE = {"greedy": {"color": "#555555", "linestyle": ":"},
                   "random": {"color": "#aaaaaa", "linestyle": "-."}}
 
 
-def _reference(ax, xs, cis: list[dict], name: str) -> None:
+def _reference(ax, xs, cis: list[dict], name: str, label: str = "baseline",
+               marker: str = ".") -> None:
     """A hand-designed baseline's means (and 95 % CIs) as a dotted reference line."""
     m, err = _mean_err(cis)
-    ax.errorbar(xs, m, yerr=err, capsize=2, marker=".", label=f"{name} (baseline)",
+    ax.errorbar(xs, m, yerr=err, capsize=2, marker=marker, label=f"{name} ({label})",
                 **BASELINE_STYLE[name])
 
 
@@ -114,23 +115,44 @@ def scalability_figure(r: dict) -> Figure:
     return fig
 
 
+def _per_world_baselines(ax, robots, controllers: dict, metric: str) -> None:
+    """Each baseline's ``metric`` per robot count, one line per distinct world among the
+    controllers (the behaviour set changes what a baseline does), labelled with the
+    controllers that share it."""
+    for name in BASELINE_STYLE:
+        curves: dict[tuple, tuple[list, list]] = {}
+        for label, per_n in controllers.items():
+            cis = [c["baselines"][name][metric] for c in per_n.values()]
+            curves.setdefault(tuple(c["mean"] for c in cis), (cis, []))[1].append(label)
+        for (cis, labels), marker in zip(curves.values(), ".x+*", strict=False):
+            _reference(ax, robots, cis, name, "world of " + ", ".join(labels), marker)
+
+
 def brigades_figure(r: dict) -> Figure:
-    fig, (a, b) = _figure(2, 6)
+    """Fig. 9: P(bucket-brigade champion) per robot count and controller (relay rule), and the
+    two counts behind it — relayed deliveries and hand-offs of any kind per episode — beside
+    the baselines of each controller's world."""
+    fig, (prob, relays, handoffs) = _figure(3)
     robots, controllers = r["robots"], r["controllers"]
     width = 0.8 / len(controllers)
     for i, (label, per_n) in enumerate(controllers.items()):
         xs = np.arange(len(robots)) + (i - (len(controllers) - 1) / 2) * width
         m, err = _mean_err([{"mean": c["probability"], "ci95": c["ci95"]}
                             for c in per_n.values()])
-        a.bar(xs, m, width, yerr=err, capsize=3, label=label)
-        _errorbars(b, robots, [c["handoffs"] for c in per_n.values()], label=label)
-    a.set(xticks=np.arange(len(robots)), xticklabels=robots, ylim=(0, 1), xlabel="robots",
-          ylabel="P(bucket-brigade champion), 95 % Wilson", title="Fig. 9: bucket brigades")
-    a.legend(fontsize=8)
-    _baseline_lines(b, robots, list(next(iter(controllers.values())).values()), "handoffs")
-    _robot_axis(b, robots, xlabel="robots", ylabel="hand-offs (any) per episode",
-                title="hand-offs of the champions and of the baselines")
-    b.legend(fontsize=7)
+        prob.bar(xs, m, width, yerr=err, capsize=3, label=label)
+        _errorbars(relays, robots, [c["relayed"] for c in per_n.values()], label=label)
+        _errorbars(handoffs, robots, [c["handoffs"] for c in per_n.values()], label=label)
+    prob.set(xticks=np.arange(len(robots)), xticklabels=robots, ylim=(0, 1), xlabel="robots",
+             ylabel="P(bucket-brigade champion), 95 % Wilson", title="Fig. 9: bucket brigades")
+    prob.legend(fontsize=8)
+    relays.axhline(r["thresholds"]["relay_units"], color="#d64541", linewidth=0.8,
+                   label="brigade threshold (and a share of deliveries)")
+    for ax, metric, ylabel in ((relays, "relayed", "relayed deliveries per episode"),
+                               (handoffs, "handoffs", "hand-offs (any) per episode")):
+        _per_world_baselines(ax, robots, controllers, metric)
+        _robot_axis(ax, robots, xlabel="robots", ylabel=ylabel,
+                    title=f"champions and baselines: {ylabel}")
+        ax.legend(fontsize=6)
     return fig
 
 

@@ -310,6 +310,8 @@ def _pooled(per_n: dict) -> tuple[int, int]:
 def _more_often(k: tuple[int, int], j: tuple[int, int]) -> tuple[str, str]:
     """Verdict of "k's runs are brigades more often than j's" (successes, runs): the paper's
     direction with separated Wilson intervals, the direction only, or neither."""
+    if k[0] == j[0] == 0:
+        return NOT_REPRODUCED, "no brigade champion in either"
     if k[0] / k[1] <= j[0] / j[1]:
         return NOT_REPRODUCED, "not more often"
     if wilson(*k)[0] > wilson(*j)[1]:
@@ -347,11 +349,23 @@ def _brigade_claims(r: dict) -> list[tuple]:
                      f"{counts['FC']}", _more_often(pooled[ant], pooled["FC"])))
     for label, per_n in ctrl.items():
         n = max(per_n, key=int)
-        d = per_n[n]["handoffs_worth"]
-        rows.append((f"hand-offs make the team more efficient ({label}, {n} robots)",
-                     "beneficial", f"fitness − fitness without hand-offs: {pair(d)}",
-                     order_verdict(d)))
+        c = per_n[n]
+        rows.append((f"a bucket brigade makes the team more efficient ({label}, {n} robots)",
+                     "beneficial", f"brigade champions {c['brigade_runs']}/{c['runs']}; relays "
+                     f"{_num(100 * c['relay_share']['mean'], 1)} % of deliveries; fitness − "
+                     f"fitness without hand-offs: {pair(c['handoffs_worth'])}",
+                     _brigade_worth(c)))
     return rows
+
+
+def _brigade_worth(c: dict) -> tuple[str, str]:
+    """The ablation read as a brigade's worth only where the champions are brigades: without
+    one, the fitness lost when no robot may pick up another's drop is what hand-offs of any
+    kind (churn included) were worth to these controllers, not what relays were."""
+    if c["brigade_runs"] == 0:
+        return NOT_REPRODUCED, ("no brigade champion: the ablation's loss is what picking up "
+                                "other robots' drops of any kind is worth, not relays")
+    return order_verdict(c["handoffs_worth"])
 
 
 def _beacon(r: dict) -> list[str]:
