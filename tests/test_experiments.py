@@ -216,6 +216,7 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     c = r["controllers"]["FC"]["2"]
     assert c["ci95"] == list(wilson(c["brigade_runs"], c["runs"]))
     assert set(c["baselines"]) == {"greedy", "random"}
+    assert c["folders"] == [str(f) for f in s.runs(["world.n_robots=2"])]  # evolution time
 
 
 def test_snapshots_mark_handoffs_of_the_best_champion(study, monkeypatch):
@@ -245,6 +246,7 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     assert set(r["hybrid_vs_specialists_scalability"][normalised]) == {"1", "2"}
     assert set(r["scalability"]["primitives"]) == set(r["primitives_vs_basis"]) == {"1", "2"}
     assert set(r["random"]) == set(r["greedy"]) == {"1", "2"}
+    assert len(set(r["folders"])) == TINY.seeds * 5  # trained 1, 2, the hybrid; prims 1, 2
     assert r["random"]["2"]["mean"] == pytest.approx(np.mean(
         [s.baseline("random", ["world.n_robots=2"], k)["fitness"]["mean"]
          for k in range(TINY.seeds)]))

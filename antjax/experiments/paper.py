@@ -275,8 +275,10 @@ def scalability(study: Study) -> dict:
     scores = {kind: {label: scalability_scores(row, greedy) for label, row in rows.items()}
               for kind, rows in (("basis", basis), ("primitives", prims))}
     specialists = [label for label in basis if label not in hybrids]
-    return {"robots": list(ROBOTS), "trained": basis, "trained_primitives": prims,
-            "greedy": greedy, "random": baselines["random"],
+    folders = [str(f) for rows in (trained_basis, trained_prims) for o in rows.values()
+               for f in study.runs(o)]
+    return {"robots": list(ROBOTS), "folders": folders, "trained": basis,
+            "trained_primitives": prims, "greedy": greedy, "random": baselines["random"],
             "trained_n_alone_vs_trained_1": alone,
             "primitives_vs_basis": {m: _compare(prims[m][m]["per_run"], basis[m][m]["per_run"])
                                     for m in map(str, ROBOTS)},
@@ -331,7 +333,7 @@ def brigades(study: Study) -> dict:
         k_any = int(sum(e["handoff_brigade"] for e in evals))
         ablated = [e["fitness"]["mean"] for e in _held_out(study, folders, handoffs=False)]
         out.setdefault(label, {})[str(n)] = {
-            "brigade_runs": k, "runs": runs, "probability": k / runs,
+            "folders": c["folders"], "brigade_runs": k, "runs": runs, "probability": k / runs,
             "ci95": list(wilson(k, runs)),
             "handoff_brigade_runs": k_any, "handoff_probability": k_any / runs,
             "handoff_ci95": list(wilson(k_any, runs)),
