@@ -666,3 +666,20 @@ def test_fig9_claims_compare_brigade_counts_by_wilson_intervals():
     assert "**not reproduced** | no brigade champion: the ablation's loss" in \
         claims[worth.format("FC")]  # they help, but no brigade
     assert "Null controllers that pass the relay rule: none." in report._brigades(r)
+
+
+def test_fig6_claim_applies_the_relay_rule_to_the_episode_shown():
+    """Fig. 6's "evidence for a bucket brigade": the relay rule on the one episode shown —
+    1 relayed of 59 deliveries fails the 10 % share, 8 of 40 passes."""
+    from antjax.experiments import report
+
+    r = {"run": "runs/base/seed-2", "scenario": 2, "candidates": 20, "timesteps": [0, 50],
+         "handoff_events": [{"offer": True}], "relay_offer_events": 1,
+         "thresholds": {"relay_units": 1.0, "relay_share": 0.1},
+         "metrics": {"fitness": 0.9, "handoffs": 4, "delivered": 59, "relayed": 1,
+                     "relay_share": 1 / 59}}
+    row = next(line for line in report._snapshots(r) if "**" in line)
+    assert "relayed 1 of 59 deliveries (1.7 %)" in row and "**not reproduced**" in row
+    assert "of 20 held-out scenarios" in row
+    r["metrics"] |= {"delivered": 40, "relayed": 8, "relay_share": 0.2}
+    assert "**reproduced** | the episode passes" in "\n".join(report._snapshots(r))

@@ -341,10 +341,14 @@ def brigades(study: Study) -> dict:
             "baselines": c["baselines"],
             "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
             "handoffs_worth": _compare(c["per_run"]["fitness"], ablated)}
+    return {"robots": list(ROBOTS), "controllers": out, "thresholds": _brigade_rules(study)}
+
+
+def _brigade_rules(study: Study) -> dict[str, float]:
+    """The study's bucket-brigade thresholds: the relay rule's and SPEC §1.7's (hand-offs)."""
     ev = study.base.evaluation
-    return {"robots": list(ROBOTS), "controllers": out,
-            "thresholds": {"relay_units": ev.relay_units, "relay_share": ev.relay_share,
-                           "brigade_ratio": ev.brigade_ratio, "handoffs": ev.brigade_handoffs}}
+    return {"relay_units": ev.relay_units, "relay_share": ev.relay_share,
+            "brigade_ratio": ev.brigade_ratio, "handoffs": ev.brigade_handoffs}
 
 
 def _beacon_conditions() -> dict[tuple[bool, int], list[str]]:
@@ -404,9 +408,10 @@ def snapshots(study: Study, candidates: int = 20) -> dict:
     render.snapshot_grid(params, traj, steps, png, marks=[(e["t"], e["x"], e["y"])
                                                           for e in events])
     gif = render.render_gif(params, traj, study.out / "fig6.gif", every=2)
-    return {"run": str(folder), "scenario": scenario, "timesteps": steps, "metrics": metrics,
+    return {"run": str(folder), "scenario": scenario, "candidates": candidates,
+            "timesteps": steps, "metrics": metrics,
             "handoff_events": events, "relay_offer_events": sum(e["offer"] for e in events),
-            "png": str(png), "gif": str(gif)}
+            "thresholds": _brigade_rules(study), "png": str(png), "gif": str(gif)}
 
 
 CUE_CONTROL = "fixed random layout"  # the control: cue genes that never mutate

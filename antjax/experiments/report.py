@@ -426,12 +426,23 @@ def _beacon_inside(vertex, dump) -> bool:
 
 
 def _snapshots(r: dict) -> list[str]:
-    m = r["metrics"]
+    """Fig. 6: the episode shown, and the paper's "evidence for bucket-brigade behaviour" as
+    the relay rule applied to that one episode."""
+    m, t = r["metrics"], r["thresholds"]
+    brigade = m["relayed"] >= t["relay_units"] and m["relay_share"] >= t["relay_share"]
+    share = f"{_num(100 * m['relay_share'], 1)} %"
     return [f"Champion `{r['run']}`, held-out scenario {r['scenario']}, snapshots at "
             f"t = {', '.join(map(str, r['timesteps']))}: fitness {_num(m['fitness'])}; "
             f"hand-offs (any): {m['handoffs']}; units delivered: {m['delivered']}, of them "
             f"relayed: {m['relayed']}; located hand-off events: {len(r['handoff_events'])}, "
-            f"of them taking a relay offer: {r['relay_offer_events']}."]
+            f"of them taking a relay offer: {r['relay_offer_events']}.", "",
+            *_claims([("a 4-robot champion's episode shows a bucket brigade", "at t = 271",
+                       f"relayed {m['relayed']} of {m['delivered']} deliveries ({share}); the "
+                       f"relay rule: ≥ {t['relay_units']} and ≥ "
+                       f"{_num(100 * t['relay_share'], 0)} %",
+                       (REPRODUCED, "the episode passes the relay rule") if brigade else
+                       (NOT_REPRODUCED, f"the episode richest in relays of "
+                        f"{r['candidates']} held-out scenarios fails the relay rule"))])]
 
 
 SECTIONS = {  # name: (title, body)
