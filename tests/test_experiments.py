@@ -673,7 +673,8 @@ def test_fig6_claim_applies_the_relay_rule_to_the_episode_shown():
     1 relayed of 59 deliveries fails the 10 % share, 8 of 40 passes."""
     from antjax.experiments import report
 
-    r = {"run": "runs/base/seed-2", "scenario": 2, "candidates": 20, "timesteps": [0, 50],
+    r = {"scale": "cpu", "seeds": 5, "generations": 200, "held_out": 1000, "device": "cpu",
+         "run": "runs/base/seed-2", "scenario": 2, "candidates": 20, "timesteps": [0, 50],
          "handoff_events": [{"offer": True}], "relay_offer_events": 1,
          "thresholds": {"relay_units": 1.0, "relay_share": 0.1},
          "metrics": {"fitness": 0.9, "handoffs": 4, "delivered": 59, "relayed": 1,
@@ -681,5 +682,9 @@ def test_fig6_claim_applies_the_relay_rule_to_the_episode_shown():
     row = next(line for line in report._snapshots(r) if "**" in line)
     assert "relayed 1 of 59 deliveries (1.7 %)" in row and "**not reproduced**" in row
     assert "of 20 held-out scenarios" in row
+    page = report.render({"fig6": r})
+    assert "| Fig. 6 — snapshots of a 4-robot champion | 0 | 0 | 1 |" in page
+    assert "| all | **0** | **0** | **1** |" in page
     r["metrics"] |= {"delivered": 40, "relayed": 8, "relay_share": 0.2}
     assert "**reproduced** | the episode passes" in "\n".join(report._snapshots(r))
+    assert "| all | **1** | **0** | **0** |" in report.render({"fig6": r})

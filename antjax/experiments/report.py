@@ -17,12 +17,14 @@ verdict follows from the numbers:
 from __future__ import annotations
 
 import math
+import re
 
 from antjax.experiments.study import SCALES
 from antjax.stats import wilson
 
 PAPER_EPISODES_PER_RUN = 100 * (SCALES["paper"].generations + 1) * 100  # P × (G + 1) × S
 REPRODUCED, WEAKER, NOT_REPRODUCED = "reproduced", "weaker", "not reproduced"
+VERDICTS = (REPRODUCED, WEAKER, NOT_REPRODUCED)
 
 
 def _num(x: float, digits: int = 3) -> str:
@@ -70,6 +72,13 @@ def _claims(rows: list[tuple[str, str, str, tuple[str, str]]]) -> list[str]:
     out = ["| the paper | paper | this project | verdict | why |", "|---|---|---|---|---|"]
     out += [f"| {a} | {b} | {c} | **{v}** | {why} |" for a, b, c, (v, why) in rows]
     return out
+
+
+def _tally(lines: list[str]) -> dict[str, int]:
+    """How many claims of each verdict the rendered lines of a section hold."""
+    found = [m.group(1) for line in lines
+             if (m := re.search(r"\| \*\*(" + "|".join(VERDICTS) + r")\*\* \|", line))]
+    return {v: found.count(v) for v in VERDICTS}
 
 
 def _baseline_cells(cond: dict) -> str:
@@ -485,20 +494,33 @@ def render(results: dict[str, dict]) -> str:
            "their Wilson intervals separate); **weaker** = the paper's direction, interval "
            "includes 0 (or overlap); **not reproduced** = the opposite "
            "direction, or nothing to compare.", ""]
+    summary: list[tuple[str, dict[str, int]]] = []
     if results:
         out += _budget(results) + [""]
+    sections = []
     for name, (title, body) in SECTIONS.items():
-        out += [f"## {title}", ""]
+        sections += [f"## {title}", ""]
         if name not in results:
-            out += [f"Not run at this scale yet: `python scripts/experiment.py {name}`.", ""]
+            sections += [f"Not run at this scale yet: `python scripts/experiment.py {name}`.",
+                         ""]
             continue
         spent = results[name].get("evolution")
         if spent and spent["runs"]:
-            out += [f"Evolution: {spent['runs']} runs, {_num(spent['seconds'] / 3600, 1)} h of "
-                    "generation time (per run: its median wall-clock seconds per generation × "
-                    "generations).", ""]
+            sections += [f"Evolution: {spent['runs']} runs, {_num(spent['seconds'] / 3600, 1)} "
+                         "h of generation time (per run: its median wall-clock seconds per "
+                         "generation × generations).", ""]
         png = results[name].get("png_name")
         if png:
-            out += [f"![{title}](figures/{png})", ""]
-        out += body(results[name]) + [""]
+            sections += [f"![{title}](figures/{png})", ""]
+        lines = body(results[name])
+        summary.append((title, _tally(lines)))
+        sections += lines + [""]
+    if summary:
+        out += ["The paper's claims by verdict (counted from each section's claims table):", "",
+                "| result | " + " | ".join(VERDICTS) + " |", "|---|" + "---:|" * len(VERDICTS)]
+        out += [f"| {title} | " + " | ".join(str(n[v]) for v in VERDICTS) + " |"
+                for title, n in summary]
+        total = {v: sum(n[v] for _, n in summary) for v in VERDICTS}
+        out += ["| all | " + " | ".join(f"**{total[v]}**" for v in VERDICTS) + " |", ""]
+    out += sections
     return "\n".join(out)
