@@ -99,8 +99,8 @@ def density_figure(r: dict) -> Figure:
 def scalability_figure(r: dict) -> Figure:
     panels = [("basis behaviours", r["trained"]), ("behaviour primitives",
                                                    r["trained_primitives"])]
-    fig, axes = _figure(2, 6)
-    for ax, (title, trained) in zip(axes, panels, strict=True):
+    fig, axes = _figure(3, 5.5)
+    for ax, (title, trained) in zip(axes, panels, strict=False):
         for label, row in trained.items():
             hybrid = label.startswith(HYBRID)
             _errorbars(ax, r["robots"], [row[str(m)] for m in r["robots"]],
@@ -112,6 +112,18 @@ def scalability_figure(r: dict) -> Figure:
                     ylabel="champion fitness, held out (95 % CI)",
                     title=f"Fig. 8: scalability, {title}")
         ax.legend(fontsize=7)
+    scores = [(label if label.startswith(HYBRID) else f"trained with {label}", kind, ci)
+              for kind, by_label in r["scalability"].items() for label, ci in by_label.items()]
+    m, err = _mean_err([ci for *_, ci in scores])
+    bars = axes[2]
+    bars.barh(np.arange(len(scores)), m, xerr=err, capsize=3,
+              color=["#3f6fd8" if kind == "basis" else "#e8833a" for _, kind, _ in scores])
+    bars.set_yticks(np.arange(len(scores)), [f"{label} ({kind})" for label, kind, _ in scores],
+                    fontsize=7)
+    bars.invert_yaxis()
+    bars.axvline(1.0, **BASELINE_STYLE["greedy"])
+    bars.set(xlabel="worst count's fitness ÷ greedy's (95 % CI; greedy = 1)",
+             title="scalability of each trained condition")
     return fig
 
 
