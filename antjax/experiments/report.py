@@ -516,7 +516,9 @@ def render(results: dict[str, dict]) -> str:
         summary.append((title, _tally(lines)))
         sections += lines + [""]
     if summary:
-        out += ["The paper's claims by verdict (counted from each section's claims table):", "",
+        out += ["Verdicts per result (every row of each section's claims table; rows whose "
+                "paper value is — test the paper's point rather than a number of it, e.g. "
+                "evolution against the greedy designer):", "",
                 "| result | " + " | ".join(VERDICTS) + " |", "|---|" + "---:|" * len(VERDICTS)]
         out += [f"| {title} | " + " | ".join(str(n[v]) for v in VERDICTS) + " |"
                 for title, n in summary]
