@@ -245,11 +245,12 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
                                   "scalability": {normalised: pytest.approx(np.mean(worst))}}
     assert set(r["hybrid_vs_specialists_scalability"][normalised]) == {"1", "2"}
     assert set(r["scalability"]["primitives"]) == set(r["primitives_vs_basis"]) == {"1", "2"}
-    assert set(r["random"]) == set(r["greedy"]) == {"1", "2"}
     assert len(set(r["folders"])) == TINY.seeds * 5  # trained 1, 2, the hybrid; prims 1, 2
-    assert r["random"]["2"]["mean"] == pytest.approx(np.mean(
-        [s.baseline("random", ["world.n_robots=2"], k)["fitness"]["mean"]
-         for k in range(TINY.seeds)]))
+    assert r["baselines"]["basis"]["greedy"] == r["greedy"] and set(r["greedy"]) == {"1", "2"}
+    for kind, extra in (("basis", []), ("primitives", paper.PRIMITIVES)):  # each world's own
+        assert r["baselines"][kind]["random"]["2"]["mean"] == pytest.approx(np.mean(
+            [s.baseline("random", ["world.n_robots=2", *extra], k)["fitness"]["mean"]
+             for k in range(TINY.seeds)]))
     from antjax.experiments import report
 
     assert f"chosen: **{normalised}**" in "\n".join(report._scalability(r))
@@ -302,7 +303,9 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
     scores = {k: paper.scalability_scores(v, greedy) for k, v in basis.items()}
     hybrid = "hybrid mean 1+16"
     r = {"robots": [1, 16], "trained": basis, "trained_primitives": prims, "greedy": greedy,
-         "random": {"1": mean_ci([0.01] * 3), "16": mean_ci([0.06] * 3)},
+         "baselines": {kind: {"greedy": greedy, "random": {"1": mean_ci([0.01] * 3),
+                                                           "16": mean_ci([0.06] * 3)}}
+                       for kind in ("basis", "primitives")},
          "trained_n_alone_vs_trained_1": {"basis": {"16": paired(basis["16"]["1"]["per_run"],
                                                                  basis["1"]["1"]["per_run"])}},
          "primitives_vs_basis": {m: paired(prims[m][m]["per_run"], basis[m][m]["per_run"])
@@ -324,7 +327,7 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
                                                                 "scalability"]
     assert "the best-scaling specialist (trained 1)" in claims[f"{hybrid} shows the best "
                                                               "scalability"]
-    assert "**reproduced**" in claims["behaviour primitives beat basis behaviours (1 robots)"]
+    assert "**reproduced**" in claims["behaviour primitives beat basis behaviours (1 robot)"]
     assert "**not reproduced**" in claims["behaviour primitives beat basis behaviours (16 "
                                           "robots)"]
     assert "**reproduced**" in claims["teams trained with 16 robots do worse alone (basis)"]

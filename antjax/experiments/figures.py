@@ -97,17 +97,18 @@ def density_figure(r: dict) -> Figure:
 
 
 def scalability_figure(r: dict) -> Figure:
-    panels = [("basis behaviours", r["trained"]), ("behaviour primitives",
-                                                   r["trained_primitives"])]
+    panels = [("basis behaviours", r["trained"], "basis"),
+              ("behaviour primitives", r["trained_primitives"], "primitives")]
     fig, axes = _figure(3, 5.5)
-    for ax, (title, trained) in zip(axes, panels, strict=False):
+    for ax, (title, trained, kind) in zip(axes, panels, strict=False):
         for label, row in trained.items():
             hybrid = label.startswith(HYBRID)
             _errorbars(ax, r["robots"], [row[str(m)] for m in r["robots"]],
                        label=label if hybrid else f"trained with {label}",
                        linestyle="--" if hybrid else "-")
         for name in BASELINE_STYLE:
-            _reference(ax, r["robots"], [r[name][str(m)] for m in r["robots"]], name)
+            _reference(ax, r["robots"], [r["baselines"][kind][name][str(m)]
+                                         for m in r["robots"]], name)
         _robot_axis(ax, r["robots"], xlabel="robots evaluated",
                     ylabel="champion fitness, held out (95 % CI)",
                     title=f"Fig. 8: scalability, {title}")

@@ -262,9 +262,10 @@ def scalability(study: Study) -> dict:
     trained_basis, trained_prims = _scalability_conditions(study)
     basis = _scalability_rows(study, trained_basis)
     prims = _scalability_rows(study, trained_prims)
-    baselines = {name: {str(m): _baselines(study, _robots(m))[name]["fitness"] for m in ROBOTS}
-                 for name in BASELINES}
-    greedy = baselines["greedy"]
+    baselines = {kind: {name: {str(m): _baselines(study, [*_robots(m), *extra])[name]["fitness"]
+                               for m in ROBOTS} for name in BASELINES}
+                 for kind, extra in (("basis", []), ("primitives", PRIMITIVES))}
+    greedy = baselines["basis"]["greedy"]  # scripted: the same whatever the behaviour set
     alone = {name: {n: _compare(rows[n]["1"]["per_run"], rows["1"]["1"]["per_run"])
                     for n in map(str, ROBOTS[1:])}
              for name, rows in (("basis", basis), ("primitives", prims))}
@@ -278,7 +279,7 @@ def scalability(study: Study) -> dict:
     folders = [str(f) for rows in (trained_basis, trained_prims) for o in rows.values()
                for f in study.runs(o)]
     return {"robots": list(ROBOTS), "folders": folders, "trained": basis,
-            "trained_primitives": prims, "greedy": greedy, "random": baselines["random"],
+            "trained_primitives": prims, "greedy": greedy, "baselines": baselines,
             "trained_n_alone_vs_trained_1": alone,
             "primitives_vs_basis": {m: _compare(prims[m][m]["per_run"], basis[m][m]["per_run"])
                                     for m in map(str, ROBOTS)},

@@ -222,22 +222,22 @@ def _scalability(r: dict) -> list[str]:
     for title, key, kind in (("basis behaviours", "trained", "basis"),
                              ("behaviour primitives", "trained_primitives", "primitives")):
         out += [f"**{title}** (rows: trained with; columns: evaluated with)", "",
-                "| trained | " + " | ".join(f"{m} robots" for m in robots) + " | scalability |",
+                "| trained | " + " | ".join(_count(m, "robot") for m in robots)
+                + " | scalability |",
                 "|---|" + "---|" * (len(robots) + 1)]
         for label, row in r[key].items():
             out.append(f"| {label} | " + " | ".join(ci(row[m]) for m in robots)
                        + f" | {ci(r['scalability'][kind][label], 2)} |")
-        out.append("| greedy (baseline) | " + " | ".join(ci(r["greedy"][m]) for m in robots)
-                   + " | 1 |")
-        out.append("| random (baseline) | " + " | ".join(ci(r["random"][m]) for m in robots)
-                   + " | — |")
+        out += [f"| {name} (baseline) | " + " | ".join(ci(r["baselines"][kind][name][m])
+                                                   for m in robots) + f" | {score} |"
+                for name, score in (("greedy", "1"), ("random", "—"))]
         out.append("")
     rows = []
     for kind, claims in r["trained_n_alone_vs_trained_1"].items():
         rows += [(f"teams trained with {n} robots do worse alone ({kind})", "worse",
                   f"(trained {n}) − (trained 1), 1 robot: {pair(d)}", order_verdict(d, -1))
                  for n, d in claims.items()]
-    rows += [(f"behaviour primitives beat basis behaviours ({m} robots)", "higher",
+    rows += [(f"behaviour primitives beat basis behaviours ({_count(m, 'robot')})", "higher",
               f"primitives − basis, trained and evaluated with {m}: {pair(d)}", order_verdict(d))
              for m, d in r["primitives_vs_basis"].items()]
     scores = r["scalability"]["basis"]
