@@ -234,15 +234,17 @@ def solutions(study: Study) -> dict:
                        for a in per_run}}
 
 
-def _scalability_rows(study: Study, trained: dict[str, list[str]]) -> dict:
-    """Fig. 8 rows: each trained condition's champions evaluated with every robot count."""
-    rows = {}
+def _scalability_rows(study: Study, trained: dict[str, list[str]]) -> tuple[dict, list[str]]:
+    """Fig. 8 rows: each trained condition's champions evaluated with every robot count; and
+    the run folders they come from."""
+    rows, runs = {}, []
     for label, overrides in trained.items():
         folders = study.runs(overrides)
+        runs += [str(f) for f in folders]
         per_m = {str(m): [e["fitness"]["mean"] for e in _held_out(study, folders, n_robots=m)]
                  for m in ROBOTS}
         rows[label] = {m: mean_ci(v) | {"per_run": v} for m, v in per_m.items()}
-    return rows
+    return rows, runs
 
 
 def _scalability_conditions(study: Study) -> tuple[dict, dict]:
@@ -260,8 +262,8 @@ def scalability(study: Study) -> dict:
     robots do worse alone, primitives beat basis behaviours, hybrids scale best — and of each
     hybrid against the specialist at 1 and at n_max robots; the hybrid weighting chosen."""
     trained_basis, trained_prims = _scalability_conditions(study)
-    basis = _scalability_rows(study, trained_basis)
-    prims = _scalability_rows(study, trained_prims)
+    (basis, basis_runs), (prims, prims_runs) = (_scalability_rows(study, trained_basis),
+                                                _scalability_rows(study, trained_prims))
     baselines = {kind: {name: {str(m): _baselines(study, [*_robots(m), *extra])[name]["fitness"]
                                for m in ROBOTS} for name in BASELINES}
                  for kind, extra in (("basis", []), ("primitives", PRIMITIVES))}
@@ -276,9 +278,7 @@ def scalability(study: Study) -> dict:
     scores = {kind: {label: scalability_scores(row, greedy) for label, row in rows.items()}
               for kind, rows in (("basis", basis), ("primitives", prims))}
     specialists = [label for label in basis if label not in hybrids]
-    folders = [str(f) for rows in (trained_basis, trained_prims) for o in rows.values()
-               for f in study.runs(o)]
-    return {"robots": list(ROBOTS), "folders": folders, "trained": basis,
+    return {"robots": list(ROBOTS), "folders": basis_runs + prims_runs, "trained": basis,
             "trained_primitives": prims, "greedy": greedy, "baselines": baselines,
             "trained_n_alone_vs_trained_1": alone,
             "primitives_vs_basis": {m: _compare(prims[m][m]["per_run"], basis[m][m]["per_run"])
