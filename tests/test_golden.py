@@ -1,0 +1,54 @@
+"""Byte identity of evolution runs: every controller kind on both engines against golden files.
+
+Each case of ``scripts/make_golden.py`` (ANT basis with hybrid robot counts, ANT primitives
+with co-evolved cues, FC under ES, PC under the GA, NEAT) is evolved for a few generations as
+``antjax evolve`` does, and its ``metrics.jsonl`` (wall-clock columns aside) must equal
+``tests/golden/<case>.jsonl`` byte for byte (one file per case: the engines give the same
+bits). A refactoring may not change a recorded bit; a change that is meant to regenerates the
+files with the script and says so in its commit.
+
+The JAX engine compiles each run's episode scan (~20 s a run on a 2-core CPU), so the default
+run scores every case on the native engine and one case (the hybrid ANT, the JAX path with the
+most branches) on JAX; ``-m slow`` adds the other JAX cases.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
+import make_golden  # noqa: E402
+
+DEFAULT_JAX = ("ant-hybrid",)
+
+
+def _params():
+    for case in make_golden.CASES:
+        for engine in make_golden.ENGINES:
+            slow = engine == "jax" and case not in DEFAULT_JAX
+            yield pytest.param(case, engine, id=f"{case}-{engine}",
+                               marks=[pytest.mark.slow] if slow else [])
+
+
+@pytest.mark.parametrize(("case", "engine"), _params())
+def test_metrics_are_byte_identical_to_golden(case, engine, tmp_path):
+    want = make_golden.golden_path(case).read_text()
+    got = make_golden.run_case(case, engine, tmp_path / "run")
+    assert got == want, f"{case} on {engine}: metrics.jsonl differs from its golden file"
+
+
+def test_golden_files_record_evolution():
+    """Every golden file holds one line per generation, no timing, and columns that change
+    from generation to generation (a frozen population would compare only its start)."""
+    import json
+
+    for case in make_golden.CASES:
+        rows = [json.loads(line) for line in
+                make_golden.golden_path(case).read_text().splitlines()]
+        assert [r["generation"] for r in rows] == list(range(make_golden.GENERATIONS + 1))
+        assert not set(make_golden.TIMING) & set(rows[0])
+        changing = {k for k in rows[0] if k != "generation" and len({r[k] for r in rows}) > 1}
+        assert changing, case
