@@ -68,9 +68,12 @@ def golden_path(case: str) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("cases", nargs="*", choices=[[], *CASES], default=[],
-                        help="cases to regenerate (default: all)")
+    parser.add_argument("cases", nargs="*", metavar="CASE",
+                        help=f"cases to regenerate, of {', '.join(CASES)} (default: all)")
     args = parser.parse_args(argv)
+    unknown = [c for c in args.cases if c not in CASES]
+    if unknown:
+        parser.error(f"unknown case(s) {', '.join(unknown)}: must be of {', '.join(CASES)}")
     GOLDEN.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         for case in args.cases or CASES:
