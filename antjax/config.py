@@ -21,6 +21,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from antjax.capabilities import (
+    ALGORITHMS,
+    CONTROLLERS,
+    HYBRID_TRAINERS,
+    NO_CUE_COEVOLUTION,
+    TRAINERS,
+)
+
 
 def _spec(default: Any, *, lo: float | None = None, hi: float | None = None,
           choices: tuple | None = None, doc: str = "") -> Any:
@@ -389,26 +397,6 @@ class CueConfig:
 SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig, "ga": GAConfig,
                              "evaluation": EvaluationConfig, "es": ESConfig,
                              "fixed": FixedConfig, "cues": CueConfig}
-ALGORITHMS = ("ga", "es")  # values of ``algorithm``
-# Controller kind → {value of ``algorithm``: the search algorithm that trains it}. The kinds
-# with genome operators of their own train with this package's GA or ES; NEAT breeds with
-# neat-python ("neat", a speciated GA, chosen by the default algorithm = "ga"). The factories
-# behind these names are the registries of antjax/evolve/registry.py.
-TRAINERS: dict[str, dict[str, str]] = {
-    "ant": {"ga": "ga", "es": "es"},
-    "fc": {"ga": "ga", "es": "es"},
-    "pc": {"ga": "ga", "es": "es"},
-    "neat": {"ga": "neat"},
-}
-CONTROLLERS = tuple(TRAINERS)
-# What the search algorithms can do beyond breeding a controller (checked below).
-HYBRID_TRAINERS = ("ga", "es")  # evaluation.robot_counts
-NO_CUE_COEVOLUTION = {  # why cues.evolve is refused, by trainer
-    "neat": "cue co-evolution is available for the ant, fc and pc controllers, not NEAT (it "
-            "breeds with neat-python)",
-    "es": "cue co-evolution needs algorithm = \"ga\": ES only searches float genes and the cue "
-          "genes are integers and bits",
-}
 
 
 # jax.random.key(seed) keeps 32 bits of the seed (x64 off): larger seeds would alias smaller ones

@@ -13,6 +13,7 @@ import pytest
 
 from antjax.config import WorldConfig
 from antjax.controllers import neat as nj
+from antjax.controllers.protocol import Breedable, Policy
 from antjax.evolve import folder as run_folder
 from antjax.evolve import neat as neat_runs
 from antjax.evolve.checkpoint import CheckpointStore, Document
@@ -203,11 +204,8 @@ def test_unsupported_settings_and_gp_operators():
     with pytest.raises(ValueError, match="unknown NEAT setting"):
         nj.make_config(12, 10, {"no_such_setting": 1})
     ctl = nj.NEATController(12)
-    for call in (lambda: ctl.init(jax.random.key(0)),
-                 lambda: ctl.mutate(jax.random.key(0), None),
-                 lambda: ctl.crossover(jax.random.key(0), None, None)):
-        with pytest.raises(NotImplementedError, match="neat_evolve"):
-            call()
+    assert isinstance(ctl, Policy) and not isinstance(ctl, Breedable)
+    assert not any(hasattr(ctl, op) for op in ("init", "mutate", "crossover"))
 
 
 TINY = WorldParams.from_config(WorldConfig(timesteps=60))

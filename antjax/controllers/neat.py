@@ -58,8 +58,9 @@ multiple of ``NODE_ROUND`` / ``CONN_ROUND``. A NEAT run keeps a capacity that on
 This module is the controller only (neat-python config, packing, the jittable ``act``). NEAT
 runs breed with neat-python through :class:`antjax.evolve.neat.NEAT` (ask: pack the
 population; tell: neat-python's reproduction) in the same loop as the GA, not through
-:class:`antjax.evolve.ga.GA`: ``NEATController.init / mutate / crossover`` raise
-``NotImplementedError``. Its checkpoints are JSON documents (``antjax/evolve/neat_data.py``).
+:class:`antjax.evolve.ga.GA`: ``NEATController`` is a ``Policy``, not ``Breedable``
+(``antjax.controllers.protocol``). Its checkpoints are JSON documents
+(``antjax/evolve/neat_data.py``).
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ import neat
 import numpy as np
 
 from antjax.config import N_INPUTS
-from antjax.controllers.protocol import Controller
+from antjax.controllers.protocol import Policy
 
 ACTIVATIONS = ("step",)  # the activations the evaluator implements
 QUANTUM_BITS = 10
@@ -378,27 +379,14 @@ class NEATPhenotype:
 
 
 @dataclass(frozen=True)
-class NEATController(Controller):
-    """The evaluation half of the controller protocol for packed NEAT networks.
+class NEATController(Policy):
+    """The scoring protocol (``Policy``) for packed NEAT networks.
 
     Genomes are :class:`PackedPopulation` rows; reproduction is neat-python's
-    (:class:`antjax.evolve.neat.NEAT`), so ``init`` / ``mutate`` / ``crossover`` are not
-    available."""
+    (:class:`antjax.evolve.neat.NEAT`), so the kind has no genome operators (not
+    ``Breedable``)."""
 
     n_behaviours: int
-
-    def init(self, key):
-        raise NotImplementedError("NEAT genomes are created by neat-python; NEAT runs use "
-                                  "antjax.evolve.neat (neat_evolve, or controller = \"neat\" "
-                                  "in a run config), not the GA")
-
-    def mutate(self, key, genome):
-        raise NotImplementedError("NEAT mutation is neat-python's; NEAT runs use "
-                                  "antjax.evolve.neat (neat_evolve), not the GA")
-
-    def crossover(self, key, a, b):
-        raise NotImplementedError("NEAT crossover is neat-python's; NEAT runs use "
-                                  "antjax.evolve.neat (neat_evolve), not the GA")
 
     def develop(self, genome: PackedPopulation) -> NEATPhenotype:
         m = genome.node_mask.shape[-1]

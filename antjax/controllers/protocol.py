@@ -1,6 +1,11 @@
-"""The controller protocol shared by every controller kind (ANT, FC, PC, NEAT).
+"""The controller protocols: :class:`Policy` (can be scored) and :class:`Breedable` (can be bred).
 
-The GA, the evaluator and the tools are written once against this protocol. A controller is a
+Every controller kind is a ``Policy`` (``develop``, ``act``, ``behaviour_order``, ``describe``):
+the evaluator, the engines, champions and the tools need nothing more. The kinds this package
+breeds (ANT, FC, PC, and the cue wrapper around them) are also ``Breedable`` (``init``,
+``mutate``, ``crossover``): a :class:`Controller` is both, and the GA and ES take one. NEAT is a
+``Policy`` only (neat-python breeds it, ``antjax.evolve.neat``); code that needs genome operators
+asks ``isinstance(controller, Breedable)``. A controller is a
 frozen (hashable) dataclass of static settings, so it can be passed to ``jax.jit`` as a static
 argument; every method is a pure function of arrays and keys, jit/vmap-compatible, acting on
 *one* genome (``jax.vmap`` the methods for a population). Genomes and phenotypes are pytrees
@@ -58,14 +63,10 @@ def over_population(act, phenotypes, inputs, form: str | None = None, batched=No
     raise ValueError(f"form = {form!r} is not allowed: must be one of {POPULATION_FORMS}")
 
 
-class Controller(abc.ABC):
-    """What the GA needs from a controller kind (the base class of every kind)."""
+class Policy(abc.ABC):
+    """What scoring needs from a controller kind (the base of every kind)."""
 
     n_behaviours: int  # K, the number of behaviour bits ``act`` returns
-
-    @abc.abstractmethod
-    def init(self, key: jax.Array) -> Genome:
-        """A random genome of the initial population."""
 
     @abc.abstractmethod
     def develop(self, genome: Genome) -> Phenotype:
@@ -78,14 +79,6 @@ class Controller(abc.ABC):
     @abc.abstractmethod
     def behaviour_order(self, genome: Genome) -> jax.Array:
         """int32[K]: the execution order of the behaviours (a permutation of 0..K−1)."""
-
-    @abc.abstractmethod
-    def mutate(self, key: jax.Array, genome: Genome) -> Genome:
-        """A mutated copy (all mutation operators of the controller kind)."""
-
-    @abc.abstractmethod
-    def crossover(self, key: jax.Array, a: Genome, b: Genome) -> Genome:
-        """One offspring of parents ``a`` and ``b``."""
 
     @abc.abstractmethod
     def describe(self, genome: Genome) -> dict[str, jax.Array]:
@@ -117,3 +110,24 @@ class Controller(abc.ABC):
         """Whether the genome's float genes live on SPEC §6.8's 1/128 grid (the ANT), so a
         checkpoint written before §6.8 cannot be continued."""
         return False
+
+
+class Breedable(abc.ABC):
+    """The genome operators of a kind the package's GA and ES breed."""
+
+    @abc.abstractmethod
+    def init(self, key: jax.Array) -> Genome:
+        """A random genome of the initial population."""
+
+    @abc.abstractmethod
+    def mutate(self, key: jax.Array, genome: Genome) -> Genome:
+        """A mutated copy (all mutation operators of the controller kind)."""
+
+    @abc.abstractmethod
+    def crossover(self, key: jax.Array, a: Genome, b: Genome) -> Genome:
+        """One offspring of parents ``a`` and ``b``."""
+
+
+class Controller(Policy, Breedable):
+    """A controller kind that can be scored and bred (ANT, FC, PC, cues): what GA and ES
+    take."""

@@ -51,7 +51,7 @@ import jax.numpy as jnp
 
 from antjax.config import AUTO, N_INPUTS, RunConfig
 from antjax.controllers import protocol
-from antjax.controllers.protocol import Controller
+from antjax.controllers.protocol import Breedable, Policy
 from antjax.world.metrics import COUNTS
 from antjax.world.sim import reset
 from antjax.world.state import WorldParams
@@ -98,13 +98,13 @@ class Estimate:
         return self.chunk_bytes(self.population) // (self.population * self.scenarios)
 
 
-def phenotype_shape(controller: Controller, genomes):
+def phenotype_shape(controller: Policy, genomes):
     """Shapes of one developed genome of the population ``genomes`` (leading axis P)."""
     return jax.eval_shape(lambda g: controller.develop(jax.tree_util.tree_map(
         lambda a: a[0], g)), genomes)
 
 
-def estimate(controller: Controller, params: WorldParams, phenotype, population: int,
+def estimate(controller: Policy, params: WorldParams, phenotype, population: int,
              scenarios: int, robot_counts: tuple[int, ...] = (),
              form: str | None = None) -> Estimate:
     """The estimate for P = ``population`` genomes of ``controller`` developed into
@@ -170,12 +170,13 @@ def _human(n: float) -> str:
     return f"{n:.1f} {units[i]}"
 
 
-def genome_bytes(controller) -> int:
-    """Bytes of one genome (NEAT: its 41·K connection weights, a lower bound)."""
-    try:
+def genome_bytes(controller: Policy) -> int:
+    """Bytes of one genome: exact for a ``Breedable`` kind (from ``init``'s shapes); for one
+    bred elsewhere (NEAT: neat-python's genomes, packed per generation) its 41·K connection
+    weights, a lower bound."""
+    if isinstance(controller, Breedable):
         return _nbytes(jax.eval_shape(controller.init, jax.random.key(0)))
-    except NotImplementedError:  # NEAT: genomes are neat-python's, packed per generation
-        return N_INPUTS * controller.n_behaviours * 4
+    return N_INPUTS * controller.n_behaviours * 4
 
 
 def scenario_bytes(params: WorldParams, engine: str) -> tuple[int, int]:

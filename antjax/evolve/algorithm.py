@@ -34,7 +34,7 @@ from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
 from antjax import exact
-from antjax.controllers.protocol import Controller
+from antjax.controllers.protocol import Policy
 from antjax.evolve.checkpoint import CheckpointStore
 from antjax.evolve.evaluate import evaluate
 from antjax.program_cache import Program
@@ -64,7 +64,7 @@ def update_best(population, fitness, best, best_fitness):
     return best, jnp.maximum(fitness[i], best_fitness)
 
 
-def generation_metrics(controller: Controller, state, scores: dict) -> dict:
+def generation_metrics(controller: Policy, state, scores: dict) -> dict:
     """Per-generation record of SPEC §3 (all scalars) for any state with ``population``,
     ``fitness``, ``generation`` and ``best_fitness``; ``scores`` are the mean episode
     metrics [P] of the population."""
@@ -106,7 +106,7 @@ class Algorithm:
     ``params`` (WorldParams) and ``evaluation`` (EvaluationConfig) and define ``ask_init``
     and ``ask``."""
 
-    controller: Controller
+    controller: Policy
     params: Any
     evaluation: Any
 

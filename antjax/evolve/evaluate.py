@@ -20,7 +20,7 @@ import jax.numpy as jnp
 
 from antjax import exact
 from antjax.config import AUTO
-from antjax.controllers.protocol import Controller
+from antjax.controllers.protocol import Policy
 from antjax.engine import choose as engines
 from antjax.engine import memory
 from antjax.world.metrics import episode_counts, metrics_from_counts
@@ -35,7 +35,7 @@ def scenario_keys(key, n: int):
     return jax.random.split(key, n)
 
 
-def auto_batch_size(controller: Controller, params: WorldParams, genomes, n_scenarios: int,
+def auto_batch_size(controller: Policy, params: WorldParams, genomes, n_scenarios: int,
                     robot_counts: tuple[int, ...], engine: str) -> tuple[int, dict]:
     """(``evaluation.batch_size = "auto"`` as a number, what it was chosen from: the engine
     and the memory estimate) for a population ``genomes``."""
@@ -46,7 +46,7 @@ def auto_batch_size(controller: Controller, params: WorldParams, genomes, n_scen
     return memory.resolve_batch_size(AUTO, est, engine), {"engine": engine, "estimate": est}
 
 
-def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine: str = "auto",
+def _episodes(controller: Policy, params: WorldParams, genomes, keys, engine: str = "auto",
               robot_unroll: int | str = AUTO):
     """Per-episode metrics dict of arrays [P, S] for genomes [P] on scenario keys [S].
 
@@ -91,7 +91,7 @@ def _episodes(controller: Controller, params: WorldParams, genomes, keys, engine
     return metrics_from_counts(over_ps(episode_counts)(worlds, final))
 
 
-def evaluate(controller: Controller, params: WorldParams, genomes, keys,
+def evaluate(controller: Policy, params: WorldParams, genomes, keys,
              batch_size: int | str = 0, robot_counts: tuple[int, ...] = (),
              engine: str = "auto", robot_weights: tuple[float, ...] = (),
              robot_combine: str = "mean", robot_unroll: int | str = AUTO) -> dict:
@@ -140,7 +140,7 @@ def evaluate(controller: Controller, params: WorldParams, genomes, keys,
     return jax.tree_util.tree_map(lambda a: a.reshape(p), out)
 
 
-def episode_table(controller: Controller, params: WorldParams, genome, keys,
+def episode_table(controller: Policy, params: WorldParams, genome, keys,
                   engine: str = "auto", robot_unroll: int | str = AUTO) -> dict:
     """Per-scenario metrics of one genome: each an array [S] (for confidence intervals)."""
     one = jax.tree_util.tree_map(lambda a: a[None], genome)

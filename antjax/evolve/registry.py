@@ -2,9 +2,10 @@
 
 ``CONTROLLERS[run.controller](run)`` builds the controller, ``ALGORITHMS[run.trainer](run,
 controller, params)`` the algorithm that trains it; ``run.trainer`` is the search algorithm a
-kind trains with for the config's ``algorithm`` (``antjax.config.TRAINERS``: ant / fc / pc with
-"ga" or "es", neat with "neat"). A new kind or algorithm is one entry here (and one in
-``TRAINERS``); nothing else compares these names.
+kind trains with for the config's ``algorithm`` (``antjax.capabilities.TRAINERS``: ant / fc /
+pc with "ga" or "es", neat with "neat"). A new kind or algorithm is one entry here (and one in
+``antjax.capabilities``, where the config's validation reads what each can do); nothing else
+compares these names.
 """
 
 from __future__ import annotations
