@@ -46,8 +46,8 @@ def bench_generation(config: str, overrides: list[str], generations: int) -> dic
     score and tell (``Algorithm.compiled``); ``startup_s``: from nothing to the end of
     generation 1 (compilation, numba's cache, generations 0 and 1)."""
     run = load_run(config, overrides)
-    engine = run.evaluation.engine
-    calls = make_algorithm(run).compiled()
+    algorithm = make_algorithm(run)
+    engine, calls = algorithm.scoring.engine, algorithm.compiled()
 
     def generation(asked):
         population, pending = asked

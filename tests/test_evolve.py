@@ -24,6 +24,7 @@ from antjax.evolve import registry
 from antjax.evolve import run as runs
 from antjax.evolve.evaluate import episode_table, evaluate
 from antjax.evolve.ga import tournament
+from antjax.evolve.scoring import Scoring
 from antjax.world.sim import rollout
 from antjax.world.state import WorldParams
 
@@ -116,7 +117,8 @@ def test_chunked_evaluation_and_rollout_agree():
     pop = jax.jit(jax.vmap(ga.controller.init))(jax.random.split(jax.random.key(4), 8))
     keys = jax.random.split(jax.random.key(5), 3)
     full = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys))(pop)
-    chunked = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys, 4))(pop)
+    chunked = jax.jit(lambda g: evaluate(ga.controller, ga.params, g, keys,
+                                         Scoring(batch_size=4)))(pop)
     for k in full:
         np.testing.assert_array_equal(np.asarray(full[k]), np.asarray(chunked[k]))
     # The individual that moves most, replayed scenario by scenario with ``rollout``.
@@ -410,7 +412,7 @@ def test_hybrid_training_scores_each_robot_count_and_averages():
 def test_hybrid_fitness_is_the_weighted_mean_or_min_over_counts(monkeypatch, weights, combine):
     # Episodes stubbed with a fitness that depends on the robot count, individual and scenario
     # (random controllers deliver nothing in a test-sized run): the combination alone, vs NumPy.
-    def fake(controller, params, genomes, keys, engine="auto", robot_unroll="auto"):
+    def fake(controller, params, genomes, keys, engine="jax", robot_unroll="auto"):
         p, s = genomes.shape[0], keys.shape[0]
         grid = jnp.arange(p)[:, None] * 0.1 + jnp.arange(s)[None, :] * 0.01
         table = {"fitness": jnp.sin(grid * params.n_robots) ** 2, "attempted": grid + 1}
@@ -419,8 +421,9 @@ def test_hybrid_fitness_is_the_weighted_mean_or_min_over_counts(monkeypatch, wei
     monkeypatch.setattr(evaluation_module, "_episodes", fake)
     params = WorldParams.from_config(tiny().world)
     genomes, keys = jnp.zeros((4, 2)), jnp.zeros((3, 2))
-    got = evaluate(None, params, genomes, keys, robot_counts=(1, 3), robot_weights=weights,
-                   robot_combine=combine)
+    got = evaluate(None, params, genomes, keys, Scoring(robot_counts=(1, 3),
+                                                        robot_weights=weights,
+                                                        robot_combine=combine))
     grid = np.arange(4)[:, None] * 0.1 + np.arange(3)[None, :] * 0.01
     per_count = np.stack([(np.sin(grid * n) ** 2).mean(1) for n in (1, 3)], -1)
     weighted = per_count * np.asarray(weights or (1.0, 1.0))

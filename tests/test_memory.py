@@ -16,7 +16,9 @@ from antjax.config import EvaluationConfig, load_run
 from antjax.controllers import protocol
 from antjax.engine import memory
 from antjax.evolve import registry
+from antjax.evolve import run as runs
 from antjax.evolve.evaluate import evaluate
+from antjax.evolve.scoring import Scoring
 
 PAPER = "configs/paper.toml"
 
@@ -80,8 +82,8 @@ def test_chunked_equals_unchunked(monkeypatch):
     pop = jax.jit(jax.vmap(alg.controller.init))(jax.random.split(jax.random.key(4), 4))
     keys = jax.random.split(jax.random.key(5), 2)
     monkeypatch.setattr(memory, "free_bytes", lambda: (1, "host"))  # nothing fits: b = 1
-    out = {b: jax.jit(lambda g, b=b: evaluate(alg.controller, alg.params, g, keys, b,
-                                              engine="jax"))(pop) for b in (0, 2, "auto")}
+    out = {b: jax.jit(lambda g, b=b: evaluate(alg.controller, alg.params, g, keys,
+                                              Scoring("jax", b)))(pop) for b in (0, 2, "auto")}
     assert float(out[0]["attempted"].max()) > 0
     for b in (2, "auto"):
         for k in out[0]:
@@ -132,3 +134,32 @@ def test_dry_run_plans_every_algorithm(tmp_path, monkeypatch, capsys, overrides,
     plan = json.loads(capsys.readouterr().out)
     assert plan["engine"] == engine and plan["shapes"]["worlds"] == [100, 100]
     assert not list(tmp_path.iterdir())
+
+
+def test_on_an_accelerator_auto_scores_with_jax_and_the_memory_check_counts_its_states(
+        monkeypatch, tmp_path):
+    """``evaluation.engine = "auto"`` is resolved once, by the algorithm: on this CPU it is the
+    native engine, whose episodes hold six counters; with the backend reported as a GPU it is
+    the JAX engine, whose episodes hold a whole world state, and the run's memory check (which
+    reads the resolved engine) counts those."""
+    run = load_run(None, ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
+                          "evaluation.batch_size=0"])
+    controller = registry.make_controller(run)
+    native, on_jax = (memory.run_bytes(run, controller, e) for e in ("native", "jax"))
+    assert on_jax > native
+    monkeypatch.setattr(memory, "physical_memory", lambda: native)  # the native bound fits
+    assert registry.make_algorithm(run).scoring.engine == "native"
+    runs._checked_algorithm(run)  # no refusal
+    monkeypatch.setattr(jax, "default_backend", lambda: "gpu")
+    assert registry.make_algorithm(run).scoring.engine == "jax"
+    with pytest.raises(ValueError, match=r"^ga.population = 8 and evaluation.scenarios = 3 "
+                                         r"need at least .* of memory"):
+        runs.start(run, tmp_path / "run", 1, progress=None)
+    assert not (tmp_path / "run").exists()
+
+
+def test_the_scoring_record_takes_a_resolved_engine_only():
+    assert Scoring("native").engine == "native"
+    with pytest.raises(ValueError, match="engine = 'auto' is not allowed: must be 'jax' or "
+                                         "'native'"):
+        Scoring("auto")

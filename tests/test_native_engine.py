@@ -17,6 +17,7 @@ from antjax.engine import choose as engines
 from antjax.evolve import run as runs
 from antjax.evolve.evaluate import _episodes, evaluate
 from antjax.evolve.registry import make_controller
+from antjax.evolve.scoring import Scoring
 from antjax.world.state import WorldParams
 
 # controller, world and evaluation settings; 5 cases × 16 individuals × 16 scenarios = 1280
@@ -58,7 +59,8 @@ def test_hybrid_robot_counts_equal_on_both_engines():
     params = WorldParams.from_config(run.world)
     genomes = jax.jit(jax.vmap(controller.init))(jax.random.split(jax.random.key(5), 8))
     keys = jax.random.split(jax.random.key(6), 8)
-    score = {e: jax.jit(lambda g, k, e=e: evaluate(controller, params, g, k, 0, (1, 6), e))
+    score = {e: jax.jit(lambda g, k, e=e: evaluate(controller, params, g, k,
+                                                   Scoring(e, robot_counts=(1, 6))))
              for e in ("jax", "native")}
     want, got = score["jax"](genomes, keys), score["native"](genomes, keys)
     for name in want:

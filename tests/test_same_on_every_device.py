@@ -73,8 +73,8 @@ def test_matmul_precision_does_not_change_episode_metrics(controller):
     out = {}
     for precision in ("bfloat16", "tensorfloat32", "float32"):
         with jax.default_matmul_precision(precision):
-            out[precision] = jax.jit(lambda g: evaluate(alg.controller, alg.params, g, keys,
-                                                        engine="jax"))(pop)
+            out[precision] = jax.jit(lambda g: evaluate(alg.controller, alg.params, g,
+                                                        keys))(pop)  # the JAX engine
     assert float(jnp.max(out["float32"]["attempted"])) > 0
     for precision in ("bfloat16", "tensorfloat32"):
         for k in out["float32"]:

@@ -180,7 +180,8 @@ def genome_bytes(controller: Policy) -> int:
 
 
 def scenario_bytes(params: WorldParams, engine: str) -> tuple[int, int]:
-    """(bytes per scenario, bytes per episode) that an evaluation holds at once."""
+    """(bytes per scenario, bytes per episode) that an evaluation holds at once on the
+    resolved ``engine``: a whole world state per episode on JAX, its counters on native."""
     state = _state_bytes(params)
     episode = state if engine == "jax" else EPISODE_COUNTERS_BYTES
     return state + KEY_BYTES * params.timesteps, episode
@@ -193,19 +194,27 @@ def _refuse(need: int, what: str) -> None:
                          f"{_human(have)} of this machine; lower them")
 
 
-def check_run(run: RunConfig, controller) -> None:
-    """Refuse a run whose population and training scenarios cannot fit in memory."""
+def run_bytes(run: RunConfig, controller: Policy, engine: str) -> int:
+    """The lower bound of a run's memory on the resolved ``engine`` ("jax" or "native"):
+    its population and offspring, its training scenarios, one evaluation chunk's episodes."""
     p, s = run.ga.population, run.evaluation.scenarios
     batch = run.evaluation.batch_size
     chunk = 1 if batch == AUTO else batch or p  # "auto" chunks to fit: one individual at least
-    per_scenario, per_episode = scenario_bytes(WorldParams.from_config(run.world),
-                                               run.evaluation.engine)
-    need = 2 * p * genome_bytes(controller) + s * per_scenario + chunk * s * per_episode
-    _refuse(need, f"ga.population = {p} and evaluation.scenarios = {s}")
+    per_scenario, per_episode = scenario_bytes(WorldParams.from_config(run.world), engine)
+    return 2 * p * genome_bytes(controller) + s * per_scenario + chunk * s * per_episode
 
 
-def check_evaluation(run: RunConfig, scenarios: int, name: str = "--scenarios") -> None:
-    """Refuse an evaluation of one champion on ``scenarios`` episodes that cannot fit."""
-    per_scenario, per_episode = scenario_bytes(WorldParams.from_config(run.world),
-                                               run.evaluation.engine)
+def check_run(run: RunConfig, controller: Policy, engine: str) -> None:
+    """Refuse a run whose population and training scenarios cannot fit in memory on the
+    resolved ``engine`` (the algorithm's scoring record, ``antjax.evolve.scoring``)."""
+    _refuse(run_bytes(run, controller, engine),
+            f"ga.population = {run.ga.population} and evaluation.scenarios = "
+            f"{run.evaluation.scenarios}")
+
+
+def check_evaluation(run: RunConfig, scenarios: int, engine: str,
+                     name: str = "--scenarios") -> None:
+    """Refuse an evaluation of one champion on ``scenarios`` episodes that cannot fit on the
+    resolved ``engine``."""
+    per_scenario, per_episode = scenario_bytes(WorldParams.from_config(run.world), engine)
     _refuse(scenarios * (per_scenario + per_episode), f"{name} = {scenarios} scenarios")

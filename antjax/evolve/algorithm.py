@@ -8,7 +8,8 @@ evosax's shape, with the scoring step made explicit so that one evaluator serves
     state, metrics = algorithm.tell(pending, population, scores)
 
 ``score`` is one function for every algorithm: :func:`antjax.evolve.evaluate.evaluate` of the
-algorithm's controller on its world (common scenarios, chunked by ``evaluation.batch_size``,
+algorithm's controller on its world with its scoring record (``Algorithm.scoring``: the
+evaluation settings, engine resolved once; common scenarios, chunked by ``batch_size``,
 hybrid ``robot_counts``). ``ask`` / ``tell`` are pure functions of arrays and keys for GA and
 ES (so the loop compiles each once with ``jax.jit``); NEAT keeps neat-python's bookkeeping on
 the host (its ``compiled()`` jits ``score`` only). ``init`` and ``step`` compose the three, for
@@ -25,6 +26,7 @@ generations bred so far), ``best`` (the best genome seen so far) and ``best_fitn
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any, NamedTuple
 
 import jax
@@ -37,6 +39,7 @@ from antjax import exact
 from antjax.controllers.protocol import Policy
 from antjax.evolve.checkpoint import CheckpointStore
 from antjax.evolve.evaluate import evaluate
+from antjax.evolve.scoring import Scoring, for_genome
 from antjax.program_cache import Program
 
 SCENARIO_STREAM = 1  # fold_in tag of the training-scenario keys (fixed scenarios)
@@ -123,12 +126,20 @@ class Algorithm:
         traced abstractly, nothing computed."""
         return jax.eval_shape(self.ask_init, key)[0]
 
+    def genome_shape(self):
+        """One genome's leaves as ``jax.ShapeDtypeStruct`` (traced abstractly from the
+        controller's ``init``: no population is made, however large)."""
+        return jax.eval_shape(self.controller.init, jax.random.key(0))
+
+    @functools.cached_property
+    def scoring(self) -> Scoring:
+        """The scoring record (``antjax.evolve.scoring``): ``evaluation`` with its engine
+        resolved for this controller's phenotypes, once per algorithm."""
+        return for_genome(self.evaluation, self.controller, self.genome_shape())
+
     def score(self, population, scenarios) -> dict:
         """Mean episode metrics [P] of a population on scenario keys [S]."""
-        ev = self.evaluation
-        return evaluate(self.controller, self.params, population, scenarios, ev.batch_size,
-                        ev.robot_counts, ev.engine, ev.robot_weights, ev.robot_combine,
-                        ev.robot_unroll)
+        return evaluate(self.controller, self.params, population, scenarios, self.scoring)
 
     def tell(self, state, population, scores: dict):
         """(scored state, generation metrics): ``population`` and its fitness written into

@@ -2,12 +2,13 @@
 
 A baseline is scored on a run config's held-out scenarios (``champion.held_out_keys``: the
 same start states and robot orders a champion of a run with that seed is reported on) by the
-run's ``evaluation.engine``, and summarised by ``champion.summarise``, so its JSON has the
-fields of ``antjax evaluate``. Both policies draw one random word per robot and step from the
-step's policy key (``sim.policy_words``); the native engine is given those words, computed
-here in JAX: ``random``'s behaviour bits are the low K bits of each word (``GIVEN``), the
-greedy controller decides from its sensors and the word in the kernel (``GREEDY``). The same
-integer totals on both engines (tests/test_baselines.py).
+run's ``evaluation.engine`` (resolved by ``antjax.evolve.scoring``), and summarised by
+``champion.summarise``, so its JSON has the fields of ``antjax evaluate``. Both policies draw
+one random word per robot and step from the step's policy key (``sim.policy_words``); the
+native engine is given those words, computed here in JAX: ``random``'s behaviour bits are the
+low K bits of each word (``GIVEN``), the greedy controller decides from its sensors and the
+word in the kernel (``GREEDY``). The same integer totals on both engines
+(tests/test_baselines.py).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import RunConfig
-from antjax.engine import choose as engines
+from antjax.evolve import scoring
 from antjax.evolve.champion import check_scenarios, held_out_keys, summarise, with_world
 from antjax.world.metrics import metrics_from_counts
 from antjax.world.scripted import baseline_policy
@@ -60,9 +61,10 @@ def baseline_table(name: str, run: RunConfig, scenarios: int | None = None, **wo
     (``champion.with_world``: ``n_robots``, ``beacon_on``, ``timesteps``)."""
     run = with_world(run, **world)
     baseline_policy(name, run.world.n_behaviours)  # refuse an unknown name before compiling
-    check_scenarios(run, scenarios)
+    engine = scoring.resolve(run.evaluation, native_supported=name in NATIVE).engine
+    check_scenarios(run, scenarios, engine)
     params, keys = WorldParams.from_config(run.world), held_out_keys(run, scenarios)
-    if engines.resolve(run.evaluation.engine, supported=name in NATIVE) == "native":
+    if engine == "native":
         table = _native_table(jnp.asarray(name == "greedy"), params, keys)
     else:
         table = _jax_table(name, run.world.n_behaviours, params, keys)

@@ -12,6 +12,7 @@ from antjax.config import RunConfig
 from antjax.engine import memory
 from antjax.evolve.evaluate import episode_table, scenario_keys
 from antjax.evolve.run import open_run
+from antjax.evolve.scoring import Scoring
 from antjax.stats import mean_ci
 from antjax.world import render
 from antjax.world.sim import rollout
@@ -33,14 +34,15 @@ def held_out_keys(run: RunConfig, n: int | None = None):
     return scenario_keys(key, run.evaluation.held_out if n is None else n)
 
 
-def check_scenarios(run: RunConfig, scenarios: int | None) -> None:
+def check_scenarios(run: RunConfig, scenarios: int | None, engine: str) -> None:
     """Refuse a number of held-out scenarios that is not a positive integer, or whose
-    episodes cannot fit in memory (None: the run's ``evaluation.held_out``)."""
+    episodes cannot fit in memory on the resolved ``engine`` (None: the run's
+    ``evaluation.held_out``)."""
     if scenarios is None:
         return
     if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 1:
         raise ValueError(f"scenarios = {scenarios!r} is not allowed: must be an integer >= 1")
-    memory.check_evaluation(run, scenarios, "scenarios")
+    memory.check_evaluation(run, scenarios, engine, "scenarios")
 
 
 def check_scenario_index(run: RunConfig, scenario: int) -> None:
@@ -67,6 +69,7 @@ class Champion:
     genome: object
     generation: int  # generations bred when it was read
     training_fitness: float
+    scoring: Scoring  # its run's scoring record (the engine that replays it)
 
 
 def _loaded(source: str | Path | Champion) -> Champion:
@@ -79,14 +82,14 @@ def load_champion(folder: str | Path) -> Champion:
     r = open_run(folder)
     state = r.load_latest()
     return Champion(Path(folder), r.config, r.algorithm.controller, state.best,
-                    int(state.generation), float(state.best_fitness))
+                    int(state.generation), float(state.best_fitness), r.algorithm.scoring)
 
 
 def _scenario_table(champ: Champion, run: RunConfig, scenarios: int | None) -> dict:
     params = WorldParams.from_config(run.world)
     table = _episode_table(champ.controller, params, champ.genome, held_out_keys(run, scenarios),
-                           engine=run.evaluation.engine,
-                           robot_unroll=run.evaluation.robot_unroll)
+                           engine=champ.scoring.engine,
+                           robot_unroll=champ.scoring.robot_unroll)
     return {k: np.asarray(v) for k, v in table.items()}
 
 
@@ -98,7 +101,7 @@ def scenario_table(source: str | Path | Champion, scenarios: int | None = None,
     :func:`evaluate_champion`."""
     champ = _loaded(source)
     run = with_world(champ.run, **world)
-    check_scenarios(run, scenarios)
+    check_scenarios(run, scenarios, champ.scoring.engine)
     return _scenario_table(champ, run, scenarios)
 
 
@@ -111,7 +114,7 @@ def evaluate_champion(source: str | Path | Champion, scenarios: int | None = Non
     effect, its ``beacon_on`` does. ``source``: the champion, or its run folder."""
     champ = _loaded(source)
     run = with_world(champ.run, **world)
-    check_scenarios(run, scenarios)
+    check_scenarios(run, scenarios, champ.scoring.engine)
     table = _scenario_table(champ, run, scenarios)
     layout = champ.controller.cue_layout(champ.genome)
     cues = {} if layout is None else {"cues": layout}

@@ -1,7 +1,8 @@
 """Population × scenarios × robots evaluated in one jit-compiled call (SPEC §3).
 
 All individuals are scored on the same scenarios (common random numbers), by one of two
-engines (``evaluation.engine``, ``antjax.engine.choose``) that give the same numbers. On the
+engines that give the same numbers (``evaluation.engine``, resolved once into the scoring
+record, ``antjax.evolve.scoring``; nothing here resolves it). On the
 JAX engine every world of the P × S batch advances in lock-step inside one ``lax.scan`` over
 timesteps, so the controller is called once per timestep for the whole population
 (``act_population``); the native engine (numba, on the CPU) runs the same episodes world by
@@ -21,8 +22,8 @@ import jax.numpy as jnp
 from antjax import exact
 from antjax.config import AUTO
 from antjax.controllers.protocol import Policy
-from antjax.engine import choose as engines
 from antjax.engine import memory
+from antjax.evolve.scoring import Scoring, check_engine
 from antjax.world.metrics import episode_counts, metrics_from_counts
 from antjax.world.sensors import observe
 from antjax.world.sim import scenario_streams
@@ -36,27 +37,27 @@ def scenario_keys(key, n: int):
 
 
 def auto_batch_size(controller: Policy, params: WorldParams, genomes, n_scenarios: int,
-                    robot_counts: tuple[int, ...], engine: str) -> tuple[int, dict]:
-    """(``evaluation.batch_size = "auto"`` as a number, what it was chosen from: the engine
-    and the memory estimate) for a population ``genomes``."""
+                    robot_counts: tuple[int, ...], engine: str) -> tuple[int, memory.Estimate]:
+    """(``evaluation.batch_size = "auto"`` as a number on the resolved ``engine``, the memory
+    estimate it was chosen from) for a population ``genomes``."""
     phenotype = memory.phenotype_shape(controller, genomes)
-    engine = engines.resolve(engine, engines.native_supports(phenotype))
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
     est = memory.estimate(controller, params, phenotype, p, n_scenarios, robot_counts)
-    return memory.resolve_batch_size(AUTO, est, engine), {"engine": engine, "estimate": est}
+    return memory.resolve_batch_size(AUTO, est, engine), est
 
 
-def _episodes(controller: Policy, params: WorldParams, genomes, keys, engine: str = "auto",
+def _episodes(controller: Policy, params: WorldParams, genomes, keys, engine: str = "jax",
               robot_unroll: int | str = AUTO):
     """Per-episode metrics dict of arrays [P, S] for genomes [P] on scenario keys [S].
 
     A controller with a ``world`` method (co-evolved cues) scores each individual in its own
     world, ``controller.world(params, genome)`` (params with a P axis); otherwise all share
     ``params``. Reset does not read the cues, so start states come from ``params`` either way.
-    ``engine`` (``antjax.engine``) runs the episodes: the same integer totals either way, and
-    the float metrics are computed from them here. ``robot_unroll``: the JAX engine's
+    ``engine`` ("jax" or "native", resolved) runs the episodes: the same integer totals either
+    way, and the float metrics are computed from them here. ``robot_unroll``: the JAX engine's
     ``evaluation.robot_unroll`` (``antjax.world.step.robot_unroll``).
     """
+    check_engine(engine)
     phenotypes = jax.vmap(controller.develop)(genomes)
     orders = jax.vmap(controller.behaviour_order)(genomes)  # [P, K]
     start, _, order_keys = scenario_streams(params, keys)  # [S], [S, T]
@@ -64,7 +65,7 @@ def _episodes(controller: Policy, params: WorldParams, genomes, keys, engine: st
         worlds, p_axis = jax.vmap(lambda g: controller.world(params, g))(genomes), 0
     else:
         worlds, p_axis = params, None
-    if engines.resolve(engine, engines.native_supports(phenotypes)) == "native":
+    if engine == "native":
         from antjax.engine import native  # here: numba is imported only when it is used
 
         return metrics_from_counts(native.episode_counts(
@@ -92,30 +93,32 @@ def _episodes(controller: Policy, params: WorldParams, genomes, keys, engine: st
 
 
 def evaluate(controller: Policy, params: WorldParams, genomes, keys,
-             batch_size: int | str = 0, robot_counts: tuple[int, ...] = (),
-             engine: str = "auto", robot_weights: tuple[float, ...] = (),
-             robot_combine: str = "mean", robot_unroll: int | str = AUTO) -> dict:
+             scoring: Scoring | None = None) -> dict:
     """Mean episode metrics per individual, each an array [P] (``fitness`` among them).
 
-    ``genomes``: a population pytree with leading axis P; ``keys``: scenario keys [S].
-    ``batch_size`` > 0 evaluates that many individuals at a time (``lax.map``) to bound
-    memory when P × S is large; 0 evaluates all at once; ``"auto"`` chooses from the free
-    memory of the device (``antjax.engine.memory``). All give the same numbers.
+    ``genomes``: a population pytree with leading axis P; ``keys``: scenario keys [S];
+    ``scoring``: the settings (``antjax.evolve.scoring.Scoring``, default: all at once on the
+    JAX engine, one robot count). ``batch_size`` > 0 evaluates that many individuals at a
+    time (``lax.map``) to bound memory when P × S is large; 0 evaluates all at once;
+    ``"auto"`` chooses from the free memory of the device (``antjax.engine.memory``). All
+    give the same numbers.
     ``robot_counts`` (hybrid training, paper Fig. 8): score every individual on the same
     scenario keys once per robot count and average the per-count means with equal weight;
     empty scores with ``params.n_robots`` only. The ``fitness`` of a hybrid score is
     instead ``robot_combine`` ("mean" or "min") over counts of the per-count mean fitness
-    times its ``robot_weights`` entry (empty: all 1). ``engine``: ``evaluation.engine``
-    (``antjax.engine``); every engine gives the same numbers, as does every
-    ``robot_unroll`` (``evaluation.robot_unroll``, the JAX engine's robot loop).
+    times its ``robot_weights`` entry (empty: all 1). Every ``engine`` gives the same
+    numbers, as does every ``robot_unroll`` (the JAX engine's robot loop).
     """
+    scoring = scoring or Scoring()
+    batch_size, robot_counts = scoring.batch_size, scoring.robot_counts
+    robot_weights, robot_combine = scoring.robot_weights, scoring.robot_combine
     worlds = [dataclasses.replace(params, n_robots=n) for n in robot_counts] or [params]
     weights = jnp.asarray(robot_weights or [1.0] * len(worlds), jnp.float32)
 
     def mean_metrics(g):
         per_world = [jax.tree_util.tree_map(exact.mean_last,
-                                            _episodes(controller, w, g, keys, engine,
-                                                      robot_unroll))
+                                            _episodes(controller, w, g, keys, scoring.engine,
+                                                      scoring.robot_unroll))
                      for w in worlds]
         out = jax.tree_util.tree_map(lambda *m: exact.mean_last(jnp.stack(m, -1)), *per_world)
         if len(worlds) == 1:
@@ -128,7 +131,7 @@ def evaluate(controller: Policy, params: WorldParams, genomes, keys,
     p = jax.tree_util.tree_leaves(genomes)[0].shape[0]
     if batch_size == AUTO:
         batch_size, _ = auto_batch_size(controller, params, genomes, keys.shape[0],
-                                        robot_counts, engine)
+                                        robot_counts, scoring.engine)
     if batch_size <= 0 or batch_size >= p:
         return mean_metrics(genomes)
     if p % batch_size:
@@ -141,8 +144,9 @@ def evaluate(controller: Policy, params: WorldParams, genomes, keys,
 
 
 def episode_table(controller: Policy, params: WorldParams, genome, keys,
-                  engine: str = "auto", robot_unroll: int | str = AUTO) -> dict:
-    """Per-scenario metrics of one genome: each an array [S] (for confidence intervals)."""
+                  engine: str = "jax", robot_unroll: int | str = AUTO) -> dict:
+    """Per-scenario metrics of one genome: each an array [S] (for confidence intervals), on
+    the resolved ``engine``."""
     one = jax.tree_util.tree_map(lambda a: a[None], genome)
     return jax.tree_util.tree_map(lambda a: a[0], _episodes(controller, params, one, keys,
                                                             engine, robot_unroll))

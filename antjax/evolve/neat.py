@@ -27,6 +27,7 @@ readable checkpoint bit-for-bit, and refuses to resume with other settings.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import random
 from dataclasses import dataclass
@@ -150,6 +151,13 @@ class NEAT(Algorithm):
         population, _ = self.ask_init(key)
         return jax.tree_util.tree_map(lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype),
                                       population)
+
+    def genome_shape(self):
+        """One genome's leaves as ``jax.ShapeDtypeStruct``, from a one-genome population
+        (neat-python's genomes are host objects; the run's population is not made)."""
+        one = dataclasses.replace(self, pop_size=1).population_shape(jax.random.key(0))
+        return jax.tree_util.tree_map(
+            lambda a: jax.ShapeDtypeStruct(a.shape[1:], a.dtype), one)
 
     def ask(self, state: NEATState):
         """The population to evaluate, packed and padded (P a multiple of the batch size)."""

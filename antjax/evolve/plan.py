@@ -20,9 +20,9 @@ def dry_run(run: RunConfig) -> dict:
     ev = run.evaluation
     population = alg.population_shape(jax.random.key(run.seed))
     p = jax.tree_util.tree_leaves(population)[0].shape[0]
-    auto, chosen_from = auto_batch_size(alg.controller, alg.params, population, ev.scenarios,
-                                        ev.robot_counts, ev.engine)
-    engine, est = chosen_from["engine"], chosen_from["estimate"]
+    engine = alg.scoring.engine
+    auto, est = auto_batch_size(alg.controller, alg.params, population, ev.scenarios,
+                                ev.robot_counts, engine)
     batch = auto if ev.batch_size == AUTO else ev.batch_size
     chunk = p if batch <= 0 or batch >= p else batch
     free, source = memory.free_bytes()

@@ -61,7 +61,7 @@ def _with_generations(run: RunConfig, generations: int | None) -> RunConfig:
 def _checked_algorithm(run: RunConfig):
     """The run's algorithm, once the memory it needs is known to fit."""
     algorithm = make_algorithm(run)
-    memory.check_run(run, algorithm.controller)
+    memory.check_run(run, algorithm.controller, algorithm.scoring.engine)
     return algorithm
 
 
