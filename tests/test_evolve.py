@@ -9,13 +9,13 @@ import signal
 import subprocess
 import sys
 import warnings
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 from invariants import assert_trees_equal
+from tiny import TINY, metrics_lines, tiny
 
 from antjax import cli
 from antjax.config import load_run, to_toml
@@ -27,18 +27,6 @@ from antjax.evolve.ga import tournament
 from antjax.evolve.scoring import Scoring
 from antjax.world.sim import rollout
 from antjax.world.state import WorldParams
-
-TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
-        "ga.checkpoint_every=2", "evaluation.held_out=4", "world.n_resources=20"]
-
-
-def tiny(*extra):
-    return load_run(None, TINY + list(extra))
-
-
-def metrics_lines(folder):
-    rows = [json.loads(line) for line in (Path(folder) / "metrics.jsonl").read_text().splitlines()]
-    return [{k: v for k, v in r.items() if k != "seconds"} for r in rows]
 
 
 @pytest.fixture(scope="module")

@@ -11,13 +11,12 @@ import warnings
 
 import jax
 import pytest
+from tiny import TINY
 
 from antjax.config import load_run, to_toml
 from antjax.evolve import crashtest
 from antjax.evolve import run as runs
 
-TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
-        "ga.checkpoint_every=2", "evaluation.held_out=4", "world.n_resources=20"]
 GENERATIONS = 5
 
 

@@ -5,12 +5,10 @@ continues the run exactly.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import jax
 import numpy as np
 import pytest
+from tiny import TINY, metrics_lines
 
 from antjax.config import load_run
 from antjax.engine import choose as engines
@@ -80,15 +78,6 @@ def test_engine_choice_is_validated_and_resolved(monkeypatch):
     assert engines.resolve("native", True) == "native"
 
 
-TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
-        "ga.checkpoint_every=2", "evaluation.held_out=4", "world.n_resources=20"]
-
-
-def _log(folder: Path) -> list[dict]:
-    rows = [json.loads(line) for line in (folder / "metrics.jsonl").read_text().splitlines()]
-    return [{k: v for k, v in r.items() if k != "seconds"} for r in rows]
-
-
 RUNS = {
     "ant-hybrid": ["evaluation.robot_counts=[1, 3]"],
     "primitives-cues": ["world.behaviours=\"primitives\"", "cues.evolve=true"],
@@ -105,7 +94,7 @@ def test_runs_are_identical_on_both_engines(case, tmp_path):
     for engine in ("jax", "native"):
         cfg = load_run(None, TINY + RUNS[case] + [f"evaluation.engine=\"{engine}\""])
         runs.start(cfg, tmp_path / engine, 5, progress=None)
-        logs[engine] = _log(tmp_path / engine)
+        logs[engine] = metrics_lines(tmp_path / engine)
     assert len(logs["jax"]) == 6
     assert logs["native"] == logs["jax"]
 
@@ -116,7 +105,7 @@ def test_resume_on_the_other_engine_equals_uninterrupted(tmp_path):
     runs.start(cfg, tmp_path / "switched", 2, progress=None)
     runs.resume(tmp_path / "switched", 4, ["evaluation.engine=\"jax\""], progress=None)
     runs.resume(tmp_path / "switched", 6, ["evaluation.engine=\"native\""], progress=None)
-    assert _log(tmp_path / "switched") == _log(tmp_path / "straight")
+    assert metrics_lines(tmp_path / "switched") == metrics_lines(tmp_path / "straight")
 
 
 def test_auto_falls_back_to_jax_with_one_warning_when_numba_is_missing(monkeypatch, capsys):

@@ -14,15 +14,13 @@ import warnings
 from pathlib import Path
 
 import pytest
+from tiny import TINY
 
 from antjax import cli
 from antjax.config import load_run, to_toml
 from antjax.evolve import champion, loop
 from antjax.evolve import folder as run_folder
 from antjax.evolve import run as runs
-
-TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
-        "ga.checkpoint_every=2", "evaluation.held_out=4", "world.n_resources=20"]
 
 
 def tiny_toml(tmp_path, *extra) -> Path:

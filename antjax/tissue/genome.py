@@ -13,7 +13,7 @@ Grid (SPEC §6.8): every float gene is a multiple of 1/128 (``GENE_GRID``): ``u`
 even, ``jnp.round``). Every operator keeps genomes on the grid; ``snap_to_grid`` (used by
 ``develop``) is the identity on them and puts any other genome (e.g. an ES sample) onto it.
 
-Random genes (``random_genes``): weights ``w``, ``u`` and thresholds ``theta`` uniform over
+Random genes (``random_genes_from``): weights ``w``, ``u`` and thresholds ``theta`` uniform over
 their 257 grid values, ``conc`` uniform over its 127, ``radius`` uniform in 0..max_radius,
 ``fn`` uniform over the 4 functions, ``tag`` uniform over the K + 1 values −1..K−1 (a fresh
 neuron is hidden with probability 1/(K+1), an output neuron for each behaviour with
@@ -127,12 +127,6 @@ def random_genes_from(d: dict[str, jax.Array], cfg: TissueConfig,
         "radius": randint_u(d["radius"], 0, cfg.max_radius + 1),
         "tag": randint_u(d["tag"], HIDDEN, n_behaviours),
     }
-
-
-def random_genes(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
-                 n: int) -> dict[str, jax.Array]:
-    """Fresh random genes for ``n`` sites (every field but ``alive``; kind = MOTOR)."""
-    return random_genes_from(uniforms(key, gene_draws(n)), cfg, n_behaviours)
 
 
 def seed_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,

@@ -113,9 +113,3 @@ def tissue_figure(genome: Genome, inputs=None, cfg: TissueConfig | None = None) 
         ax.tick_params(labelsize=6)
     fig.tight_layout()
     return fig
-
-
-def save_tissue_plot(genome: Genome, inputs, path, cfg: TissueConfig | None = None) -> None:
-    """Write ``tissue_figure(genome, inputs, cfg)`` to ``path`` (format from the suffix)."""
-    fig = tissue_figure(genome, inputs, cfg)
-    fig.savefig(path, dpi=120)

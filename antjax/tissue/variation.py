@@ -124,13 +124,6 @@ def swap_order_from(hit_u: jax.Array, val_u: jax.Array, order: jax.Array, p: flo
     return jax.lax.fori_loop(0, k, body, order)
 
 
-def swap_order(key: jax.Array, order: jax.Array, p: float) -> jax.Array:
-    """The ``order`` point mutation on its own."""
-    k = order.shape[-1]
-    d = uniforms(key, {"h": (k,), "v": (k,)})
-    return swap_order_from(d["h"], d["v"], order, p)
-
-
 def point_mutation_draws(cfg: TissueConfig, n_behaviours: int) -> dict[str, tuple[int, ...]]:
     """The uniforms ``point_mutate_from`` needs."""
     s = cfg.n_sites

@@ -45,4 +45,3 @@ def _table() -> np.ndarray:
 MOTION = _table()  # int32[20, 4]: lateral, forward, turn, pickup
 IS_MEMORY = np.array([name.endswith(tuple(f"bit_{i}" for i in range(1, 5))) for name in NAMES])
 MEMORY_BIT = np.array([(b - 4) // 2 if IS_MEMORY[b] else -1 for b in range(len(NAMES))])
-MEMORY_VALUE = np.array([IS_MEMORY[b] and NAMES[b].startswith("set") for b in range(len(NAMES))])
