@@ -1,24 +1,11 @@
-"""Configuration: frozen dataclasses loaded from TOML and validated.
-
-Every number of SPEC.md is a default here, never a constant in code. Each section is a frozen
-dataclass; a field's allowed values live in its metadata (``lo``/``hi`` bounds or ``choices``),
-so one generic validator gives every bad value the same kind of message::
-
-    ValueError: world.partitions = 9 is not allowed: must be one of (1, 4, 16)
-
-Cross-field rules (a dumping area that must fit the grid, robots that must all be placeable) are
-checked by each section's ``check`` method after the per-field checks.
+"""The config sections (world, tissue, GA, evaluation, ES, fixed networks, cues) and the whole
+run, each a frozen, validated dataclass whose defaults are SPEC.md's numbers.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-import tomllib
-import types
-import typing
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from antjax.capabilities import (
@@ -28,110 +15,16 @@ from antjax.capabilities import (
     NO_CUE_COEVOLUTION,
     TRAINERS,
 )
-
-
-def _spec(default: Any, *, lo: float | None = None, hi: float | None = None,
-          choices: tuple | None = None, doc: str = "") -> Any:
-    """A dataclass field with validation metadata (inclusive bounds or a set of choices)."""
-    meta = {"lo": lo, "hi": hi, "choices": choices, "doc": doc}
-    if isinstance(default, list):
-        return field(default_factory=lambda: list(default), metadata=meta)
-    return field(default=default, metadata=meta)
-
-
-def _fail(section: str, name: str, value: Any, allowed: str) -> ValueError:
-    return ValueError(f"{section}.{name} = {value!r} is not allowed: {allowed}")
-
-
-def _coerce(section: str, name: str, value: Any, annotation: Any) -> Any:
-    """Check ``value`` against the field's type; ints are accepted where floats are expected,
-    lists where tuples are expected. Returns the value in its canonical Python type."""
-    origin = typing.get_origin(annotation)
-    if origin in (typing.Union, types.UnionType):
-        args = typing.get_args(annotation)
-        if value is None and type(None) in args:
-            return None
-        inner = [a for a in args if a is not type(None)]
-        if isinstance(value, str) and str in inner:  # e.g. int | str: a word such as "auto"
-            return value
-        return _coerce(section, name, value, inner[0])
-    if origin is tuple:
-        args = typing.get_args(annotation)
-        if len(args) == 2 and args[1] is Ellipsis:  # tuple[T, ...]: any length
-            if not isinstance(value, list | tuple):
-                raise _fail(section, name, value, "must be a list")
-            return tuple(_coerce(section, name, v, args[0]) for v in value)
-        if not isinstance(value, list | tuple) or len(value) != len(args):
-            raise _fail(section, name, value, f"must be a list of {len(args)} values")
-        return tuple(_coerce(section, name, v, a) for v, a in zip(value, args, strict=True))
-    if annotation is bool:
-        if not isinstance(value, bool):
-            raise _fail(section, name, value, "must be true or false")
-        return value
-    if annotation is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise _fail(section, name, value, "must be an integer")
-        return value
-    if annotation is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise _fail(section, name, value, "must be a number")
-        try:
-            value = float(value)
-        except OverflowError:  # an integer beyond any float
-            raise _fail(section, name, value, "must be a finite number") from None
-        if not math.isfinite(value):  # NaN passes every bound check, inf is never meant
-            raise _fail(section, name, value, "must be a finite number")
-        return value
-    if annotation is str:
-        if not isinstance(value, str):
-            raise _fail(section, name, value, "must be a string")
-        return value
-    raise TypeError(f"unsupported config annotation {annotation!r} for {section}.{name}")
-
-
-def _check_fields(section: str, obj: Any) -> None:
-    """Per-field type, range and choice checks from the dataclass metadata."""
-    hints = typing.get_type_hints(type(obj))
-    for f in dataclasses.fields(obj):
-        value = _coerce(section, f.name, getattr(obj, f.name), hints[f.name])
-        object.__setattr__(obj, f.name, value)
-        meta = f.metadata
-        if value is None:
-            continue
-        items = value if isinstance(value, tuple) else (value,)
-        for v in items:
-            if meta.get("choices") is not None and v not in meta["choices"]:
-                raise _fail(section, f.name, value, f"must be one of {meta['choices']}")
-            lo, hi = meta.get("lo"), meta.get("hi")
-            if isinstance(v, str):  # a word of an int | str field ("auto"): no bounds
-                continue
-            if lo is not None and v < lo or hi is not None and v > hi:
-                rng = f"[{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
-                raise _fail(section, f.name, value, f"must be in {rng}")
-
-
-def _check_auto_or_int(section: str, obj: Any, name: str) -> None:
-    """A field that is the word "auto" or an integer within its metadata's bounds; any other
-    value is refused with one message naming both."""
-    value = getattr(obj, name)
-    meta = next(f.metadata for f in dataclasses.fields(obj) if f.name == name)
-    lo, hi = meta.get("lo"), meta.get("hi")
-    if value == AUTO:
-        return
-    if isinstance(value, bool) or not isinstance(value, int) or \
-            lo is not None and value < lo or hi is not None and value > hi:
-        rng = f" in [{lo}, {hi}]" if hi is not None else f" >= {lo}" if lo is not None else ""
-        raise _fail(section, name, value, f'must be an integer{rng} or "auto"')
-
-
-N_INPUTS = 41  # SPEC §1.4: the controller input vector, bias included
-# SPEC §6.8: every float gene of the tissue is k / GENE_GRID for an integer k in its range.
-GENE_GRID = 128
-WEIGHT_UNITS = (-128, 128)  # u, w, θ1, θ2: k = −128..128
-CONC_UNITS = (2, 128)  # conc: k = 2..128
-BASIS, PRIMITIVES = "basis", "primitives"
-AUTO = "auto"  # evaluation.batch_size / robot_unroll chosen for the device
-N_BEHAVIOURS = {BASIS: 12, PRIMITIVES: 20}
+from antjax.config.spec import (
+    AUTO,
+    BASIS,
+    FIXED_MAX_FAN_IN,
+    MAX_SEED,
+    N_BEHAVIOURS,
+    N_INPUTS,
+    PRIMITIVES,
+)
+from antjax.config.validation import _check_auto_or_int, _check_fields, _fail, _spec
 
 
 @dataclass(frozen=True)
@@ -339,11 +232,6 @@ class ESConfig:
             raise _fail("es", "clip", self.clip, "must be [lo, hi] with lo < hi")
 
 
-# Fan-in limit of the FC / PC units: weights read at 2**-14 keep float32 net inputs exact
-# (see antjax/controllers/fixed.py).
-FIXED_MAX_FAN_IN = 1023
-
-
 @dataclass(frozen=True)
 class FixedConfig:
     """The FC / PC baselines of SPEC §4 (TOML section ``[fixed]``)."""
@@ -397,10 +285,6 @@ class CueConfig:
 SECTIONS: dict[str, type] = {"world": WorldConfig, "tissue": TissueConfig, "ga": GAConfig,
                              "evaluation": EvaluationConfig, "es": ESConfig,
                              "fixed": FixedConfig, "cues": CueConfig}
-
-
-# jax.random.key(seed) keeps 32 bits of the seed (x64 off): larger seeds would alias smaller ones
-MAX_SEED = 2**32 - 1
 
 
 @dataclass(frozen=True)
@@ -481,113 +365,3 @@ class RunConfig:
             out[name] = {k: list(v) if isinstance(v, tuple) else v
                          for k, v in section.items() if v is not None}
         return out
-
-
-def to_toml(config: dict[str, Any]) -> str:
-    """A config dict (top-level scalars, then one table per section) as TOML text."""
-    def value(v):
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-        if isinstance(v, list):
-            return "[" + ", ".join(value(x) for x in v) + "]"
-        return repr(v)
-
-    lines = [f"{k} = {value(v)}" for k, v in config.items() if not isinstance(v, dict)]
-    for name, table in config.items():
-        if isinstance(table, dict):
-            lines += ["", f"[{name}]"] + [f"{k} = {value(v)}" for k, v in table.items()]
-    return "\n".join(lines) + "\n"
-
-
-# Settings that existed once, with why they went (a config that still sets one is refused).
-REMOVED_KEYS = {("tissue", "tie_tolerance"): "SPEC §6.8 made concentration ties exact"}
-
-
-def build_section(name: str, values: dict[str, Any]) -> Any:
-    """Build a section dataclass from a TOML table, rejecting unknown keys by name."""
-    if name not in SECTIONS:
-        raise ValueError(f"unknown config section [{name}]: allowed are {sorted(SECTIONS)}")
-    cls = SECTIONS[name]
-    known = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - known)
-    for key in unknown:
-        if (name, key) in REMOVED_KEYS:
-            raise ValueError(f"{name}.{key} is no longer a setting: {REMOVED_KEYS[name, key]}; "
-                             "delete it from the config")
-    if unknown:
-        raise ValueError(f"unknown key {name}.{unknown[0]}: allowed keys are {sorted(known)}")
-    return cls(**values)
-
-
-def load_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file into a dict, with the file named in any syntax error."""
-    if Path(path).is_dir():
-        raise ValueError(f"{path} is a folder, not a TOML config file")
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{path}: invalid TOML: {err}") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{path} is not a TOML text file (not UTF-8 text)") from None
-    except OSError as err:
-        if isinstance(err, FileNotFoundError):
-            raise
-        raise ValueError(f"{path}: cannot be read ({err.strerror})") from None
-
-
-def load_world(path: str | Path) -> WorldConfig:
-    """The ``[world]`` section of a TOML config file."""
-    return build_section("world", load_toml(path).get("world", {}))
-
-
-def parse_override(text: str) -> tuple[str, str, Any]:
-    """``section.key=value`` (value in TOML syntax, bare words read as strings)."""
-    name, sep, raw = text.partition("=")
-    section, dot, key = name.strip().partition(".")
-    if not sep or not dot or not key:
-        raise ValueError(f"--set {text!r}: expected section.key=value, e.g. world.n_robots=8")
-    try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw.strip()
-    return section, key, value
-
-
-TOP_LEVEL = ("controller", "algorithm", "seed")
-
-
-def load_run(path: str | Path | None, overrides: list[str] = ()) -> RunConfig:
-    """A ``RunConfig`` from a TOML file (defaults where absent) with ``--set`` overrides.
-
-    Overrides are ``section.key=value``; the top-level keys are ``run.controller``,
-    ``run.algorithm`` and ``run.seed`` (or plain ``controller=...``, ``seed=...``).
-    """
-    raw = dict(load_toml(path)) if path is not None else {}
-    for name in SECTIONS:
-        if not isinstance(raw.get(name, {}), dict):
-            raise ValueError(f"{name} = {raw[name]!r} is not allowed: [{name}] must be a "
-                             "table of settings")
-    tables = {name: dict(raw.pop(name, {})) for name in SECTIONS}
-    top = {k: raw.pop(k) for k in TOP_LEVEL if k in raw}
-    if raw:
-        key = sorted(raw)[0]
-        raise ValueError(f"unknown config key or section {key!r}: allowed sections are "
-                         f"{sorted(SECTIONS)} and top-level keys {list(TOP_LEVEL)}")
-    for text in overrides:
-        if "." not in text.partition("=")[0]:
-            text = "run." + text
-        section, key, value = parse_override(text)
-        if section == "run":
-            if key not in TOP_LEVEL:
-                raise ValueError(f"--set {text!r}: top-level keys are {list(TOP_LEVEL)}")
-            top[key] = value
-        elif section in tables:
-            tables[section][key] = value
-        else:
-            raise ValueError(f"--set {text!r}: unknown section {section!r}, "
-                             f"allowed are {sorted(SECTIONS)} and run")
-    sections = {name: build_section(name, values) for name, values in tables.items()}
-    return RunConfig(**sections, **top)
