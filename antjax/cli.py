@@ -30,10 +30,9 @@ import numpy as np
 from antjax.config import load_run
 from antjax.evolve import baseline, champion, plot
 from antjax.evolve import run as runs
-from antjax.evolve.folder import Busy
+from antjax.evolve.folder import Busy, replace_text
 from antjax.evolve.loop import Stopped
 from antjax.evolve.plan import dry_run
-from antjax.world import render
 from antjax.world.scripted import BASELINES
 from antjax.world.sim import random_policy, rollout
 from antjax.world.state import WorldParams, to_numpy
@@ -97,11 +96,9 @@ def cmd_episode(args) -> dict:
     traj = to_numpy(traj)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    render.render_gif(params, traj, out / "episode.gif", every=args.every)
-    final = jax.tree_util.tree_map(lambda a: a[-1], traj)
-    render.render_png(params, final, out / "snapshot.png", trajectories=traj.pos)
+    champion.write_episode(params, traj, out / "episode.gif", out / "snapshot.png", args.every)
     summary = {k: np.asarray(v).item() for k, v in metrics.items()}
-    (out / "metrics.json").write_text(json.dumps(summary, indent=2) + "\n")
+    replace_text(out / "metrics.json", json.dumps(summary, indent=2) + "\n")
     return summary
 
 

@@ -349,3 +349,84 @@ def test_corrupted_fallback_prints_one_warning_line_per_bad_step(done, tmp_path,
     assert "Traceback" not in err and "Event loop is closed" not in err
     warned = [line for line in err.splitlines() if "warning" in line]
     assert len(warned) == 1 and warned[0].startswith("antjax: warning: checkpoint step 3")
+
+
+# --- issue 28 item 1: never a write through a link ----------------------------------------
+
+def outside_file(tmp_path, name="outside.txt") -> Path:
+    path = tmp_path / name
+    path.write_text("keep me\n")
+    return path
+
+
+def test_a_lock_file_that_is_a_link_is_refused_and_its_target_kept(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    target = outside_file(tmp_path)
+    run_folder.lock_path(folder).symlink_to(target)
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "4",
+                     "--no-render"]) == 2
+    one_error_line(capsys, f"lock file {run_folder.lock_path(folder)} is a symbolic link")
+    assert target.read_text() == "keep me\n"
+    assert int(runs.open_run(folder).load_latest().generation) == 3  # nothing ran
+
+
+def test_a_lock_file_that_is_a_hard_link_is_refused(tmp_path):
+    target = outside_file(tmp_path)
+    os.link(target, run_folder.lock_path(tmp_path / "run"))
+    with pytest.raises(run_folder.LinkRefused, match="a hard link"), \
+            run_folder.locked(tmp_path / "run"):
+        pass
+    assert target.read_text() == "keep me\n"
+
+
+@pytest.mark.parametrize("name", [run_folder.METRICS_FILE, run_folder.CHECKPOINTS])
+def test_a_linked_log_or_checkpoint_folder_is_refused_by_name(done, tmp_path, capsys, name):
+    folder = copy(done, tmp_path)
+    moved = tmp_path / f"outside-{name}"
+    (folder / name).rename(moved)
+    (folder / name).symlink_to(moved)
+    before = files(moved) if moved.is_dir() else moved.read_bytes()
+    for argv in (["evolve", "--resume", str(folder), "--generations", "4", "--no-render"],
+                 ["evaluate", str(folder), "--scenarios", "1"], ["plot", str(folder)]):
+        assert cli.main(argv) == 2
+        one_error_line(capsys, f"run folder {folder} holds symbolic links ({name})")
+    assert (files(moved) if moved.is_dir() else moved.read_bytes()) == before
+    assert not run_folder.lock_path(folder).exists()
+
+
+@pytest.mark.parametrize("argv, name", [(["plot"], run_folder.PLOT_FILE),
+                                        (["render"], "episode.gif")])
+def test_plot_and_render_never_overwrite_a_linked_output(done, tmp_path, capsys, argv, name):
+    folder = copy(done, tmp_path)
+    target = outside_file(tmp_path, "outside" + Path(name).suffix)
+    (folder / name).symlink_to(target)
+    assert cli.main([*argv, str(folder)]) == 2
+    one_error_line(capsys, "symbolic links", name)
+    assert target.read_text() == "keep me\n"
+
+
+def test_outputs_replace_a_link_at_their_path_instead_of_writing_through_it(tmp_path):
+    target = outside_file(tmp_path)
+    out = tmp_path / "out.txt"
+    out.symlink_to(target)
+    run_folder.replace_text(out, "new\n")
+    assert not out.is_symlink() and out.read_text() == "new\n"
+    assert target.read_text() == "keep me\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.txt", "outside.txt"]
+
+
+def test_the_log_is_never_appended_through_a_link(tmp_path):
+    target = outside_file(tmp_path)
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / run_folder.METRICS_FILE).symlink_to(target)
+    with pytest.raises(run_folder.LinkRefused, match="metrics.jsonl is a symbolic link"):
+        run_folder.append_metrics(tmp_path / "run" / run_folder.METRICS_FILE,
+                                  {"generation": 0}, 0.1)
+    assert target.read_text() == "keep me\n"
+
+
+def test_a_refused_resume_leaves_no_lock_file(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "1"]) == 2
+    one_error_line(capsys, "below the 3 generations")
+    assert not run_folder.lock_path(folder).exists()

@@ -11,6 +11,7 @@ import numpy as np
 from antjax.config import RunConfig
 from antjax.engine import memory
 from antjax.evolve.evaluate import episode_table, scenario_keys
+from antjax.evolve.folder import replaced
 from antjax.evolve.run import open_run
 from antjax.stats import mean_ci
 from antjax.world import render
@@ -165,8 +166,17 @@ def render_champion(folder: str | Path, out: str | Path | None = None, scenario:
     folder = Path(folder)
     gif = Path(out) if out else folder / "episode.gif"
     params, traj, metrics = champion_episode(folder, scenario)
-    render.render_gif(params, traj, gif, every=every)
-    png = gif.with_suffix(".png")
-    final = jax.tree_util.tree_map(lambda a: a[-1], traj)
-    render.render_png(params, final, png, trajectories=traj.pos)
+    png = write_episode(params, traj, gif, gif.with_suffix(".png"), every)
     return {"gif": str(gif), "png": str(png), "scenario": scenario, **metrics}
+
+
+def write_episode(params, traj, gif: Path, png: Path, every: int = 1) -> Path:
+    """An episode's GIF (every ``every``-th state) and its final snapshot PNG with the
+    trajectories, each written to a temporary sibling and renamed over its path (never
+    through a link there); returns ``png``."""
+    with replaced(gif) as tmp:
+        render.render_gif(params, traj, tmp, every=every)
+    final = jax.tree_util.tree_map(lambda a: a[-1], traj)
+    with replaced(png) as tmp:
+        render.render_png(params, final, tmp, trajectories=traj.pos)
+    return png

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import shutil
 import signal
 import sys
 import threading
@@ -32,6 +33,8 @@ import orbax.checkpoint as ocp
 from antjax.evolve.faults import fault_point
 
 _FORMAT = 1
+LIST_TRIES = 5  # listings of the steps before a step vanishing under them is an error
+TMP_MARK = ".orbax-checkpoint-tmp"  # orbax's name for a step still being written
 
 
 class CheckpointError(RuntimeError):
@@ -140,16 +143,45 @@ class CheckpointStore:
         check_directory(directory)
         self.directory = Path(directory).absolute()
         self.keep = keep
-        self.directory.mkdir(parents=True, exist_ok=True)
-        # Pruning is done here, by step number: orbax's max_to_keep prunes by save time.
-        self._manager = ocp.CheckpointManager(
-            self.directory, options=ocp.CheckpointManagerOptions(create=True)
-        )
+        self._opened = None  # the orbax manager, made (and the directory) at the first need
+
+    @property
+    def _manager(self) -> ocp.CheckpointManager:
+        """The orbax manager over :attr:`directory`, which it creates: only a writer (a save)
+        or a directory that exists makes one, so a reader leaves no ``checkpoints/`` behind."""
+        if self._opened is None:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            # Pruning is done here, by step number: orbax's max_to_keep prunes by save time.
+            self._opened = ocp.CheckpointManager(
+                self.directory, options=ocp.CheckpointManagerOptions(create=True))
+        return self._opened
 
     def steps(self) -> list[int]:
-        """All steps present on disk (readable or not), ascending."""
-        self._manager.reload()
-        return sorted(int(s) for s in self._manager.all_steps())
+        """All steps present on disk (readable or not), ascending; listed again when a step
+        vanishes while it is listed (a writer pruning it under this reader)."""
+        if not self.directory.is_dir():
+            return []
+        for attempt in range(LIST_TRIES):
+            try:
+                self._manager.reload()
+                return sorted(int(s) for s in self._manager.all_steps())
+            except FileNotFoundError:
+                if attempt == LIST_TRIES - 1:
+                    raise
+
+    def clean_temporaries(self) -> list[str]:
+        """Remove the unfinished steps a killed writer left (orbax's
+        ``*.orbax-checkpoint-tmp-*`` directories); only a writer holding the folder's lock
+        may call it (a reader would delete a save in flight). Returns their names."""
+        if not self.directory.is_dir():
+            return []
+        leftovers = sorted(p for p in self.directory.iterdir() if TMP_MARK in p.name)
+        for p in leftovers:
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            else:
+                p.unlink()
+        return [p.name for p in leftovers]
 
     def save(self, step: int, state, meta: dict) -> None:
         """Write ``state`` (a pytree of arrays, or a :class:`Document`) and ``meta`` as
@@ -233,31 +265,42 @@ class CheckpointStore:
 
         ``like`` is a pytree (arrays or ``jax.ShapeDtypeStruct``) with the saved structure,
         shapes and dtypes, or :class:`Document` for a document checkpoint. Bad steps are
-        skipped with a warning; if none is readable, raise :class:`CheckpointError`.
+        skipped with a warning; a step that vanished since it was listed (a writer pruned it
+        under this reader) is skipped without one, and the steps are listed again when every
+        listed one vanished. If none is readable, raise :class:`CheckpointError`.
         """
-        steps = self.steps()
-        if not steps:
-            raise CheckpointError(f"no checkpoints found in {self.directory}")
-        failures = []
+        failures: dict[int, str] = {}  # bad step: why (each warned about once)
         _silence_closed_loop_stragglers()  # before the reads: stragglers come at once
-        for step in reversed(steps):
-            try:
-                state, meta = self._restore(step, like)
-            except Exception as e:  # any failure at all means "not readable"
-                reason = _reason(e)
-                failures.append(f"step {step} ({reason})")
-                warnings.warn(
-                    f"checkpoint step {step} in {self.directory} is unreadable or corrupted "
-                    f"({reason}); falling back to an earlier step",
-                    stacklevel=2,
-                )
-                continue
-            return step, state, meta
-        raise CheckpointError(f"no readable checkpoint in {self.directory}: " + "; ".join(failures))
+        for _ in range(LIST_TRIES):
+            vanished = False
+            for step in reversed(self.steps()):
+                if step in failures:
+                    continue
+                try:
+                    state, meta = self._restore(step, like)
+                except Exception as e:  # any failure at all means "not readable"
+                    if not (self.directory / str(step)).exists():
+                        vanished = True  # pruned under us: the next newest, no warning
+                        continue
+                    failures[step] = reason = _reason(e)
+                    warnings.warn(
+                        f"checkpoint step {step} in {self.directory} is unreadable or "
+                        f"corrupted ({reason}); falling back to an earlier step",
+                        stacklevel=2,
+                    )
+                    continue
+                return step, state, meta
+            if not vanished:
+                break
+        if not failures:
+            raise CheckpointError(f"no checkpoints found in {self.directory}")
+        raise CheckpointError(f"no readable checkpoint in {self.directory}: "
+                              + "; ".join(f"step {s} ({r})" for s, r in failures.items()))
 
     def close(self) -> None:
         """Finish pending writes and release the orbax manager."""
-        self._manager.close()
+        if self._opened is not None:
+            self._opened.close()
 
     def __enter__(self) -> CheckpointStore:
         return self

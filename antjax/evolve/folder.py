@@ -13,18 +13,26 @@ and beside it ``<folder>.lock``, which every writer of the folder holds (:func:`
 evolve, resume, the cached evaluations. Everything in it is data (TOML, JSON, arrays), never
 code. ``config.toml`` and ``evaluations.json`` are replaced atomically; a crash can tear only
 the last line of ``metrics.jsonl``, which readers skip and a resume cuts back, with a warning
-naming the file. Every other module reads and writes these through this one (no matplotlib
-here: reading the metrics of a study must not import a plotting library).
+naming the file.
+
+Nothing is ever written through a link: a folder that holds a symbolic link is refused
+(:func:`check_no_links`), files are replaced by a temporary sibling created exclusively and
+renamed over them (:func:`replaced`), the log is appended without following a link, and the
+lock file is created exclusively and never followed. Every other module reads and writes
+these through this one (no matplotlib here: reading the metrics of a study must not import a
+plotting library).
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import hashlib
 import json
 import os
 import socket
+import stat
 import sys
 import time
 import warnings
@@ -71,20 +79,73 @@ def config_hash(run: RunConfig) -> str:
     return hashlib.sha256(to_toml(d).encode()).hexdigest()[:16]
 
 
-def _replace(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (a temporary sibling, fsynced, renamed over it):
-    a crash leaves the old file or the new one, never a torn one."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w") as fh:
+class LinkRefused(ValueError):
+    """A run folder (or a file antjax would write) that is a symbolic link."""
+
+
+def _links(folder: Path) -> list[Path]:
+    """The symbolic links inside ``folder`` (at any depth; none followed)."""
+    found = []
+    for root, dirs, names in os.walk(folder):
+        found += [Path(root, n) for n in dirs + names if os.path.islink(os.path.join(root, n))]
+    return sorted(found)
+
+
+def check_no_links(folder: str | Path) -> None:
+    """Refuse a run folder that holds symbolic links (``LinkRefused`` naming them): a write
+    through one (the log, a checkpoint, a plot) would land outside the folder. The folder
+    itself may be a link (a run kept on another disk): everything below it is checked."""
+    links = _links(Path(folder))
+    if links:
+        names = ", ".join(str(p.relative_to(folder)) for p in links[:3])
+        more = f" and {len(links) - 3} more" if len(links) > 3 else ""
+        raise LinkRefused(f"run folder {folder} holds symbolic links ({names}{more}): antjax "
+                          "never writes through a link (it would write outside the folder); "
+                          "replace them with the files or folders themselves")
+
+
+def _exclusive(path: Path) -> int:
+    """A descriptor of ``path``, a new file created exclusively (never a link's target): a
+    leftover of a crashed writer of the same name is removed first."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW
+    try:
+        return os.open(path, flags, 0o644)
+    except FileExistsError:
+        path.unlink()
+        return os.open(path, flags, 0o644)
+
+
+@contextlib.contextmanager
+def replaced(path: str | Path):
+    """Yield a temporary sibling of ``path`` (same suffix, so writers that pick the format
+    by the name keep it; created exclusively, never through a link) for the caller to write;
+    it is fsynced and renamed over ``path`` (which replaces a link there, never follows it)
+    when the block ends, removed if it raises. A crash leaves the old file or the new one."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    os.close(_exclusive(tmp))
+    try:
+        yield tmp
+        fd = os.open(tmp, os.O_RDONLY | os.O_NOFOLLOW)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def replace_text(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (:func:`replaced`)."""
+    with replaced(path) as tmp, open(tmp, "w") as fh:
         fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    tmp.replace(path)
 
 
 def write_config(folder: str | Path, run: RunConfig) -> None:
     """Write ``run`` as the folder's ``config.toml`` (atomically)."""
-    _replace(Path(folder) / CONFIG_FILE, to_toml(run.to_dict()))
+    replace_text(Path(folder) / CONFIG_FILE, to_toml(run.to_dict()))
 
 
 def is_run(folder: str | Path) -> bool:
@@ -97,6 +158,7 @@ def read_config(folder: str | Path, overrides: list[str] = (), force: bool = Fal
     path = Path(folder) / CONFIG_FILE
     if not path.exists():
         raise ValueError(f"{folder} is not a run folder: {CONFIG_FILE} is missing")
+    check_no_links(folder)
     saved = load_run(path)
     run = load_run(path, list(overrides))
     if config_hash(run) != config_hash(saved) and not force:
@@ -115,12 +177,26 @@ def _metrics_path(path: str | Path) -> Path:
 
 def append_metrics(path: str | Path, metrics: dict, seconds: float) -> None:
     """Append one generation's record (scalars) and its wall time as a line of
-    ``metrics.jsonl`` (``path``: the file or its run folder), in one write."""
+    ``metrics.jsonl`` (``path``: the file or its run folder), in one write, on disk (fsynced)
+    when this returns: its checkpoint, written next, never outlives it. A log that is a
+    symbolic link is refused (``LinkRefused``), not followed."""
     line = {k: np.asarray(v).item() for k, v in metrics.items()} | {"seconds": seconds}
     path = _metrics_path(path)
     fault_point("metrics", path)
-    with open(path, "a") as fh:
-        fh.write(json.dumps(line) + "\n")
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    except OSError as err:
+        if err.errno == errno.ELOOP:
+            raise LinkRefused(f"{path} is a symbolic link: antjax never appends through a "
+                              "link; replace it with the file itself") from None
+        raise
+    try:
+        data = (json.dumps(line) + "\n").encode()
+        if os.write(fd, data) != len(data):
+            raise OSError(errno.ENOSPC, f"{path}: the line was written only in part")
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def _records(path: Path) -> tuple[list[dict], bool]:
@@ -197,7 +273,7 @@ def truncate_metrics(path: str | Path, generation: int) -> None:
         _warn_torn(path)
     keep = [r for r in rows if r["generation"] <= generation]
     if torn or len(keep) < len(rows):
-        _replace(path, "".join(json.dumps(r) + "\n" for r in keep))
+        replace_text(path, "".join(json.dumps(r) + "\n" for r in keep))
 
 
 def clear_metrics(path: str | Path) -> None:
@@ -231,7 +307,7 @@ def cached_evaluation(folder: str | Path, key: dict, evaluate) -> dict:
     with locked(folder):
         cache = json.loads(path.read_text()) if path.exists() else {}
         cache.setdefault(name, result)
-        _replace(path, json.dumps(cache, indent=1) + "\n")
+        replace_text(path, json.dumps(cache, indent=1) + "\n")
     return cache[name]
 
 
@@ -271,11 +347,38 @@ class Lock:
         self.discarded = self.outermost  # an inner holder's caller still holds the file
 
 
-def _acquire(path: Path, folder, wait: bool) -> int:
-    """An open descriptor of ``path`` holding its flock (checked to be the file that is at
-    ``path`` now: a holder that discarded it may have unlinked the one we waited on)."""
+def _open_lock(path: Path) -> tuple[int, bool]:
+    """(descriptor, created) of the lock file ``path``: an existing one opened without
+    following a link, else a new one created exclusively (never a link's target). A link,
+    a hard-linked file or anything but a plain file there is refused (``LinkRefused``): the
+    holder writes into the lock, which must not land outside the results tree."""
     while True:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)  # no truncation: holder's info
+        try:
+            fd, created = os.open(path, os.O_RDWR | os.O_NOFOLLOW), False
+        except FileNotFoundError:
+            try:
+                fd, created = os.open(path, os.O_RDWR | os.O_CREAT | os.O_EXCL
+                                      | os.O_NOFOLLOW, 0o644), True
+            except FileExistsError:
+                continue  # another process made it in between: open theirs
+        except OSError as err:
+            if err.errno != errno.ELOOP:
+                raise
+            fd = None
+        info = None if fd is None else os.fstat(fd)
+        if info is None or not stat.S_ISREG(info.st_mode) or info.st_nlink != 1:
+            if fd is not None:
+                os.close(fd)
+            raise LinkRefused(f"lock file {path} is a symbolic link, a hard link or not a "
+                              "plain file: antjax never writes through one; remove it")
+        return fd, created
+
+
+def _acquire(path: Path, folder, wait: bool) -> tuple[int, bool]:
+    """(descriptor, created) of ``path`` holding its flock (checked to be the file that is
+    at ``path`` now: a holder that discarded it may have unlinked the one we waited on)."""
+    while True:
+        fd, created = _open_lock(path)  # no truncation: the holder's info
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
         except BlockingIOError:
@@ -284,8 +387,8 @@ def _acquire(path: Path, folder, wait: bool) -> int:
             raise Busy(f"run folder {folder} is in use by {holder}; wait for it to finish "
                        "or stop it") from None
         try:
-            if os.stat(path).st_ino == os.fstat(fd).st_ino:
-                return fd
+            if os.stat(path, follow_symlinks=False).st_ino == os.fstat(fd).st_ino:
+                return fd, created
         except FileNotFoundError:
             pass
         os.close(fd)
@@ -295,9 +398,11 @@ def _acquire(path: Path, folder, wait: bool) -> int:
 def locked(folder: str | Path, wait: bool = True):
     """Hold the exclusive lock of run folder ``folder`` (``flock`` on ``<folder>.lock``,
     released when the process dies, so a crash never leaves a stale lock); yields a
-    :class:`Lock`. Every writer of a run folder holds it: evolve and resume for the whole
-    run, the cached evaluations while they are replaced. The holder writes its pid, host and
-    command into the lock file.
+    :class:`Lock`. A lock file this holder created is removed when it is released (a refused
+    command leaves no ``<folder>.lock``; a waiter on the removed file tries again). Every
+    writer of a run folder holds it: evolve and resume for the whole run, the cached
+    evaluations while they are replaced. The holder writes its pid, host and command into
+    the lock file.
 
     Re-entrant within a process (an experiment that holds it can resume the run). ``wait``
     False: raise :class:`Busy`, naming the holder, at once instead of waiting for it."""
@@ -311,7 +416,7 @@ def locked(folder: str | Path, wait: bool = True):
             _HELD[name] -= 1
         return
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd = _acquire(path, folder, wait)
+    fd, created = _acquire(path, folder, wait)
     lock = Lock(outermost=True)
     try:
         info = {"pid": os.getpid(), "host": socket.gethostname(),
@@ -323,7 +428,7 @@ def locked(folder: str | Path, wait: bool = True):
             yield lock
         finally:
             del _HELD[name]
-            if lock.discarded:
+            if lock.discarded or created:  # a lock it made: leave nothing behind
                 path.unlink(missing_ok=True)
             else:
                 os.ftruncate(fd, 0)

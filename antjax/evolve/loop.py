@@ -42,12 +42,14 @@ class Run:
     """An open run folder: its algorithm, checkpoints and metrics log.
 
     ``seed`` draws generation 0 (``jax.random.key(seed)``); ``config``, when the run has one,
-    is the run's config, whose hash goes into every checkpoint."""
+    is the run's config, whose hash goes into every checkpoint. A folder holding a symbolic
+    link is refused (:func:`antjax.evolve.folder.check_no_links`)."""
 
     def __init__(self, folder: str | Path, algorithm, *, seed: int = 0,
                  checkpoint_every: int = 10, keep_checkpoints: int = 3,
                  config: RunConfig | None = None):
         self.folder, self.algorithm, self.config = Path(folder), algorithm, config
+        run_folder.check_no_links(self.folder)
         self.seed, self.checkpoint_every = seed, checkpoint_every
         self.store = algorithm.checkpoints(self.folder / run_folder.CHECKPOINTS,
                                            keep_checkpoints)

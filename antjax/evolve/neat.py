@@ -253,6 +253,9 @@ class NEATCheckpoints:
     def save(self, step: int, state: NEATState, meta: dict) -> None:
         self.store.save(step, self.algorithm.encode(state), meta)
 
+    def clean_temporaries(self) -> list[str]:
+        return self.store.clean_temporaries()
+
     def restore_latest(self, like=None) -> tuple[int, NEATState, dict]:
         """(step, state, meta) of the newest readable checkpoint (bad ones are skipped with a
         warning); ``ValueError`` when it is malformed, was written with other NEAT settings,

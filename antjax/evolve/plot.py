@@ -8,7 +8,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from antjax.evolve.folder import PLOT_FILE, read_config, read_metrics
+from antjax.evolve.folder import PLOT_FILE, read_config, read_metrics, replaced
 
 __all__ = ["fitness_figure", "plot_run", "read_metrics"]  # read_metrics: the notebook's import
 # the columns fitness_figure draws (best_decision too, where the controller has it)
@@ -45,5 +45,6 @@ def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
     out = Path(out) if out else folder / PLOT_FILE
     threshold = read_config(folder).evaluation.solution_threshold
     metrics = read_metrics(folder, require=PLOTTED)
-    fitness_figure(metrics, folder.name, threshold).savefig(out)
+    with replaced(out) as tmp:
+        fitness_figure(metrics, folder.name, threshold).savefig(tmp)
     return out

@@ -147,6 +147,7 @@ def resume(folder: str | Path, generations: int | None = None, overrides: list[s
         _check_same_state(make_algorithm(saved), algorithm)
     with locked(folder, wait=False):
         r = _run_of(folder, run, algorithm)
+        r.store.clean_temporaries()  # steps a killed writer left unfinished
         state = r.restore()
         done = -1 if state is None else int(state.generation)
         if run.ga.generations < done:
