@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
+import math
 import signal
 import sys
 import warnings
@@ -27,7 +29,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from antjax.config import load_run
+from antjax.config import MAX_SEED, load_run
 from antjax.evolve import baseline, champion, plot
 from antjax.evolve import run as runs
 from antjax.evolve.folder import Busy, replace_text
@@ -102,6 +104,37 @@ def cmd_episode(args) -> dict:
     return summary
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors (a missing argument, a flag that is not a number, a value out
+    of its range) as one ``antjax: error:`` line and exit status 2, not the usage block."""
+
+    def error(self, message):
+        self.exit(2, f"antjax: error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def _number(kind, lo: float, hi: float | None = None):
+    """An argparse type: a finite ``kind`` (int or float) in ``[lo, hi]``, else an error
+    naming the range."""
+    name = "an integer" if kind is int else "a number"
+    allowed = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {name}; must be {name} "
+                                             f"{allowed}") from None
+        if not math.isfinite(value) or value < lo or (hi is not None and value > hi):
+            raise argparse.ArgumentTypeError(f"{text} is not allowed: must be {name} "
+                                             f"{allowed}")
+        return value
+
+    return parse
+
+
+POSITIVE = _number(int, 1)  # --every: every k-th state, k >= 1
+
+
 def _overrides(p):
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a config value (TOML syntax), repeatable")
@@ -115,7 +148,7 @@ def _world_options(p):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="antjax", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="antjax", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     ev = sub.add_parser("evolve", help="evolve a population (new run or --resume)")
@@ -127,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--dry-run", action="store_true", help="print shapes, memory estimate, "
                     "chunking and engine as JSON; run nothing, write nothing")
     ev.add_argument("--no-render", action="store_true", help="skip the champion's GIF")
-    ev.add_argument("--every", type=int, default=1, help="GIF: render every k-th state")
+    ev.add_argument("--every", type=POSITIVE, default=1, help="GIF: render every k-th state")
     _overrides(ev)
     ev.set_defaults(run=cmd_evolve)
 
@@ -147,7 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     re.add_argument("dir")
     re.add_argument("--out", help="GIF path (default DIR/episode.gif)")
     re.add_argument("--scenario", type=int, default=0, help="held-out scenario index")
-    re.add_argument("--every", type=int, default=1)
+    re.add_argument("--every", type=POSITIVE, default=1, help="render every k-th state")
     re.set_defaults(run=cmd_render)
 
     pl = sub.add_parser("plot", help="fitness curves and tissue size of a run")
@@ -158,9 +191,10 @@ def build_parser() -> argparse.ArgumentParser:
     ep = sub.add_parser("episode", help="render a random-policy episode to GIF and PNG")
     ep.add_argument("config", nargs="?", help="TOML config (defaults of SPEC.md if omitted)")
     ep.add_argument("--out", default="runs/episode", help="output folder")
-    ep.add_argument("--seed", type=int, default=0)
-    ep.add_argument("--p", type=float, default=0.5, help="trigger probability per behaviour")
-    ep.add_argument("--every", type=int, default=1, help="render every k-th state")
+    ep.add_argument("--seed", type=_number(int, 0, MAX_SEED), default=0)
+    ep.add_argument("--p", type=_number(float, 0, 1), default=0.5,
+                    help="trigger probability per behaviour")
+    ep.add_argument("--every", type=POSITIVE, default=1, help="render every k-th state")
     _overrides(ep)
     ep.set_defaults(run=cmd_episode)
     return parser
@@ -170,14 +204,31 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
     print(f"antjax: warning: {message}", file=sys.stderr if file is None else file)
 
 
+def _first_line(err: BaseException) -> str:
+    """An error's message cut to its first line (the promise is one line)."""
+    lines = str(err).strip().splitlines()
+    return lines[0] if lines else type(err).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as done:  # --help (0) or a bad argument (2, one line written)
+        return done.code
+    logging.getLogger("absl").setLevel(logging.CRITICAL)  # orbax's own reports of a failed
+    # save (a full disk, a second signal): the one line below says what happened instead
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _one_line_warning
             result = args.run(args)
     except (ValueError, OSError) as err:  # bad input, unwritable path, full disk: one line
-        print(f"antjax: error: {err}", file=sys.stderr)
+        print(f"antjax: error: {_first_line(err)}", file=sys.stderr)
+        return 2
+    except jax.errors.JaxRuntimeError as err:
+        if "RESOURCE_EXHAUSTED" not in str(err):
+            raise
+        print(f"antjax: error: out of memory ({_first_line(err)}); lower ga.population, "
+              "evaluation.scenarios or evaluation.batch_size", file=sys.stderr)
         return 2
     except Busy as err:  # another writer holds the run folder: try again later
         print(f"antjax: error: {err}", file=sys.stderr)

@@ -174,9 +174,8 @@ def test_baseline_command_prints_the_evaluate_json(capsys):
     assert out["baseline"] == "random" and out["scenarios"] == 5
     assert out["world"] == {"n_robots": 2, "beacon_on": True, "timesteps": 20, "handoffs": True}
     assert set(out) >= {"fitness", "handoffs", "brigade_ratio", "removed", "bucket_brigade"}
-    with pytest.raises(SystemExit) as err:
-        cli.main(["baseline", "smart"])
-    assert err.value.code == 2
+    assert cli.main(["baseline", "smart"]) == 2
+    assert capsys.readouterr().err.startswith("antjax: error: antjax baseline: argument name")
     assert cli.main(["baseline", "greedy", "--scenarios", "0"]) == 2
     assert "scenarios = 0 is not allowed" in capsys.readouterr().err
 

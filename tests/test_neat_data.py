@@ -14,6 +14,7 @@ import pytest
 from antjax import cli
 from antjax.config import load_run, to_toml
 from antjax.evolve import folder as run_folder
+from antjax.evolve import neat as neat_runs
 from antjax.evolve import neat_data
 from antjax.evolve import run as runs
 from antjax.evolve.checkpoint import CheckpointStore, Document
@@ -113,3 +114,40 @@ def test_a_crafted_pickle_in_a_run_folder_is_never_run(tmp_path, capsys, command
     err = capsys.readouterr().err.strip()
     assert err.startswith("antjax: error:") and "pickles" in err and "\n" not in err
     assert sorted(p.name for p in (folder / run_folder.CHECKPOINTS).iterdir()) == [pkl.name]
+
+
+def test_capacity_limit_hand_worked(neat_run):
+    """41 inputs, 12 outputs, no hidden node: 12 nodes and (41 + 12) · 12 = 636 connections
+    at first, one node and three connections more a generation, rounded to 16 / 128."""
+    folder, state = neat_run
+    config = runs.open_run(folder).algorithm._config()
+    assert config.genome_config.num_outputs == 12
+    assert neat_runs.capacity_limit(config, 0) == (16, 640)
+    assert neat_runs.capacity_limit(config, 4) == (16, 768)  # 16 nodes, 648 connections
+    assert neat_runs.capacity_limit(config, 21) == (48, 768)  # 33 nodes, 699 connections
+    limit = neat_runs.capacity_limit(config, state.population.generation)
+    assert all(c <= m for c, m in zip(state.capacity, limit, strict=True))  # a real run fits
+
+
+@pytest.mark.parametrize("change, needle", [
+    (lambda d: d.update(capacity=[10**9, 10**9]), "capacity [1000000000, 1000000000] is not "
+                                                   "allowed: a NEAT run at generation 4 needs "
+                                                   "at most [16, 768]"),
+    (lambda d: d.update(generation=10**9), "it holds generation 999999999"),
+])
+def test_a_forged_capacity_or_generation_is_refused_before_it_allocates(neat_run, tmp_path,
+                                                                        capsys, change, needle):
+    """The document's SHA-256 is unkeyed: a forged one passes the integrity check, so its
+    numbers are bounded by what a run can reach (issue 28 item 2)."""
+    folder, _ = neat_run
+    copy = tmp_path / "copy"
+    shutil.copytree(folder, copy)
+    data = json.loads(json.dumps(document(folder)))
+    change(data)
+    store = CheckpointStore(copy / run_folder.CHECKPOINTS)
+    step = store.steps()[-1]
+    store.save(step, Document(data), {"generation": step})
+    assert cli.main(["evaluate", str(copy), "--scenarios", "1"]) == 2
+    one_line = capsys.readouterr().err.strip()
+    assert one_line.startswith("antjax: error: NEAT checkpoint") and "\n" not in one_line
+    assert needle in one_line

@@ -430,3 +430,55 @@ def test_a_refused_resume_leaves_no_lock_file(done, tmp_path, capsys):
     assert cli.main(["evolve", "--resume", str(folder), "--generations", "1"]) == 2
     one_error_line(capsys, "below the 3 generations")
     assert not run_folder.lock_path(folder).exists()
+
+
+# --- issue 28 items 2-3: every size bounded before it allocates ----------------------------
+
+HUGE_HELD_OUT = "evaluation.held_out=1000000000000"
+
+
+def test_a_new_run_whose_held_out_evaluation_cannot_fit_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(tiny_toml(tmp_path)), "--out", str(out), "--no-render",
+                     "--set", HUGE_HELD_OUT]) == 2
+    one_error_line(capsys, "evaluation.held_out = 1000000000000 scenarios need at least")
+    assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def huge_held_out(tmp_path_factory):
+    """A run folder written before held_out was bounded: 10**12 held-out scenarios."""
+    folder = tmp_path_factory.mktemp("runs") / "huge"
+    run = load_run(None, TINY + [HUGE_HELD_OUT])
+    folder.mkdir()
+    run_folder.write_config(folder, run)
+    runs.make_run(folder, run).start(0, progress=None)
+    return folder
+
+
+@pytest.mark.parametrize("argv", [["evaluate"], ["render", "--scenario", str(10**11)],
+                                  ["render"]])
+def test_held_out_sizes_read_from_a_folder_are_bounded(huge_held_out, capsys, argv):
+    assert cli.main([argv[0], str(huge_held_out), *argv[1:]]) == 2
+    one_error_line(capsys, "evaluation.held_out = 1000000000000 scenarios need at least")
+    assert not (huge_held_out / "episode.gif").exists()
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["episode", "--p", "2"], "argument --p: 2 is not allowed: must be a number in [0, 1]"),
+    (["episode", "--p", "nan"], "argument --p: nan is not allowed"),
+    (["episode", "--seed", "-1"], "argument --seed: -1 is not allowed: must be an integer in "
+                                  "[0, 4294967295]"),
+    (["episode", "--seed", str(2**64)], f"argument --seed: {2**64} is not allowed"),
+    (["episode", "--every", "0"], "argument --every: 0 is not allowed: must be an integer >= 1"),
+    (["render", "DIR", "--every", "-2"], "argument --every: -2 is not allowed"),
+    (["evolve", "C", "--every", "0"], "argument --every: 0 is not allowed"),
+    (["evolve", "C", "--generations", "1.5"], "argument --generations: invalid int value"),
+    (["evaluate", "DIR", "--scenarios", "x"], "argument --scenarios: invalid int value"),
+])
+def test_flags_out_of_range_or_of_another_type_are_one_line(tmp_path, monkeypatch, capsys,
+                                                           argv, needle):
+    monkeypatch.chdir(tmp_path)  # episode's default --out is runs/episode
+    assert cli.main(argv) == 2
+    one_error_line(capsys, needle)
+    assert list(tmp_path.iterdir()) == []

@@ -208,3 +208,14 @@ def check_evaluation(run: RunConfig, scenarios: int, name: str = "--scenarios") 
     per_scenario, per_episode = scenario_bytes(WorldParams.from_config(run.world),
                                                run.evaluation.engine)
     _refuse(scenarios * (per_scenario + per_episode), f"{name} = {scenarios} scenarios")
+
+
+NEAT_SLOT_BYTES = (9, 14)  # a packed NEAT genome's bytes per node slot, per connection slot
+
+
+def check_neat_capacity(population: int, capacity: tuple[int, int]) -> None:
+    """Refuse a NEAT capacity (max_nodes, max_conns) whose packed population of
+    ``population`` genomes cannot fit in memory (``antjax.controllers.neat.PackedPopulation``:
+    bool, float32 and int32 per node slot; int32 ×2, float32 and two bools per connection)."""
+    need = population * sum(c * b for c, b in zip(capacity, NEAT_SLOT_BYTES, strict=True))
+    _refuse(need, f"a NEAT capacity of {list(capacity)} for {population} genomes")

@@ -36,8 +36,10 @@ def held_out_keys(run: RunConfig, n: int | None = None):
 
 def check_scenarios(run: RunConfig, scenarios: int | None) -> None:
     """Refuse a number of held-out scenarios that is not a positive integer, or whose
-    episodes cannot fit in memory (None: the run's ``evaluation.held_out``)."""
+    episodes cannot fit in memory (None: the run's ``evaluation.held_out``, as read from its
+    folder's config)."""
     if scenarios is None:
+        memory.check_evaluation(run, run.evaluation.held_out, "evaluation.held_out")
         return
     if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 1:
         raise ValueError(f"scenarios = {scenarios!r} is not allowed: must be an integer >= 1")
@@ -45,7 +47,9 @@ def check_scenarios(run: RunConfig, scenarios: int | None) -> None:
 
 
 def check_scenario_index(run: RunConfig, scenario: int) -> None:
-    """Refuse a held-out scenario index outside the run's ``evaluation.held_out`` ones."""
+    """Refuse a held-out scenario index outside the run's ``evaluation.held_out`` ones (whose
+    keys, drawn up to the index, must fit in memory)."""
+    check_scenarios(run, None)
     n = run.evaluation.held_out
     if isinstance(scenario, bool) or not isinstance(scenario, int) or not 0 <= scenario < n:
         raise ValueError(f"scenario = {scenario!r} is not allowed: must be in [0, {n - 1}], "

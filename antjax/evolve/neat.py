@@ -41,6 +41,8 @@ import numpy as np
 
 from antjax.config import AUTO, EvaluationConfig
 from antjax.controllers.neat import (
+    CONN_ROUND,
+    NODE_ROUND,
     NEATController,
     PackedPopulation,
     capacity_for,
@@ -49,6 +51,7 @@ from antjax.controllers.neat import (
     pad_population,
     round_up,
 )
+from antjax.engine import memory
 from antjax.evolve import neat_data
 from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm, Calls, generation_metrics
 from antjax.evolve.checkpoint import CheckpointStore, Document
@@ -225,9 +228,38 @@ class NEAT(Algorithm):
         if document.get("settings") != self.settings:
             raise ValueError(f"NEAT run was started with {document.get('settings')}, not "
                              f"{self.settings}; resuming with other settings is refused")
-        pop, rng, best, best_fitness, capacity = neat_data.decode(document, self._config())
+        config = self._config()
+        pop, rng, best, best_fitness, capacity = neat_data.decode(document, config)
+        _check_capacity(capacity, config, pop.generation, self.pop_size)
         return NEATState(pop, {"state": rng}, best, best_fitness, capacity,
                          self._scenarios(jax.random.key(self.seed)))
+
+
+def capacity_limit(config, generation: int) -> tuple[int, int]:
+    """The largest (max_nodes, max_conns) a run of ``config`` can need by ``generation``
+    reproductions: a genome starts with at most ``outputs + hidden`` nodes and
+    ``(inputs + hidden + outputs) · (hidden + outputs)`` connections (every node fed by every
+    input and node, self-loops included), and neat-python's reproduction
+    (a child takes its fitter parent's genes, then one ``mutate``: at most one node added
+    by splitting a connection, two connections with it, and one more connection) grows it by
+    at most one node and three connections a generation; rounded like ``capacity_for``."""
+    gc = config.genome_config
+    hidden, n_in, n_out = gc.num_hidden, gc.num_inputs, gc.num_outputs
+    return (round_up(n_out + hidden + generation, NODE_ROUND),
+            round_up((n_in + hidden + n_out) * (hidden + n_out) + 3 * generation, CONN_ROUND))
+
+
+def _check_capacity(capacity: tuple[int, int], config, generation: int,
+                    population: int) -> None:
+    """Refuse a checkpoint's capacity that no run could have reached by ``generation``
+    (:func:`capacity_limit`), or whose packed population cannot fit in memory, before
+    anything is packed (its SHA-256 is not a secret: anyone can write a valid one)."""
+    limit = capacity_limit(config, generation)
+    if any(c < 1 or c > m for c, m in zip(capacity, limit, strict=True)):
+        raise neat_data.Malformed(
+            f"capacity {list(capacity)} is not allowed: a NEAT run at generation {generation} "
+            f"needs at most {list(limit)} (max_nodes, max_conns)")
+    memory.check_neat_capacity(population, capacity)
 
 
 PICKLES = "gen-*.pkl"  # NEAT checkpoints of releases before issue 12: never read
@@ -264,7 +296,10 @@ class NEATCheckpoints:
         self.steps()
         step, document, meta = self.store.restore_latest(Document)
         try:
-            return step, self.algorithm.decode(document), meta
+            state = self.algorithm.decode(document)
+            if state.generation != step:
+                raise neat_data.Malformed(f"it holds generation {state.generation}")
+            return step, state, meta
         except ValueError as err:
             raise ValueError(f"NEAT checkpoint {step} in {directory}: {err}") from None
 

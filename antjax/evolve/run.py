@@ -59,9 +59,11 @@ def _with_generations(run: RunConfig, generations: int | None) -> RunConfig:
 
 
 def _checked_algorithm(run: RunConfig):
-    """The run's algorithm, once the memory it needs is known to fit."""
+    """The run's algorithm, once the memory it needs (training, and the evaluation of its
+    champion on ``evaluation.held_out`` scenarios) is known to fit."""
     algorithm = make_algorithm(run)
     memory.check_run(run, algorithm.controller)
+    memory.check_evaluation(run, run.evaluation.held_out, "evaluation.held_out")
     return algorithm
 
 
