@@ -13,6 +13,7 @@ import sys
 import warnings
 from pathlib import Path
 
+import orbax.checkpoint as ocp
 import pytest
 
 from antjax import cli
@@ -20,6 +21,7 @@ from antjax.config import load_run, to_toml
 from antjax.evolve import champion, loop
 from antjax.evolve import folder as run_folder
 from antjax.evolve import run as runs
+from antjax.evolve.checkpoint import CheckpointStore
 
 TINY = ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
         "ga.checkpoint_every=2", "evaluation.held_out=4", "world.n_resources=20"]
@@ -482,3 +484,59 @@ def test_flags_out_of_range_or_of_another_type_are_one_line(tmp_path, monkeypatc
     assert cli.main(argv) == 2
     one_error_line(capsys, needle)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_step_pruned_under_a_reader_gives_the_next_newest_without_a_warning(
+        done, tmp_path, monkeypatch):
+    """A writer with checkpoint_every = 1 prunes a step between a reader's listing and its
+    read (simulated: the first read removes the step it is about to read)."""
+    folder = copy(done, tmp_path)
+    real = CheckpointStore._restore
+    pruned = []
+
+    def prune_then_read(self, step, like):
+        if not pruned:
+            pruned.append(step)
+            shutil.rmtree(self.directory / str(step))
+        return real(self, step, like)
+
+    monkeypatch.setattr(CheckpointStore, "_restore", prune_then_read)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "unreadable or corrupted" warning
+        champ = champion.load_champion(folder)
+    assert pruned == [3] and champ.generation == 2
+
+
+def test_a_step_vanishing_while_the_steps_are_listed_is_listed_again(done, tmp_path,
+                                                                     monkeypatch):
+    folder = copy(done, tmp_path)
+    real = ocp.CheckpointManager.reload
+    calls = []
+
+    def vanishing(self):
+        calls.append(1)
+        if len(calls) == 1:
+            raise FileNotFoundError("checkpoints/3/_CHECKPOINT_METADATA")
+        return real(self)
+
+    monkeypatch.setattr(ocp.CheckpointManager, "reload", vanishing)
+    assert champion.load_champion(folder).generation == 3 and len(calls) >= 2
+
+
+def test_evaluate_of_a_folder_with_only_its_config_creates_nothing(tmp_path, capsys):
+    folder = tmp_path / "run"
+    folder.mkdir()
+    run_folder.write_config(folder, load_run(None, TINY))
+    assert cli.main(["evaluate", str(folder)]) == 2
+    one_error_line(capsys, "no checkpoints found")
+    assert [p.name for p in folder.iterdir()] == [run_folder.CONFIG_FILE]
+
+
+def test_resume_removes_the_unfinished_steps_a_killed_writer_left(done, tmp_path):
+    folder = copy(done, tmp_path)
+    leftover = folder / run_folder.CHECKPOINTS / "4.orbax-checkpoint-tmp-1734500000"
+    (leftover / "state").mkdir(parents=True)
+    champion.load_champion(folder)  # a reader leaves it (it may be a save in flight)
+    assert leftover.exists()
+    runs.resume(folder, 3, progress=None)
+    assert not leftover.exists()
