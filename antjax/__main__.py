@@ -1,15 +1,16 @@
 """``python -m antjax`` and the ``antjax`` command: the CLI, with Ctrl-C while it is still
-importing (JAX takes seconds) ending in one line and exit status 130, not a traceback."""
+importing (JAX takes seconds) ending in one line and exit status 130, not a traceback
+(:mod:`antjax.startup`)."""
 
 import sys
 
+from antjax import startup
+
 
 def entry() -> None:
-    try:
-        from antjax.cli import main
-    except KeyboardInterrupt:
-        print("antjax: interrupted while starting", file=sys.stderr)
-        sys.exit(130)
+    from antjax.cli import main
+
+    startup.started()
     sys.exit(main())
 
 

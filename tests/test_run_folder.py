@@ -4,6 +4,7 @@ clear line (exit 2, no traceback) for every bad input that used to crash or misl
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import shutil
@@ -16,9 +17,9 @@ from pathlib import Path
 import orbax.checkpoint as ocp
 import pytest
 
-from antjax import cli
+from antjax import cli, startup
 from antjax.config import load_run, to_toml
-from antjax.evolve import champion, loop
+from antjax.evolve import champion, checkpoint, loop
 from antjax.evolve import folder as run_folder
 from antjax.evolve import run as runs
 from antjax.evolve.checkpoint import CheckpointStore
@@ -540,3 +541,132 @@ def test_resume_removes_the_unfinished_steps_a_killed_writer_left(done, tmp_path
     assert leftover.exists()
     runs.resume(folder, 3, progress=None)
     assert not leftover.exists()
+
+
+# --- issue 28 item 6: damage reported as what it is ----------------------------------------
+
+@pytest.mark.parametrize("edit, line, got, expected", [
+    (lambda lines: lines[:2] + lines[3:], 3, 3, 2),  # a record missing
+    (lambda lines: lines[:2] + lines[1:], 3, 1, 2),  # a record duplicated
+    (lambda lines: [lines[0], lines[2], lines[1], lines[3]], 2, 2, 1),  # out of order
+])
+def test_a_log_out_of_sequence_is_one_line_naming_the_line(done, tmp_path, capsys, edit, line,
+                                                           got, expected):
+    folder = copy(done, tmp_path)
+    path = folder / run_folder.METRICS_FILE
+    path.write_text("".join(edit(path.read_text().splitlines(keepends=True))))
+    before = files(folder)
+    for argv in (["plot", str(folder)], ["evolve", "--resume", str(folder), "--generations",
+                                         "4", "--no-render"]):
+        assert cli.main(argv) == 2
+        one_error_line(capsys, f"{path}, line {line}: generation {got} where {expected} was "
+                               "expected")
+    assert files(folder) == before
+
+
+def test_a_checkpoint_newer_than_the_log_resumes_from_one_the_log_covers(done, tmp_path):
+    """A power cut after the checkpoint of generation 3 but before its metrics line reached
+    the disk (possible before the line was fsynced): the resume goes back to step 2 and
+    redoes generation 3, so the log has no gap and equals the uninterrupted run's."""
+    folder = copy(done, tmp_path)
+    path = folder / run_folder.METRICS_FILE
+    whole = path.read_text()
+    lines = whole.splitlines(keepends=True)
+    path.write_text("".join(lines[:3]) + lines[3][:10])  # generation 3's line torn
+    with pytest.warns(UserWarning, match="checkpoint step 3 .* is newer than the last record"):
+        runs.resume(folder, 3, progress=None)
+    assert [json.loads(x)["generation"] for x in path.read_text().splitlines()] == [0, 1, 2, 3]
+    assert [{k: v for k, v in json.loads(x).items() if k != "seconds"}
+            for x in path.read_text().splitlines()] == [
+        {k: v for k, v in json.loads(x).items() if k != "seconds"} for x in lines]
+
+
+def test_an_edited_config_is_refused_by_name_not_blamed_on_the_checkpoints(done, tmp_path,
+                                                                          capsys):
+    folder = copy(done, tmp_path)
+    path = folder / run_folder.CONFIG_FILE
+    path.write_text(path.read_text().replace("timesteps = 40", "timesteps = 48"))
+    assert cli.main(["evaluate", str(folder), "--scenarios", "1"]) == 2
+    one_error_line(capsys, f"{path} is not the config its checkpoints were written with")
+
+
+def test_a_truncated_config_is_reported_as_such(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    path = folder / run_folder.CONFIG_FILE
+    text = path.read_text()
+    path.write_text(text[: text.index(" = ", len(text) // 2) + 3])  # cut in the middle of a line
+    assert cli.main(["evolve", "--resume", str(folder), "--no-render"]) == 2
+    one_error_line(capsys, f"{path} is truncated")
+    path.write_text(text[: text.index("\n", len(text) // 2) + 1])  # cut at a line's end
+    assert cli.main(["evaluate", str(folder)]) == 2
+    one_error_line(capsys, f"{path} is not the config its checkpoints were written with")
+
+
+# --- issue 28 item 5: one line for every failure -------------------------------------------
+
+def test_a_second_signal_during_a_checkpoint_save_is_one_line(tmp_path, monkeypatch, capfd):
+    """Both signals arrive while orbax's write of generation 2 is in flight."""
+    def signalled(where, path):
+        calls.append(where)
+        if len(calls) == 2:  # the second save: generation 2's
+            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    calls = []
+    monkeypatch.setattr(checkpoint, "fault_point", signalled)
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(tiny_toml(tmp_path)), "--out", str(out),
+                     "--generations", "6"]) == 130
+    err = capfd.readouterr().err
+    assert err.splitlines()[-1].startswith("antjax: interrupted: stopped at once")
+    assert "Traceback" not in err and "Finalize" not in err
+    assert int(runs.open_run(out).load_latest().generation) in (0, 2)
+
+
+def no_space(*args, **kwargs):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+@pytest.mark.parametrize("where", ["metrics", "checkpoint"])
+def test_a_full_disk_is_one_line_and_loses_nothing(done, tmp_path, monkeypatch, capsys, where):
+    folder = copy(done, tmp_path)
+    before = files(folder)
+    if where == "metrics":
+        monkeypatch.setattr(run_folder.os, "write", no_space)
+    else:
+        monkeypatch.setattr(ocp.CheckpointManager, "save", no_space)
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "5",
+                     "--no-render"]) == 2
+    err = one_error_line(capsys, "No space left on device")
+    if where == "checkpoint":
+        assert "checkpoint step 4 could not be written" in err
+    monkeypatch.undo()
+    assert int(runs.open_run(folder).load_latest().generation) == 3
+    assert files(folder).keys() >= before.keys() - {run_folder.METRICS_FILE}
+
+
+def test_ctrl_c_while_the_command_line_imports_is_one_line_once_they_are_done(monkeypatch,
+                                                                             capsys):
+    monkeypatch.setattr(startup, "is_command_line", lambda: True)
+    monkeypatch.setattr(startup, "_PENDING", [])
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        startup.defer_interrupts()
+        os.kill(os.getpid(), signal.SIGINT)  # no KeyboardInterrupt in the middle of an import
+        with pytest.raises(SystemExit) as done:
+            startup.started()
+        assert done.value.code == 130
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert capsys.readouterr().err == "antjax: interrupted while starting\n"
+
+
+def test_the_command_line_is_told_from_other_programs(monkeypatch):
+    for orig, argv0, cli_ in ([["python", "-m", "antjax", "plot"], "-m", True],
+                              [["/venv/bin/antjax", "plot"], "/venv/bin/antjax", True],
+                              [["python", "-m", "antjax.experiments.fig8"], "-m", False],
+                              [["python", "-m", "pytest"], "-m", False]):
+        monkeypatch.setattr(sys, "orig_argv", orig)
+        monkeypatch.setattr(sys, "argv", [argv0])
+        assert startup.is_command_line() is cli_, orig

@@ -41,6 +41,10 @@ class CheckpointError(RuntimeError):
     """No readable checkpoint could be restored."""
 
 
+class CheckpointWriteError(OSError):
+    """A checkpoint could not be written (e.g. the disk is full); the message says why."""
+
+
 class Document(dict):
     """A checkpoint state that is JSON data (str keys; lists, numbers, strings, bools, None;
     floats round-trip exactly, ±inf and NaN included) instead of a pytree of arrays."""
@@ -213,10 +217,15 @@ class CheckpointStore:
         for s in self.steps():
             if s >= step:
                 self._manager.delete(s)
-        self._manager.save(
-            step, args=ocp.args.Composite(meta=ocp.args.JsonSave(record), **items), force=True)
-        fault_point("checkpoint", self.directory)  # tests: killed with the write in flight
-        self._manager.wait_until_finished()
+        try:
+            self._manager.save(step, args=ocp.args.Composite(meta=ocp.args.JsonSave(record),
+                                                             **items), force=True)
+            fault_point("checkpoint", self.directory)  # tests: killed with the write in flight
+            self._manager.wait_until_finished()
+        except Exception as e:  # a full disk, a quota, an unwritable folder: one line
+            raise CheckpointWriteError(f"checkpoint step {step} could not be written to "
+                                       f"{self.directory} ({_reason(e)}); the earlier "
+                                       "checkpoints are kept") from None
         for s in self.steps()[: -self.keep]:
             self._manager.delete(s)
 
@@ -260,11 +269,22 @@ class CheckpointStore:
                 restored.append(a)
         return jax.tree_util.tree_unflatten(treedef, restored), record["meta"]
 
-    def restore_latest(self, like) -> tuple[int, object, dict]:
+    def meta(self, step: int) -> dict | None:
+        """The caller's meta dict of ``step`` (read alone, without the state), or None when
+        it is unreadable."""
+        try:
+            record = self._manager.restore(step, args=ocp.args.Composite(
+                meta=ocp.args.JsonRestore()))["meta"]
+            return record["meta"] if isinstance(record.get("meta"), dict) else None
+        except Exception:  # any failure at all means "not readable"
+            return None
+
+    def restore_latest(self, like, at_most: int | None = None) -> tuple[int, object, dict]:
         """(step, state, meta) of the newest checkpoint that restores and checks out.
 
         ``like`` is a pytree (arrays or ``jax.ShapeDtypeStruct``) with the saved structure,
-        shapes and dtypes, or :class:`Document` for a document checkpoint. Bad steps are
+        shapes and dtypes, or :class:`Document` for a document checkpoint; ``at_most``: the
+        newest step that may be restored (None: any). Bad steps are
         skipped with a warning; a step that vanished since it was listed (a writer pruned it
         under this reader) is skipped without one, and the steps are listed again when every
         listed one vanished. If none is readable, raise :class:`CheckpointError`.
@@ -274,7 +294,7 @@ class CheckpointStore:
         for _ in range(LIST_TRIES):
             vanished = False
             for step in reversed(self.steps()):
-                if step in failures:
+                if step in failures or at_most is not None and step > at_most:
                     continue
                 try:
                     state, meta = self._restore(step, like)

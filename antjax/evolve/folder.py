@@ -159,6 +159,9 @@ def read_config(folder: str | Path, overrides: list[str] = (), force: bool = Fal
     if not path.exists():
         raise ValueError(f"{folder} is not a run folder: {CONFIG_FILE} is missing")
     check_no_links(folder)
+    if not path.read_bytes().endswith(b"\n"):
+        raise ValueError(f"{path} is truncated (its last line is cut short): restore the "
+                         "config the run was started with")
     saved = load_run(path)
     run = load_run(path, list(overrides))
     if config_hash(run) != config_hash(saved) and not force:
@@ -201,8 +204,9 @@ def append_metrics(path: str | Path, metrics: dict, seconds: float) -> None:
 
 def _records(path: Path) -> tuple[list[dict], bool]:
     """(records, torn) of a metrics.jsonl: a last line cut short by a crash (no newline, or
-    not a JSON record) is left out and reported as torn; a bad line before it is an error
-    naming the file and the line."""
+    not a JSON record) is left out and reported as torn; a bad line before it, or a record
+    out of sequence (line n must be generation n − 1: none missing, duplicated or out of
+    order), is an error naming the file and the line."""
     text = path.read_text()
     lines = text.split("\n")
     complete, tail = lines[:-1], lines[-1]  # tail: after the last newline ("" when none)
@@ -214,6 +218,10 @@ def _records(path: Path) -> tuple[list[dict], bool]:
                 return rows, True
             raise ValueError(f"{path}, line {n}: not a metrics record (a JSON object with an "
                              "integer generation); repair or remove the line")
+        if row["generation"] != len(rows):
+            raise ValueError(f"{path}, line {n}: generation {row['generation']} where "
+                             f"{len(rows)} was expected (a record is missing, duplicated or "
+                             "out of order); repair the log, or start the run again")
         rows.append(row)
     return rows, bool(tail)
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import jax
@@ -68,23 +69,41 @@ class Run:
                                      "saved_at": time.time(),
                                      "tissue_arithmetic": run_folder.EXACT_TISSUE})
 
-    def load_latest(self):
-        """The newest readable checkpoint's state (a clear error when there is none, or when
-        it holds grid genes written before SPEC §6.8: off the 1/128 grid, so continuing it or
-        scoring its champion with the exact tissue would silently change the run)."""
+    def load_latest(self, at_most: int | None = None):
+        """The newest readable checkpoint's state (of a step ``<= at_most`` when given): a
+        clear error when there is none, when the folder's ``config.toml`` is not the config
+        its checkpoints were written with (edited since: scoring or continuing them would
+        silently use another world), or when it holds grid genes written before SPEC §6.8
+        (off the 1/128 grid, so continuing it or scoring its champion with the exact tissue
+        would silently change the run)."""
+        self._check_config()
         try:
-            _, state, meta = self.store.restore_latest(self.algorithm.like())
+            _, state, meta = self.store.restore_latest(self.algorithm.like(), at_most)
         except CheckpointError as err:
             raise ValueError(str(err)) from None
         if (self.algorithm.controller.grid_genes
                 and meta.get("tissue_arithmetic") != run_folder.EXACT_TISSUE):
             raise ValueError(f"checkpoint of {self.folder} predates SPEC §6.8 exact tissue "
                              "arithmetic (genes off the 1/128 grid); start a new run")
-        ours = self._config_hash().get("config_hash")
-        if ours is not None and meta.get("config_hash", ours) != ours:
-            print(f"warning: checkpoint of {self.folder} was written with another config",
-                  file=sys.stderr)
         return state
+
+    def _check_config(self) -> None:
+        """Refuse a ``config.toml`` whose hash differs from the one in the newest checkpoint
+        whose meta reads (the file's, not this run's: a forced resume's overrides are
+        written only once its checkpoint is restored)."""
+        if not run_folder.is_run(self.folder):
+            return
+        ours = run_folder.config_hash(run_folder.read_config(self.folder))
+        for step in reversed(self.store.steps()):
+            meta = self.store.meta(step)
+            if meta is None:
+                continue
+            if meta.get("config_hash", ours) != ours:
+                raise ValueError(
+                    f"{self.folder / run_folder.CONFIG_FILE} is not the config its checkpoints "
+                    "were written with (edited since?): restore the config the run was "
+                    "started with, or start a new run")
+            return
 
     def log(self, metrics: dict, seconds: float) -> None:
         run_folder.append_metrics(self.metrics_path, metrics, seconds)
@@ -107,9 +126,23 @@ class Run:
             return self._evolve(state, generations, progress, stop, on_stop)
 
     def restore(self):
-        """The state a resume continues from: the newest readable checkpoint's, or None when
-        there is no checkpoint yet (nothing is written)."""
-        return self.load_latest() if self.store.steps() else None
+        """The state a resume continues from: the newest readable checkpoint that the
+        metrics log covers (a checkpoint newer than the log's last record, whose records a
+        power cut lost, is passed over with a warning: resuming from it would leave a gap in
+        the log), or None when there is no checkpoint yet (nothing is written)."""
+        steps = self.store.steps()
+        if not steps:
+            return None
+        logged = run_folder.last_generation(self.metrics_path)
+        if logged < steps[0]:
+            raise ValueError(f"{self.metrics_path} covers none of the checkpoints (it ends "
+                             f"at generation {logged}, the oldest is {steps[0]}): restore the "
+                             "log, or start the run again")
+        if steps[-1] > logged:
+            warnings.warn(f"checkpoint step {steps[-1]} in {self.store.directory} is newer "
+                          f"than the last record of {self.metrics_path} (generation {logged}):"
+                          " resuming from the newest checkpoint the log covers", stacklevel=2)
+        return self.load_latest(at_most=logged)
 
     def continue_from(self, state, generations: int, progress=sys.stderr, on_stop=None):
         """Continue from :meth:`restore`'s ``state`` until ``generations`` (metrics lines

@@ -288,13 +288,17 @@ class NEATCheckpoints:
     def clean_temporaries(self) -> list[str]:
         return self.store.clean_temporaries()
 
-    def restore_latest(self, like=None) -> tuple[int, NEATState, dict]:
+    def meta(self, step: int) -> dict | None:
+        return self.store.meta(step)
+
+    def restore_latest(self, like=None, at_most: int | None = None
+                       ) -> tuple[int, NEATState, dict]:
         """(step, state, meta) of the newest readable checkpoint (bad ones are skipped with a
         warning); ``ValueError`` when it is malformed, was written with other NEAT settings,
         or the folder holds only the pickles of an older release."""
         directory = self.store.directory
         self.steps()
-        step, document, meta = self.store.restore_latest(Document)
+        step, document, meta = self.store.restore_latest(Document, at_most)
         try:
             state = self.algorithm.decode(document)
             if state.generation != step:
