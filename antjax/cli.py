@@ -129,6 +129,7 @@ def _number(kind, lo: float, hi: float | None = None):
                                              f"{allowed}")
         return value
 
+    parse.kind, parse.lo, parse.hi = kind, lo, hi  # the range, for the property test
     return parse
 
 
