@@ -35,6 +35,7 @@ import shutil
 import signal
 import sys
 import tempfile
+import time
 import typing
 import warnings
 from pathlib import Path
@@ -239,6 +240,167 @@ def inputs(work: Path) -> list[dict]:
     return out
 
 
+# ------------------------------------------------------------- hostile folders (issue 28)
+
+def _kept(target: Path) -> bytes | dict:
+    """The bytes of a file, or of every file under a folder (to check it was not written)."""
+    if target.is_dir():
+        return {str(p.relative_to(target)): p.read_bytes() for p in target.rglob("*")
+                if p.is_file()}
+    return target.read_bytes()
+
+
+def links(work: Path) -> list[dict]:
+    """A link inside a run folder (or as its lock) to a file or folder outside it: every
+    command refuses it with one line, and the outside target is never written."""
+    from antjax.evolve import folder as run_folder
+
+    cases = {"RUN.lock": None, run_folder.METRICS_FILE: ["evolve", "--resume"],
+             run_folder.CHECKPOINTS: ["evolve", "--resume"], run_folder.PLOT_FILE: ["plot"],
+             "episode.gif": ["render"]}
+    out = []
+    for kind in KINDS:
+        for name, command in cases.items():
+            folder = work / f"link-{kind}-{len(out)}"
+            shutil.copytree(work / f"{kind}-straight", folder)
+            outside = work / f"outside-{len(out)}"
+            if (folder / name).exists():
+                (folder / name).rename(outside)
+            else:
+                outside.write_text("someone else's file\n")
+            link = run_folder.lock_path(folder) if name == "RUN.lock" else folder / name
+            link.symlink_to(outside)
+            before = _kept(outside)
+            argv = (command or ["evolve", "--resume"]) + [str(folder)]
+            if argv[0] == "evolve":
+                argv += ["--generations", str(GENERATIONS + 1), "--no-render"]
+            row = _cli(argv, "symbolic link", work)
+            row.update(case=f"{kind}: linked {name}", kept=_kept(outside) == before)
+            row["clean"] = row["clean"] and row["kept"]
+            out.append(row)
+            print(f"link {kind} {name}: {row['status']}, kept {row['kept']}", flush=True)
+    return out
+
+
+def sizes(work: Path) -> list[dict]:
+    """Numbers read from a folder or a flag that would allocate without bound."""
+    from antjax.config import load_run
+    from antjax.evolve import folder as run_folder
+    from antjax.evolve import run as runs
+    from antjax.evolve.checkpoint import CheckpointStore, Document
+
+    out = []
+    neat = work / "size-neat"
+    shutil.copytree(work / "neat-straight", neat)
+    store = CheckpointStore(neat / run_folder.CHECKPOINTS)
+    step = store.steps()[-1]
+    data = json.loads(json.dumps(store.restore_latest(Document)[1]))
+    data["capacity"] = [10**9, 10**9]
+    store.save(step, Document(data), {"generation": step})
+    store.close()
+    out.append(_cli(["evolve", "--resume", str(neat), "--generations", str(GENERATIONS + 1),
+                     "--no-render"], "capacity", work))
+    huge = work / "size-held-out"
+    run = load_run(None, TINY + ["evaluation.held_out=1000000000000"])
+    huge.mkdir()
+    run_folder.write_config(huge, run)
+    runs.make_run(huge, run).start(0, progress=None)
+    for argv in (["evaluate", str(huge)], ["render", str(huge), "--scenario", str(10**11)]):
+        out.append(_cli(argv, "evaluation.held_out", work))
+    out.append(_cli(["evolve", str(work / "ant.toml"), "--out", str(work / "inputs" / "x"),
+                     "--set", "evaluation.held_out=1000000000000"], "evaluation.held_out",
+                    work))
+    for args, needle in ((["--seed", str(2**64)], "--seed"), (["--seed", "-1"], "--seed"),
+                         (["--p", "2"], "--p"), (["--p", "nan"], "--p"),
+                         (["--every", "0"], "--every")):
+        out.append(_cli(["episode", *args, "--out", str(work / "inputs" / "ep")], needle,
+                        work))
+    for row in out:
+        row["case"] = " ".join(row["argv"])
+    print(f"sizes: {sum(r['clean'] for r in out)} of {len(out)} refused cleanly", flush=True)
+    return out
+
+
+def readers(work: Path, reads: int) -> list[dict]:
+    """``load_champion`` again and again while a child ``antjax evolve`` writes and prunes a
+    checkpoint every generation: every read must succeed."""
+    import os
+    import subprocess
+
+    from antjax.evolve import champion
+
+    folder = work / "reader-run"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    child = subprocess.Popen([sys.executable, "-m", "antjax", "evolve", str(work / "ant.toml"),
+                              "--out", str(folder), "--generations", "100000", "--no-render",
+                              "--set", "ga.checkpoint_every=1", "--set", "ga.keep_checkpoints=1"],
+                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    out = []
+    try:
+        while child.poll() is None and len(out) < reads:
+            if not (folder / "checkpoints" / "0").exists():
+                time.sleep(0.05)
+                continue
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    generation = champion.load_champion(folder).generation
+                out.append({"case": f"read {len(out)}", "clean": True, "read": generation})
+            except Exception as e:  # noqa: BLE001 - what the campaign counts
+                out.append({"case": f"read {len(out)}", "clean": False, "error": repr(e)[:200]})
+    finally:
+        child.kill()
+        child.wait()
+    print(f"readers: {sum(r['clean'] for r in out)} of {len(out)} reads succeeded", flush=True)
+    return out
+
+
+def disk_full(work: Path) -> list[dict]:
+    """A file-size limit (``RLIMIT_FSIZE``, SIGXFSZ ignored: writes fail with EFBIG the way a
+    full disk fails them with ENOSPC) hit while the log or a checkpoint is written: one line,
+    exit 2, and the folder then resumes to the uninterrupted run."""
+    import resource
+
+    from antjax.evolve import crashtest
+    from antjax.evolve import run as runs
+
+    out = []
+    previous = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    try:
+        for kind in KINDS:
+            want = crashtest.fingerprint(work / f"{kind}-straight")
+            for where, slack in (("metrics", 0), ("checkpoint", 2048)):
+                folder = work / f"full-{kind}-{where}"
+                shutil.copytree(work / f"{kind}-straight", folder)
+                runs.open_run(folder)  # compile outside the limit
+                metrics = (folder / "metrics.jsonl")
+                lines = metrics.read_text().splitlines(keepends=True)
+                metrics.write_text("".join(lines[:4]))
+                for step in runs.open_run(folder).store.steps():
+                    if step > 3:
+                        shutil.rmtree(folder / "checkpoints" / str(step))
+                resource.setrlimit(resource.RLIMIT_FSIZE, (metrics.stat().st_size + slack, hard))
+                try:
+                    row = _cli(["evolve", "--resume", str(folder), "--generations",
+                                str(GENERATIONS), "--no-render"], "antjax: error:", work)
+                finally:
+                    resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    runs.resume(folder, GENERATIONS, progress=None)
+                row.update(case=f"{kind}: limit hit during a {where} write",
+                           resumed_equal=crashtest.fingerprint(folder) == want)
+                row["clean"] = row["clean"] and row["resumed_equal"]
+                out.append(row)
+                print(f"disk full {kind} {where}: {row['status']}, resumed equal "
+                      f"{row['resumed_equal']}", flush=True)
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+        signal.signal(signal.SIGXFSZ, previous)
+    return out
+
+
 # ----------------------------------------------------------------------------- report
 
 def render(result: dict) -> str:
@@ -261,11 +423,21 @@ def render(result: dict) -> str:
     held = sum(r["clean"] for r in i)
     lines.append(f"| invalid input: one line, exit 2, no file | {len(i)} | {held} | "
                  f"{len(i) - held} |")
+    for part, what in HOSTILE.items():
+        rows = result.get(part)
+        if rows is not None:
+            held = sum(r["clean"] for r in rows)
+            lines.append(f"| {what} | {len(rows)} | {held} | {len(rows) - held} |")
     lines += ["", "*held*: killed runs resumed to the uninterrupted run's metrics, checkpoints "
               "and newest state bit for bit; corrupted checkpoints restored the newest step whose "
               "data is intact (the previous one when the data was damaged), without a "
-              "traceback; invalid inputs were refused cleanly. *lost*: the "
-              "rest."]
+              "traceback; invalid inputs were refused cleanly; links and sizes were refused "
+              "with one line and the outside file was not written; reads during a run "
+              "returned a champion; a write past the size limit was one line and the folder "
+              "then resumed to the uninterrupted run. *lost*: the rest."]
+    if "reads" in result:
+        lines.append(f"\nReaders: {result['reads']} reads asked for, during a child run that "
+                     "checkpoints and prunes every generation.")
     return "\n".join(lines)
 
 
@@ -276,12 +448,18 @@ def write_doc(result: dict) -> None:
     DOC.write_text(f"{head}{BEGIN}\n{render(result)}\n{END}{tail}")
 
 
-PARTS = ("kills", "corruptions", "inputs")
+PARTS = ("kills", "corruptions", "inputs", "links", "sizes", "readers", "disk_full")
+HOSTILE = {"links": "a symbolic link in a run folder or as its lock (GA and NEAT)",
+           "sizes": "an unbounded size in a folder or a flag: one line, exit 2",
+           "readers": "`load_champion` while a run checkpoints and prunes every generation",
+           "disk_full": "a write past a file-size limit (GA and NEAT), then resume"}
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--render-only", action="store_true")
+    parser.add_argument("--reads", type=int, default=200,
+                        help="load_champion calls of the readers part")
     parser.add_argument("--parts", default=",".join(PARTS),
                         help="comma-separated parts to run again (the others are kept from "
                              "the JSON); default all")
@@ -300,8 +478,13 @@ def main() -> int:
             result["machine"] = (f"{platform.machine()}, Python {sys.version.split()[0]}, "
                                  f"JAX {jax.__version__}")
             straight_runs(work)
+            if "readers" in parts:
+                result["reads"] = args.reads
             steps = {"kills": lambda: kills(work, cache), "corruptions": lambda: corruptions(work),
-                     "inputs": lambda: inputs(work)}
+                     "inputs": lambda: inputs(work), "links": lambda: links(work),
+                     "sizes": lambda: sizes(work),
+                     "readers": lambda: readers(work, args.reads),
+                     "disk_full": lambda: disk_full(work)}
             for part in PARTS:
                 if part in parts:
                     result[part] = steps[part]()

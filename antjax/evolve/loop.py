@@ -133,15 +133,17 @@ class Run:
         steps = self.store.steps()
         if not steps:
             return None
-        logged = run_folder.last_generation(self.metrics_path)
+        state = self.load_latest()
+        newest, logged = int(state.generation), run_folder.last_generation(self.metrics_path)
+        if newest <= logged:
+            return state
         if logged < steps[0]:
             raise ValueError(f"{self.metrics_path} covers none of the checkpoints (it ends "
                              f"at generation {logged}, the oldest is {steps[0]}): restore the "
                              "log, or start the run again")
-        if steps[-1] > logged:
-            warnings.warn(f"checkpoint step {steps[-1]} in {self.store.directory} is newer "
-                          f"than the last record of {self.metrics_path} (generation {logged}):"
-                          " resuming from the newest checkpoint the log covers", stacklevel=2)
+        warnings.warn(f"checkpoint step {newest} in {self.store.directory} is newer than the "
+                      f"last record of {self.metrics_path} (generation {logged}): resuming "
+                      "from the newest checkpoint the log covers", stacklevel=2)
         return self.load_latest(at_most=logged)
 
     def continue_from(self, state, generations: int, progress=sys.stderr, on_stop=None):
