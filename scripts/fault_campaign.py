@@ -338,7 +338,7 @@ def readers(work: Path, reads: int) -> list[dict]:
     out = []
     try:
         while child.poll() is None and len(out) < reads:
-            if not (folder / "checkpoints" / "0").exists():
+            if not any(p.name.isdigit() for p in (folder / "checkpoints").glob("*")):
                 time.sleep(0.05)
                 continue
             try:

@@ -286,36 +286,42 @@ class CheckpointStore:
         shapes and dtypes, or :class:`Document` for a document checkpoint; ``at_most``: the
         newest step that may be restored (None: any). Bad steps are
         skipped with a warning; a step that vanished since it was listed (a writer pruned it
-        under this reader) is skipped without one, and the steps are listed again when every
-        listed one vanished. If none is readable, raise :class:`CheckpointError`.
+        under this reader) is skipped without one, and the steps are listed again when none
+        of the listed ones restored (a writer may have added a newer one meanwhile). If none
+        is readable, raise :class:`CheckpointError`.
         """
-        failures: dict[int, str] = {}  # bad step: why (each warned about once)
+        failures: dict[int, str] = {}  # bad step: why
+        tried: set[int] = set()
         _silence_closed_loop_stragglers()  # before the reads: stragglers come at once
-        for _ in range(LIST_TRIES):
-            vanished = False
-            for step in reversed(self.steps()):
-                if step in failures or at_most is not None and step > at_most:
-                    continue
+        for _ in range(LIST_TRIES):  # listed again while a writer adds steps under us
+            fresh = [s for s in reversed(self.steps())
+                     if s not in tried and (at_most is None or s <= at_most)]
+            if not fresh:
+                break
+            for step in fresh:
+                tried.add(step)
                 try:
                     state, meta = self._restore(step, like)
                 except Exception as e:  # any failure at all means "not readable"
-                    if not (self.directory / str(step)).exists():
-                        vanished = True  # pruned under us: the next newest, no warning
-                        continue
-                    failures[step] = reason = _reason(e)
-                    warnings.warn(
-                        f"checkpoint step {step} in {self.directory} is unreadable or "
-                        f"corrupted ({reason}); falling back to an earlier step",
-                        stacklevel=2,
-                    )
+                    failures[step] = _reason(e)
                     continue
+                self._warn(failures)
                 return step, state, meta
-            if not vanished:
-                break
-        if not failures:
+        bad = self._warn(failures)
+        if not bad:
             raise CheckpointError(f"no checkpoints found in {self.directory}")
         raise CheckpointError(f"no readable checkpoint in {self.directory}: "
-                              + "; ".join(f"step {s} ({r})" for s, r in failures.items()))
+                              + "; ".join(f"step {s} ({r})" for s, r in bad.items()))
+
+    def _warn(self, failures: dict[int, str]) -> dict[int, str]:
+        """Warn (one line each) about the failed steps that are still there, and return them:
+        a step that is gone was pruned under the reader by a writer, not damaged."""
+        bad = {s: r for s, r in failures.items() if (self.directory / str(s)).exists()}
+        for step, reason in bad.items():
+            warnings.warn(f"checkpoint step {step} in {self.directory} is unreadable or "
+                          f"corrupted ({reason}); falling back to an earlier step",
+                          stacklevel=3)
+        return bad
 
     def close(self) -> None:
         """Finish pending writes and release the orbax manager."""
