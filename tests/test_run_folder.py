@@ -4,6 +4,7 @@ clear line (exit 2, no traceback) for every bad input that used to crash or misl
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import shutil
@@ -13,14 +14,16 @@ import sys
 import warnings
 from pathlib import Path
 
+import orbax.checkpoint as ocp
 import pytest
 from tiny import TINY
 
-from antjax import cli
+from antjax import cli, startup
 from antjax.config import load_run, to_toml
-from antjax.evolve import champion, loop
+from antjax.evolve import champion, checkpoint, loop
 from antjax.evolve import folder as run_folder
 from antjax.evolve import run as runs
+from antjax.evolve.checkpoint import CheckpointStore
 
 
 def tiny_toml(tmp_path, *extra) -> Path:
@@ -347,3 +350,321 @@ def test_corrupted_fallback_prints_one_warning_line_per_bad_step(done, tmp_path,
     assert "Traceback" not in err and "Event loop is closed" not in err
     warned = [line for line in err.splitlines() if "warning" in line]
     assert len(warned) == 1 and warned[0].startswith("antjax: warning: checkpoint step 3")
+
+
+# --- issue 28 item 1: never a write through a link ----------------------------------------
+
+def outside_file(tmp_path, name="outside.txt") -> Path:
+    path = tmp_path / name
+    path.write_text("keep me\n")
+    return path
+
+
+def test_a_lock_file_that_is_a_link_is_refused_and_its_target_kept(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    target = outside_file(tmp_path)
+    run_folder.lock_path(folder).symlink_to(target)
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "4",
+                     "--no-render"]) == 2
+    one_error_line(capsys, f"lock file {run_folder.lock_path(folder)} is a symbolic link")
+    assert target.read_text() == "keep me\n"
+    assert int(runs.open_run(folder).load_latest().generation) == 3  # nothing ran
+
+
+def test_a_lock_file_that_is_a_hard_link_is_refused(tmp_path):
+    target = outside_file(tmp_path)
+    os.link(target, run_folder.lock_path(tmp_path / "run"))
+    with pytest.raises(run_folder.LinkRefused, match="a hard link"), \
+            run_folder.locked(tmp_path / "run"):
+        pass
+    assert target.read_text() == "keep me\n"
+
+
+@pytest.mark.parametrize("name", [run_folder.METRICS_FILE, run_folder.CHECKPOINTS])
+def test_a_linked_log_or_checkpoint_folder_is_refused_by_name(done, tmp_path, capsys, name):
+    folder = copy(done, tmp_path)
+    moved = tmp_path / f"outside-{name}"
+    (folder / name).rename(moved)
+    (folder / name).symlink_to(moved)
+    before = files(moved) if moved.is_dir() else moved.read_bytes()
+    for argv in (["evolve", "--resume", str(folder), "--generations", "4", "--no-render"],
+                 ["evaluate", str(folder), "--scenarios", "1"], ["plot", str(folder)]):
+        assert cli.main(argv) == 2
+        one_error_line(capsys, f"run folder {folder} holds symbolic links ({name})")
+    assert (files(moved) if moved.is_dir() else moved.read_bytes()) == before
+    assert not run_folder.lock_path(folder).exists()
+
+
+@pytest.mark.parametrize("argv, name", [(["plot"], run_folder.PLOT_FILE),
+                                        (["render"], "episode.gif")])
+def test_plot_and_render_never_overwrite_a_linked_output(done, tmp_path, capsys, argv, name):
+    folder = copy(done, tmp_path)
+    target = outside_file(tmp_path, "outside" + Path(name).suffix)
+    (folder / name).symlink_to(target)
+    assert cli.main([*argv, str(folder)]) == 2
+    one_error_line(capsys, "symbolic links", name)
+    assert target.read_text() == "keep me\n"
+
+
+def test_outputs_replace_a_link_at_their_path_instead_of_writing_through_it(tmp_path):
+    target = outside_file(tmp_path)
+    out = tmp_path / "out.txt"
+    out.symlink_to(target)
+    run_folder.replace_text(out, "new\n")
+    assert not out.is_symlink() and out.read_text() == "new\n"
+    assert target.read_text() == "keep me\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.txt", "outside.txt"]
+
+
+def test_the_log_is_never_appended_through_a_link(tmp_path):
+    target = outside_file(tmp_path)
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / run_folder.METRICS_FILE).symlink_to(target)
+    with pytest.raises(run_folder.LinkRefused, match="metrics.jsonl is a symbolic link"):
+        run_folder.append_metrics(tmp_path / "run" / run_folder.METRICS_FILE,
+                                  {"generation": 0}, 0.1)
+    assert target.read_text() == "keep me\n"
+
+
+def test_a_refused_resume_leaves_no_lock_file(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "1"]) == 2
+    one_error_line(capsys, "below the 3 generations")
+    assert not run_folder.lock_path(folder).exists()
+
+
+# --- issue 28 items 2-3: every size bounded before it allocates ----------------------------
+
+HUGE_HELD_OUT = "evaluation.held_out=1000000000000"
+
+
+def test_a_new_run_whose_held_out_evaluation_cannot_fit_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(tiny_toml(tmp_path)), "--out", str(out), "--no-render",
+                     "--set", HUGE_HELD_OUT]) == 2
+    one_error_line(capsys, "evaluation.held_out = 1000000000000 scenarios need at least")
+    assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def huge_held_out(tmp_path_factory):
+    """A run folder written before held_out was bounded: 10**12 held-out scenarios."""
+    folder = tmp_path_factory.mktemp("runs") / "huge"
+    run = load_run(None, TINY + [HUGE_HELD_OUT])
+    folder.mkdir()
+    run_folder.write_config(folder, run)
+    runs.make_run(folder, run).start(0, progress=None)
+    return folder
+
+
+@pytest.mark.parametrize("argv", [["evaluate"], ["render", "--scenario", str(10**11)],
+                                  ["render"]])
+def test_held_out_sizes_read_from_a_folder_are_bounded(huge_held_out, capsys, argv):
+    assert cli.main([argv[0], str(huge_held_out), *argv[1:]]) == 2
+    one_error_line(capsys, "evaluation.held_out = 1000000000000 scenarios need at least")
+    assert not (huge_held_out / "episode.gif").exists()
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["episode", "--p", "2"], "argument --p: 2 is not allowed: must be a number in [0, 1]"),
+    (["episode", "--p", "nan"], "argument --p: nan is not allowed"),
+    (["episode", "--seed", "-1"], "argument --seed: -1 is not allowed: must be an integer in "
+                                  "[0, 4294967295]"),
+    (["episode", "--seed", str(2**64)], f"argument --seed: {2**64} is not allowed"),
+    (["episode", "--every", "0"], "argument --every: 0 is not allowed: must be an integer >= 1"),
+    (["render", "DIR", "--every", "-2"], "argument --every: -2 is not allowed"),
+    (["evolve", "C", "--every", "0"], "argument --every: 0 is not allowed"),
+    (["evolve", "C", "--generations", "1.5"], "argument --generations: invalid int value"),
+    (["evaluate", "DIR", "--scenarios", "x"], "argument --scenarios: invalid int value"),
+])
+def test_flags_out_of_range_or_of_another_type_are_one_line(tmp_path, monkeypatch, capsys,
+                                                           argv, needle):
+    monkeypatch.chdir(tmp_path)  # episode's default --out is runs/episode
+    assert cli.main(argv) == 2
+    one_error_line(capsys, needle)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_step_pruned_under_a_reader_gives_the_next_newest_without_a_warning(
+        done, tmp_path, monkeypatch):
+    """A writer with checkpoint_every = 1 prunes a step between a reader's listing and its
+    read (simulated: the first read removes the step it is about to read)."""
+    folder = copy(done, tmp_path)
+    real = CheckpointStore._restore
+    pruned = []
+
+    def prune_then_read(self, step, like):
+        if not pruned:
+            pruned.append(step)
+            shutil.rmtree(self.directory / str(step))
+        return real(self, step, like)
+
+    monkeypatch.setattr(CheckpointStore, "_restore", prune_then_read)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "unreadable or corrupted" warning
+        champ = champion.load_champion(folder)
+    assert pruned == [3] and champ.generation == 2
+
+
+def test_a_step_vanishing_while_the_steps_are_listed_is_listed_again(done, tmp_path,
+                                                                     monkeypatch):
+    folder = copy(done, tmp_path)
+    real = ocp.CheckpointManager.reload
+    calls = []
+
+    def vanishing(self):
+        calls.append(1)
+        if len(calls) == 1:
+            raise FileNotFoundError("checkpoints/3/_CHECKPOINT_METADATA")
+        return real(self)
+
+    monkeypatch.setattr(ocp.CheckpointManager, "reload", vanishing)
+    assert champion.load_champion(folder).generation == 3 and len(calls) >= 2
+
+
+def test_evaluate_of_a_folder_with_only_its_config_creates_nothing(tmp_path, capsys):
+    folder = tmp_path / "run"
+    folder.mkdir()
+    run_folder.write_config(folder, load_run(None, TINY))
+    assert cli.main(["evaluate", str(folder)]) == 2
+    one_error_line(capsys, "no checkpoints found")
+    assert [p.name for p in folder.iterdir()] == [run_folder.CONFIG_FILE]
+
+
+def test_resume_removes_the_unfinished_steps_a_killed_writer_left(done, tmp_path):
+    folder = copy(done, tmp_path)
+    leftover = folder / run_folder.CHECKPOINTS / "4.orbax-checkpoint-tmp-1734500000"
+    (leftover / "state").mkdir(parents=True)
+    champion.load_champion(folder)  # a reader leaves it (it may be a save in flight)
+    assert leftover.exists()
+    runs.resume(folder, 3, progress=None)
+    assert not leftover.exists()
+
+
+# --- issue 28 item 6: damage reported as what it is ----------------------------------------
+
+@pytest.mark.parametrize("edit, line, got, expected", [
+    (lambda lines: lines[:2] + lines[3:], 3, 3, 2),  # a record missing
+    (lambda lines: lines[:2] + lines[1:], 3, 1, 2),  # a record duplicated
+    (lambda lines: [lines[0], lines[2], lines[1], lines[3]], 2, 2, 1),  # out of order
+])
+def test_a_log_out_of_sequence_is_one_line_naming_the_line(done, tmp_path, capsys, edit, line,
+                                                           got, expected):
+    folder = copy(done, tmp_path)
+    path = folder / run_folder.METRICS_FILE
+    path.write_text("".join(edit(path.read_text().splitlines(keepends=True))))
+    before = files(folder)
+    for argv in (["plot", str(folder)], ["evolve", "--resume", str(folder), "--generations",
+                                         "4", "--no-render"]):
+        assert cli.main(argv) == 2
+        one_error_line(capsys, f"{path}, line {line}: generation {got} where {expected} was "
+                               "expected")
+    assert files(folder) == before
+
+
+def test_a_checkpoint_newer_than_the_log_resumes_from_one_the_log_covers(done, tmp_path):
+    """A power cut after the checkpoint of generation 3 but before its metrics line reached
+    the disk (possible before the line was fsynced): the resume goes back to step 2 and
+    redoes generation 3, so the log has no gap and equals the uninterrupted run's."""
+    folder = copy(done, tmp_path)
+    path = folder / run_folder.METRICS_FILE
+    whole = path.read_text()
+    lines = whole.splitlines(keepends=True)
+    path.write_text("".join(lines[:3]) + lines[3][:10])  # generation 3's line torn
+    with pytest.warns(UserWarning, match="checkpoint step 3 .* is newer than the last record"):
+        runs.resume(folder, 3, progress=None)
+    assert [json.loads(x)["generation"] for x in path.read_text().splitlines()] == [0, 1, 2, 3]
+    assert [{k: v for k, v in json.loads(x).items() if k != "seconds"}
+            for x in path.read_text().splitlines()] == [
+        {k: v for k, v in json.loads(x).items() if k != "seconds"} for x in lines]
+
+
+def test_an_edited_config_is_refused_by_name_not_blamed_on_the_checkpoints(done, tmp_path,
+                                                                          capsys):
+    folder = copy(done, tmp_path)
+    path = folder / run_folder.CONFIG_FILE
+    path.write_text(path.read_text().replace("timesteps = 40", "timesteps = 48"))
+    assert cli.main(["evaluate", str(folder), "--scenarios", "1"]) == 2
+    one_error_line(capsys, f"{path} is not the config its checkpoints were written with")
+
+
+def test_a_truncated_config_is_reported_as_such(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    path = folder / run_folder.CONFIG_FILE
+    text = path.read_text()
+    path.write_text(text[: text.index(" = ", len(text) // 2) + 3])  # cut in the middle of a line
+    assert cli.main(["evolve", "--resume", str(folder), "--no-render"]) == 2
+    one_error_line(capsys, f"{path} is truncated")
+    path.write_text(text[: text.index("\n", len(text) // 2) + 1])  # cut at a line's end
+    assert cli.main(["evaluate", str(folder)]) == 2
+    one_error_line(capsys, f"{path} is not the config its checkpoints were written with")
+
+
+# --- issue 28 item 5: one line for every failure -------------------------------------------
+
+def test_a_second_signal_during_a_checkpoint_save_is_one_line(tmp_path, monkeypatch, capfd):
+    """Both signals arrive while orbax's write of generation 2 is in flight."""
+    def signalled(where, path):
+        calls.append(where)
+        if len(calls) == 2:  # the second save: generation 2's
+            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    calls = []
+    monkeypatch.setattr(checkpoint, "fault_point", signalled)
+    out = tmp_path / "out"
+    assert cli.main(["evolve", str(tiny_toml(tmp_path)), "--out", str(out),
+                     "--generations", "6"]) == 130
+    err = capfd.readouterr().err
+    assert err.splitlines()[-1].startswith("antjax: interrupted: stopped at once")
+    assert "Traceback" not in err and "Finalize" not in err
+    assert int(runs.open_run(out).load_latest().generation) in (0, 2)
+
+
+def no_space(*args, **kwargs):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+@pytest.mark.parametrize("where", ["metrics", "checkpoint"])
+def test_a_full_disk_is_one_line_and_loses_nothing(done, tmp_path, monkeypatch, capsys, where):
+    folder = copy(done, tmp_path)
+    before = files(folder)
+    if where == "metrics":
+        monkeypatch.setattr(run_folder.os, "write", no_space)
+    else:
+        monkeypatch.setattr(ocp.CheckpointManager, "save", no_space)
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "5",
+                     "--no-render"]) == 2
+    err = one_error_line(capsys, "No space left on device")
+    if where == "checkpoint":
+        assert "checkpoint step 4 could not be written" in err
+    monkeypatch.undo()
+    assert int(runs.open_run(folder).load_latest().generation) == 3
+    assert files(folder).keys() >= before.keys() - {run_folder.METRICS_FILE}
+
+
+def test_ctrl_c_while_the_command_line_imports_is_one_line_once_they_are_done(monkeypatch,
+                                                                             capsys):
+    monkeypatch.setattr(startup, "is_command_line", lambda: True)
+    monkeypatch.setattr(startup, "_PENDING", [])
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        startup.defer_interrupts()
+        os.kill(os.getpid(), signal.SIGINT)  # no KeyboardInterrupt in the middle of an import
+        with pytest.raises(SystemExit) as done:
+            startup.started()
+        assert done.value.code == 130
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert capsys.readouterr().err == "antjax: interrupted while starting\n"
+
+
+def test_the_command_line_is_told_from_other_programs(monkeypatch):
+    for orig, argv0, cli_ in ([["python", "-m", "antjax", "plot"], "-m", True],
+                              [["/venv/bin/antjax", "plot"], "/venv/bin/antjax", True],
+                              [["python", "-m", "antjax.experiments.fig8"], "-m", False],
+                              [["python", "-m", "pytest"], "-m", False]):
+        monkeypatch.setattr(sys, "orig_argv", orig)
+        monkeypatch.setattr(sys, "argv", [argv0])
+        assert startup.is_command_line() is cli_, orig

@@ -11,6 +11,7 @@ import numpy as np
 from antjax.config import RunConfig
 from antjax.engine import memory
 from antjax.evolve.evaluate import episode_table, scenario_keys
+from antjax.evolve.folder import replaced
 from antjax.evolve.run import open_run
 from antjax.evolve.scoring import Scoring
 from antjax.stats import mean_ci
@@ -37,16 +38,19 @@ def held_out_keys(run: RunConfig, n: int | None = None):
 def check_scenarios(run: RunConfig, scenarios: int | None, engine: str) -> None:
     """Refuse a number of held-out scenarios that is not a positive integer, or whose
     episodes cannot fit in memory on the resolved ``engine`` (None: the run's
-    ``evaluation.held_out``)."""
+    ``evaluation.held_out``, as read from its folder's config)."""
     if scenarios is None:
+        memory.check_evaluation(run, run.evaluation.held_out, engine, "evaluation.held_out")
         return
     if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 1:
         raise ValueError(f"scenarios = {scenarios!r} is not allowed: must be an integer >= 1")
     memory.check_evaluation(run, scenarios, engine, "scenarios")
 
 
-def check_scenario_index(run: RunConfig, scenario: int) -> None:
-    """Refuse a held-out scenario index outside the run's ``evaluation.held_out`` ones."""
+def check_scenario_index(run: RunConfig, scenario: int, engine: str) -> None:
+    """Refuse a held-out scenario index outside the run's ``evaluation.held_out`` ones (whose
+    keys, drawn up to the index, must fit in memory on the resolved ``engine``)."""
+    check_scenarios(run, None, engine)
     n = run.evaluation.held_out
     if isinstance(scenario, bool) or not isinstance(scenario, int) or not 0 <= scenario < n:
         raise ValueError(f"scenario = {scenario!r} is not allowed: must be in [0, {n - 1}], "
@@ -148,7 +152,7 @@ def champion_episode(source: str | Path | Champion, scenario: int = 0):
     held-out scenario ``scenario``; the params are the champion's own world (its cue layout
     when cues co-evolve)."""
     champ = _loaded(source)
-    check_scenario_index(champ.run, scenario)
+    check_scenario_index(champ.run, scenario, champ.scoring.engine)
     controller = champ.controller
     params = controller.world(WorldParams.from_config(champ.run.world), champ.genome)
     key = held_out_keys(champ.run, scenario + 1)[scenario]
@@ -168,8 +172,17 @@ def render_champion(folder: str | Path, out: str | Path | None = None, scenario:
     folder = Path(folder)
     gif = Path(out) if out else folder / "episode.gif"
     params, traj, metrics = champion_episode(folder, scenario)
-    render.render_gif(params, traj, gif, every=every)
-    png = gif.with_suffix(".png")
-    final = jax.tree_util.tree_map(lambda a: a[-1], traj)
-    render.render_png(params, final, png, trajectories=traj.pos)
+    png = write_episode(params, traj, gif, gif.with_suffix(".png"), every)
     return {"gif": str(gif), "png": str(png), "scenario": scenario, **metrics}
+
+
+def write_episode(params, traj, gif: Path, png: Path, every: int = 1) -> Path:
+    """An episode's GIF (every ``every``-th state) and its final snapshot PNG with the
+    trajectories, each written to a temporary sibling and renamed over its path (never
+    through a link there); returns ``png``."""
+    with replaced(gif) as tmp:
+        render.render_gif(params, traj, tmp, every=every)
+    final = jax.tree_util.tree_map(lambda a: a[-1], traj)
+    with replaced(png) as tmp:
+        render.render_png(params, final, tmp, trajectories=traj.pos)
+    return png

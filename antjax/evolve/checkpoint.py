@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import shutil
 import signal
 import sys
 import threading
@@ -32,10 +33,16 @@ import orbax.checkpoint as ocp
 from antjax.evolve.faults import fault_point
 
 _FORMAT = 1
+LIST_TRIES = 5  # listings of the steps before a step vanishing under them is an error
+TMP_MARK = ".orbax-checkpoint-tmp"  # orbax's name for a step still being written
 
 
 class CheckpointError(RuntimeError):
     """No readable checkpoint could be restored."""
+
+
+class CheckpointWriteError(OSError):
+    """A checkpoint could not be written (e.g. the disk is full); the message says why."""
 
 
 class Document(dict):
@@ -140,16 +147,45 @@ class CheckpointStore:
         check_directory(directory)
         self.directory = Path(directory).absolute()
         self.keep = keep
-        self.directory.mkdir(parents=True, exist_ok=True)
-        # Pruning is done here, by step number: orbax's max_to_keep prunes by save time.
-        self._manager = ocp.CheckpointManager(
-            self.directory, options=ocp.CheckpointManagerOptions(create=True)
-        )
+        self._opened = None  # the orbax manager, made (and the directory) at the first need
+
+    @property
+    def _manager(self) -> ocp.CheckpointManager:
+        """The orbax manager over :attr:`directory`, which it creates: only a writer (a save)
+        or a directory that exists makes one, so a reader leaves no ``checkpoints/`` behind."""
+        if self._opened is None:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            # Pruning is done here, by step number: orbax's max_to_keep prunes by save time.
+            self._opened = ocp.CheckpointManager(
+                self.directory, options=ocp.CheckpointManagerOptions(create=True))
+        return self._opened
 
     def steps(self) -> list[int]:
-        """All steps present on disk (readable or not), ascending."""
-        self._manager.reload()
-        return sorted(int(s) for s in self._manager.all_steps())
+        """All steps present on disk (readable or not), ascending; listed again when a step
+        vanishes while it is listed (a writer pruning it under this reader)."""
+        if not self.directory.is_dir():
+            return []
+        for attempt in range(LIST_TRIES):
+            try:
+                self._manager.reload()
+                return sorted(int(s) for s in self._manager.all_steps())
+            except FileNotFoundError:
+                if attempt == LIST_TRIES - 1:
+                    raise
+
+    def clean_temporaries(self) -> list[str]:
+        """Remove the unfinished steps a killed writer left (orbax's
+        ``*.orbax-checkpoint-tmp-*`` directories); only a writer holding the folder's lock
+        may call it (a reader would delete a save in flight). Returns their names."""
+        if not self.directory.is_dir():
+            return []
+        leftovers = sorted(p for p in self.directory.iterdir() if TMP_MARK in p.name)
+        for p in leftovers:
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            else:
+                p.unlink()
+        return [p.name for p in leftovers]
 
     def save(self, step: int, state, meta: dict) -> None:
         """Write ``state`` (a pytree of arrays, or a :class:`Document`) and ``meta`` as
@@ -181,10 +217,15 @@ class CheckpointStore:
         for s in self.steps():
             if s >= step:
                 self._manager.delete(s)
-        self._manager.save(
-            step, args=ocp.args.Composite(meta=ocp.args.JsonSave(record), **items), force=True)
-        fault_point("checkpoint", self.directory)  # tests: killed with the write in flight
-        self._manager.wait_until_finished()
+        try:
+            self._manager.save(step, args=ocp.args.Composite(meta=ocp.args.JsonSave(record),
+                                                             **items), force=True)
+            fault_point("checkpoint", self.directory)  # tests: killed with the write in flight
+            self._manager.wait_until_finished()
+        except Exception as e:  # a full disk, a quota, an unwritable folder: one line
+            raise CheckpointWriteError(f"checkpoint step {step} could not be written to "
+                                       f"{self.directory} ({_reason(e)}); the earlier "
+                                       "checkpoints are kept") from None
         for s in self.steps()[: -self.keep]:
             self._manager.delete(s)
 
@@ -228,36 +269,64 @@ class CheckpointStore:
                 restored.append(a)
         return jax.tree_util.tree_unflatten(treedef, restored), record["meta"]
 
-    def restore_latest(self, like) -> tuple[int, object, dict]:
+    def meta(self, step: int) -> dict | None:
+        """The caller's meta dict of ``step`` (read alone, without the state), or None when
+        it is unreadable."""
+        try:
+            record = self._manager.restore(step, args=ocp.args.Composite(
+                meta=ocp.args.JsonRestore()))["meta"]
+            return record["meta"] if isinstance(record.get("meta"), dict) else None
+        except Exception:  # any failure at all means "not readable"
+            return None
+
+    def restore_latest(self, like, at_most: int | None = None) -> tuple[int, object, dict]:
         """(step, state, meta) of the newest checkpoint that restores and checks out.
 
         ``like`` is a pytree (arrays or ``jax.ShapeDtypeStruct``) with the saved structure,
-        shapes and dtypes, or :class:`Document` for a document checkpoint. Bad steps are
-        skipped with a warning; if none is readable, raise :class:`CheckpointError`.
+        shapes and dtypes, or :class:`Document` for a document checkpoint; ``at_most``: the
+        newest step that may be restored (None: any). Bad steps are
+        skipped with a warning; a step that vanished since it was listed (a writer pruned it
+        under this reader) is skipped without one, and the steps are listed again when none
+        of the listed ones restored (a writer may have added a newer one meanwhile). If none
+        is readable, raise :class:`CheckpointError`.
         """
-        steps = self.steps()
-        if not steps:
-            raise CheckpointError(f"no checkpoints found in {self.directory}")
-        failures = []
+        failures: dict[int, str] = {}  # bad step: why
+        tried: set[int] = set()
         _silence_closed_loop_stragglers()  # before the reads: stragglers come at once
-        for step in reversed(steps):
-            try:
-                state, meta = self._restore(step, like)
-            except Exception as e:  # any failure at all means "not readable"
-                reason = _reason(e)
-                failures.append(f"step {step} ({reason})")
-                warnings.warn(
-                    f"checkpoint step {step} in {self.directory} is unreadable or corrupted "
-                    f"({reason}); falling back to an earlier step",
-                    stacklevel=2,
-                )
-                continue
-            return step, state, meta
-        raise CheckpointError(f"no readable checkpoint in {self.directory}: " + "; ".join(failures))
+        for _ in range(LIST_TRIES):  # listed again while a writer adds steps under us
+            fresh = [s for s in reversed(self.steps())
+                     if s not in tried and (at_most is None or s <= at_most)]
+            if not fresh:
+                break
+            for step in fresh:
+                tried.add(step)
+                try:
+                    state, meta = self._restore(step, like)
+                except Exception as e:  # any failure at all means "not readable"
+                    failures[step] = _reason(e)
+                    continue
+                self._warn(failures)
+                return step, state, meta
+        bad = self._warn(failures)
+        if not bad:
+            raise CheckpointError(f"no checkpoints found in {self.directory}")
+        raise CheckpointError(f"no readable checkpoint in {self.directory}: "
+                              + "; ".join(f"step {s} ({r})" for s, r in bad.items()))
+
+    def _warn(self, failures: dict[int, str]) -> dict[int, str]:
+        """Warn (one line each) about the failed steps that are still there, and return them:
+        a step that is gone was pruned under the reader by a writer, not damaged."""
+        bad = {s: r for s, r in failures.items() if (self.directory / str(s)).exists()}
+        for step, reason in bad.items():
+            warnings.warn(f"checkpoint step {step} in {self.directory} is unreadable or "
+                          f"corrupted ({reason}); falling back to an earlier step",
+                          stacklevel=3)
+        return bad
 
     def close(self) -> None:
         """Finish pending writes and release the orbax manager."""
-        self._manager.close()
+        if self._opened is not None:
+            self._opened.close()
 
     def __enter__(self) -> CheckpointStore:
         return self

@@ -59,9 +59,12 @@ def _with_generations(run: RunConfig, generations: int | None) -> RunConfig:
 
 
 def _checked_algorithm(run: RunConfig):
-    """The run's algorithm, once the memory it needs is known to fit."""
+    """The run's algorithm, once the memory it needs (training, and the evaluation of its
+    champion on ``evaluation.held_out`` scenarios) is known to fit."""
     algorithm = make_algorithm(run)
-    memory.check_run(run, algorithm.controller, algorithm.scoring.engine)
+    engine = algorithm.scoring.engine
+    memory.check_run(run, algorithm.controller, engine)
+    memory.check_evaluation(run, run.evaluation.held_out, engine, "evaluation.held_out")
     return algorithm
 
 
@@ -147,6 +150,7 @@ def resume(folder: str | Path, generations: int | None = None, overrides: list[s
         _check_same_state(make_algorithm(saved), algorithm)
     with locked(folder, wait=False):
         r = _run_of(folder, run, algorithm)
+        r.store.clean_temporaries()  # steps a killed writer left unfinished
         state = r.restore()
         done = -1 if state is None else int(state.generation)
         if run.ga.generations < done:
