@@ -402,9 +402,80 @@ def greedy_bits(mask, word):
     return np.uint32(bits)
 
 
-# controller kinds; GIVEN: behaviour bits given per step; GREEDY: the greedy controller with
-# one random word per robot and step given
-ANT, FIXED, NEAT, GIVEN, GREEDY = 0, 1, 2, 3, 4
+@nb.njit(cache=True, inline="always")
+def _ring(mask, j, level):
+    """1 when cell j of the row ahead is one of the dump's rings as the designer sees it: RED,
+    or BLUE at light level 1..NEAR_BEACON."""
+    colour = _one_hot_index(mask, COLOUR_BIT + N_COLOURS * j, N_COLOURS)
+    return int(colour == RED) | (int(colour == BLUE) & int(1 <= level <= NEAR_BEACON))
+
+
+# the designer's tuned probabilities in eighths (``antjax.world.scripted``: the same numbers)
+DESIGNER_TOWARD, DESIGNER_WALK_TURN = 0, 2
+
+
+@nb.njit(cache=True)
+def designer_bits(mask, word):
+    """Behaviour mask uint32 of the designer (``antjax.world.scripted.designer_policy``, its
+    rules in docs/decisions.md) for input ``mask`` and the robot's random word of the step
+    (bits 0–2 a coin of eight, bit 3 the side of a turn not aimed at anything): the same
+    decisions, one robot at a time; memory bits are written only where they change."""
+    coin = int(word & np.uint32(7))
+    side_right = int((word >> np.uint32(3)) & np.uint32(1))
+    m1, m2 = _bit(mask, MEMORY_BIT), _bit(mask, MEMORY_BIT + 1)
+    m3, m4 = _bit(mask, MEMORY_BIT + 2), _bit(mask, MEMORY_BIT + 3)
+    blocked = _bit(mask, SONAR_BIT) | _bit(mask, SONAR_BIT + 1)
+    lp = _one_hot_index(mask, LP_BIT, 3)
+    level = _one_hot_index(mask, LD_BIT, LD_LEVELS)
+    visible, inside = int(level > 0), int(level == 1)
+    ring = (_ring(mask, 0, level), _ring(mask, 1, level), _ring(mask, 2, level),
+            _ring(mask, 3, level))
+    unit = (_bit(mask, 0) & (1 - ring[0]), _bit(mask, 1) & (1 - ring[1]),
+            _bit(mask, 2) & (1 - ring[2]), _bit(mask, 3) & (1 - ring[3]))
+    red_left = int(_one_hot_index(mask, COLOUR_BIT + N_COLOURS, N_COLOURS) == RED)
+    got = (1 - m1) & m3 & (1 - m4) & (1 - (blocked & (unit[1] | unit[2])))
+    loaded = m1 | got
+    dump = loaded & m2 & ((1 - blocked) | (1 - red_left))
+    give_way = loaded & m2 & blocked & red_left
+    arm = loaded & (1 - m2) & red_left & (1 - inside) & (1 - blocked)
+    cross = loaded & (1 - m2) & inside
+    home = loaded & (1 - m2) & (1 - arm) & (1 - cross) & visible
+    toward = home & int(lp != LP_CENTER) & (blocked | int(coin < DESIGNER_TOWARD))
+    home_aside = home & (1 - toward) & blocked
+    search = loaded & (1 - m2) & (1 - arm) & (1 - visible) & (1 - m4)
+    lost = loaded & (1 - m2) & (1 - arm) & (1 - visible) & m4
+    seen_right = (m3 & int(lp == LP_CENTER)) | int(lp == LP_RIGHT)
+    take = (1 - loaded) & (unit[1] | unit[2]) & (1 - blocked)
+    ring_ahead = ring[1] | ring[2]
+    ring_unit = (_bit(mask, 1) & ring[1]) | (_bit(mask, 2) & ring[2])
+    keep_out = (1 - loaded) & (1 - take) & (ring_unit | int(ring_ahead != inside))
+    free = (1 - loaded) & (1 - take) & (1 - keep_out)
+    turn_to = free & m4
+    sidestep = free & (1 - m4) & (unit[0] | unit[3]) & (1 - blocked)
+    walk = lost | cross | (free & (1 - m4) & (1 - sidestep))
+    walk_turn = walk & (blocked | int(coin < DESIGNER_WALK_TURN))
+    aside = give_way | home_aside | keep_out | walk_turn
+    left = (toward & int(lp == LP_LEFT)) | ((search | turn_to) & (1 - m3)) | (
+        aside & (1 - side_right))
+    right = (toward & int(lp == LP_RIGHT)) | ((search | turn_to) & m3) | (aside & side_right)
+    forward = arm | (home & (1 - toward) & (1 - blocked)) | take | sidestep | (
+        walk & (1 - walk_turn))
+    kept = loaded & (1 - dump)
+    want = (kept, arm,
+            take | (sidestep & (1 - unit[0])) | (kept & (1 - visible) & m3) | (
+                kept & visible & seen_right),
+            sidestep | search | lost)
+    bits = (dump << B_DUMP) | (forward << B_FORWARD) | (left << B_TURN_LEFT)
+    bits |= right << B_TURN_RIGHT
+    for b, now in enumerate((m1, m2, m3, m4)):
+        bits |= (want[b] & (1 - now)) << (B_SET_LOADED + 2 * b)
+        bits |= (now & (1 - want[b])) << (B_SET_LOADED + 2 * b + 1)
+    return np.uint32(bits)
+
+
+# controller kinds; GIVEN: behaviour bits given per step; GREEDY / DESIGNER: the greedy
+# controller / the designer with one random word per robot and step given
+ANT, FIXED, NEAT, GIVEN, GREEDY, DESIGNER = 0, 1, 2, 3, 4, 5
 
 
 @nb.njit(cache=True)
@@ -442,7 +513,7 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
 
     ``kind``: ANT, FIXED or NEAT (the controller tuple ``ant`` / ``fixed`` / ``neat``; the
     others hold empty arrays), GIVEN (behaviour bits ``given`` uint32[S, T, N], the same for
-    every individual) or GREEDY (the greedy controller, ``given`` its random words).
+    every individual) or GREEDY / DESIGNER (``given`` their random words).
     ``colour`` uint8[Pw, H, W] and ``beacon`` int32[Pw, 2] with Pw = 1 (shared world) or P
     (one world per individual); ``start`` int32[S, L] start buffers; ``orders`` int32[S, T, N]
     robot orders per step; ``rows`` int32[P, M, 5] and ``n_rows`` motion rows in execution
@@ -478,6 +549,9 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
                     for i in range(n):
                         if kind == GREEDY:
                             bits[i] = greedy_bits(masks[i], given[s, t, i])
+                            continue
+                        if kind == DESIGNER:
+                            bits[i] = designer_bits(masks[i], given[s, t, i])
                             continue
                         slot = memo_slot(keys, shift, masks[i])
                         if slot >= 0 and keys[slot] == masks[i]:

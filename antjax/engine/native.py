@@ -277,8 +277,8 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
 def scripted_counts(params: WorldParams, kind, given, start: WorldState, order_keys) -> dict:
     """Integer episode totals (``COUNTS``, each int32[1, S]) of a policy without genes on start
     states [S]: ``kind`` (an int or a traced int32[]) = ``kernels.GIVEN`` with behaviour masks
-    ``given`` uint32[S, T, N] (bit k = behaviour k), or ``kernels.GREEDY`` with each robot's
-    random word of each step. jit-compatible."""
+    ``given`` uint32[S, T, N] (bit k = behaviour k), or ``kernels.GREEDY`` / ``DESIGNER``
+    with each robot's random word of each step. jit-compatible."""
     order = jnp.arange(params.n_behaviours, dtype=jnp.int32)[None]
     return _counts(params, params, kind, (_EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT), order, start,
                    order_keys, given.astype(jnp.uint32))

@@ -6,8 +6,8 @@ run's ``evaluation.engine``, and summarised by ``champion.summarise``, so its JS
 fields of ``antjax evaluate``. Both policies draw one random word per robot and step from the
 step's policy key (``sim.policy_words``); the native engine is given those words, computed
 here in JAX: ``random``'s behaviour bits are the low K bits of each word (``GIVEN``), the
-greedy controller decides from its sensors and the word in the kernel (``GREEDY``). The same
-integer totals on both engines (tests/test_baselines.py).
+greedy controller and the designer decide from their sensors and the word in the kernel
+(``GREEDY``, ``DESIGNER``). The same integer totals on both engines (tests/test_baselines.py).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from antjax.world.scripted import baseline_policy
 from antjax.world.sim import policy_words, rollout, scenario_streams
 from antjax.world.state import WorldParams
 
-NATIVE = ("random", "greedy")  # the baselines the native engine replays
+NATIVE = ("random", "greedy", "designer")  # the baselines the native engine replays
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1))
@@ -38,19 +38,18 @@ def _jax_table(name: str, n_behaviours: int, params: WorldParams, keys):
 
 
 @jax.jit
-def _native_table(greedy, params: WorldParams, keys):
-    """``_jax_table`` on the native engine for ``random`` or (``greedy`` bool[] true) the
-    greedy controller — a traced choice, so both share one compiled program per world:
-    ``rollout``'s start states, robot-order keys and policy words, the episodes in the
-    kernels."""
+def _native_table(kind, params: WorldParams, keys):
+    """``_jax_table`` on the native engine for the controller ``kind`` int32[] (``kernels``:
+    GIVEN for ``random``, GREEDY, DESIGNER) — a traced choice, so all share one compiled
+    program per world: ``rollout``'s start states, robot-order keys and policy words, the
+    episodes in the kernels."""
     from antjax.engine import kernels, native  # numba is imported only when it is used
 
     start, policy_keys, order_keys = scenario_streams(params, keys)
     words = jax.vmap(jax.vmap(lambda k: policy_words(k, params.n_robots)))(policy_keys)
     random_bits = words & ((1 << params.n_behaviours) - 1)  # sim.random_policy: bit k → k
-    kind = jnp.where(greedy, kernels.GREEDY, kernels.GIVEN)
-    counts = native.scripted_counts(params, kind, jnp.where(greedy, words, random_bits), start,
-                                    order_keys)
+    given = jnp.where(kind == kernels.GIVEN, random_bits, words)
+    counts = native.scripted_counts(params, kind, given, start, order_keys)
     return metrics_from_counts({k: v[0] for k, v in counts.items()})
 
 
@@ -63,7 +62,9 @@ def baseline_table(name: str, run: RunConfig, scenarios: int | None = None, **wo
     check_scenarios(run, scenarios)
     params, keys = WorldParams.from_config(run.world), held_out_keys(run, scenarios)
     if engines.resolve(run.evaluation.engine, supported=name in NATIVE) == "native":
-        table = _native_table(jnp.asarray(name == "greedy"), params, keys)
+        from antjax.engine import kernels  # numba is imported only when it is used
+        kind = {"random": kernels.GIVEN, "greedy": kernels.GREEDY, "designer": kernels.DESIGNER}
+        table = _native_table(jnp.asarray(kind[name], jnp.int32), params, keys)
     else:
         table = _jax_table(name, run.world.n_behaviours, params, keys)
     return {k: np.asarray(v) for k, v in table.items()}

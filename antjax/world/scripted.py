@@ -1,6 +1,8 @@
 """Hand-designed controllers, no evolution: the reference lines of every experiment.
 
-``random`` triggers each behaviour with probability ½ (``sim.random_policy``). ``greedy`` is
+``random`` triggers each behaviour with probability ½ (``sim.random_policy``); ``designer``
+(``designer_policy``, below ``greedy``) is the careful roboticist's controller every "evolution
+vs a designer" comparison is made against; ``greedy`` is
 SPEC §1.6's calibration controller, written from the robot's own sensor bits (``INPUT``) and
 basis behaviours only, so it runs in any world (with behaviour primitives it simply never
 triggers them):
@@ -90,7 +92,98 @@ def greedy_policy(n_behaviours: int) -> Policy:
     return policy
 
 
-BASELINES = {"random": random_policy, "greedy": greedy_policy}
+# the designer's tuned probabilities in eighths (docs/decisions.md, "the designer"; tuned on
+# training scenarios by scripts/tune_designer.py); kernels.py holds the same two numbers
+TOWARD_EIGHTHS = 0  # loaded, beacon to one side: turn toward it, else step forward
+WALK_TURN_EIGHTHS = 2  # searching, nothing ahead: turn (left or right), else step forward
+
+
+def designer_policy(n_behaviours: int, toward_eighths: int = TOWARD_EIGHTHS,
+                    walk_turn_eighths: int = WALK_TURN_EIGHTHS) -> Policy:
+    """The designer as a ``Policy`` (obs bool[N, 41], key) → bool[N, K]: the rules of
+    docs/decisions.md ("the designer"), from the robot's sensor bits and basis behaviours.
+
+    Memory: M1 loaded, M2 armed (a step onto the RED ring was taken with the load); unloaded,
+    (M3, M4) = (1, 0) a pickup step is pending confirmation, (·, 1) a unit was seen at V1
+    (M3 = 0) or V4 (M3 = 1) and the robot turns toward it next; loaded, M3 the side the beacon
+    was last seen on (1 right), M4 a blind turn toward it was made. Each step computes one
+    motion and the next memory, and writes only the bits that change (so no set and clear of
+    one bit meet in a step). ``toward_eighths`` and ``walk_turn_eighths`` are the tuned
+    probabilities; the native engine has the defaults."""
+    if n_behaviours < CLEAR_ON_RED + 5:
+        raise ValueError(f"designer needs the {CLEAR_ON_RED + 5} basis behaviours, not "
+                         f"{n_behaviours}")
+
+    def policy(obs, key):
+        n = obs.shape[0]
+        word = policy_words(key, n)
+        coin = (word & 7).astype(jnp.int32)
+        side_right = (word >> 3) & 1 == 1  # side of a turn not aimed at anything
+        m1, m2, m3, m4 = (obs[:, INPUT.M.start + b] for b in range(4))
+        blocked = obs[:, INPUT.S].any(-1)
+        lp = jnp.argmax(obs[:, INPUT.LP], -1)
+        level = jnp.argmax(obs[:, INPUT.LD], -1)
+        colour = jnp.argmax(obs[:, INPUT.C].reshape(n, -1, N_COLOURS), -1)  # [N, 4]
+        visible, inside = level > 0, level == 1  # level 1: the block overlaps the RED ring
+        ring = (colour == RED) | ((colour == BLUE) & visible[:, None] & (level[:, None]
+                                                                         <= NEAR_BEACON))
+        unit = obs[:, INPUT.V] & ~ring  # units a pickup may take (none from the dump's rings)
+        red_left = colour[:, 1] == RED  # the cell ahead of the front-left one (a Dump's)
+
+        got = ~m1 & m3 & ~m4 & ~(blocked & (unit[:, 1] | unit[:, 2]))  # the pickup step went
+        loaded = m1 | got
+
+        # the armed step went (front-left now on that RED cell) unless a robot stopped it,
+        # which then stands ahead; with RED still ahead and blocked it may not have: disarm
+        # and turn away (never dump from the BLUE ring)
+        dump = loaded & m2 & (~blocked | ~red_left)
+        give_way = loaded & m2 & blocked & red_left
+        arm = loaded & ~m2 & red_left & ~inside & ~blocked
+        cross = loaded & ~m2 & inside  # in the dump, not at its rim: drive out, come back
+        home = loaded & ~m2 & ~arm & ~cross & visible
+        toward = home & (lp != LP_CENTER) & (blocked | (coin < toward_eighths))
+        home_aside = home & ~toward & blocked
+        search = loaded & ~m2 & ~arm & ~visible & ~m4  # turn in place toward where it was
+        lost = loaded & ~m2 & ~arm & ~visible & m4  # still blind: off, or behind; walk
+        seen_right = jnp.where(lp == LP_CENTER, m3, lp == LP_RIGHT)
+
+        take = ~loaded & (unit[:, 1] | unit[:, 2]) & ~blocked
+        # unloaded, never onto the dump's rings from outside nor deeper in from its rim
+        # (level 1), and never onto a unit there; from inside, out over the empty rings
+        ring_ahead = ring[:, 1] | ring[:, 2]
+        ring_unit = (obs[:, INPUT.V] & ring)[:, 1:3].any(-1)
+        keep_out = ~loaded & ~take & (ring_unit | (ring_ahead != inside))
+        free = ~loaded & ~take & ~keep_out
+        turn_to = free & m4  # the unit seen at V1 / V4 lies beside the front row now
+        sidestep = free & ~m4 & (unit[:, 0] | unit[:, 3]) & ~blocked
+        walk = lost | cross | (free & ~m4 & ~sidestep)
+        walk_turn_now = walk & (blocked | (coin < walk_turn_eighths))
+        aside = give_way | home_aside | keep_out | walk_turn_now  # a turn to a random side
+
+        left = (toward & (lp == LP_LEFT)) | ((search | turn_to) & ~m3) | (aside & ~side_right)
+        right = (toward & (lp == LP_RIGHT)) | ((search | turn_to) & m3) | (aside & side_right)
+        forward = arm | (home & ~toward & ~blocked) | take | sidestep | (
+            walk & ~walk_turn_now)
+        keep_side = loaded & ~dump & ~visible
+        nxt = (loaded & ~dump, arm,
+               take | (sidestep & ~unit[:, 0]) | (keep_side & m3) | (
+                   loaded & ~dump & visible & seen_right),
+               sidestep | search | lost)
+
+        bits = jnp.zeros((n, n_behaviours), bool)
+        bits = bits.at[:, DUMP].set(dump)
+        bits = bits.at[:, FORWARD].set(forward)
+        bits = bits.at[:, TURN_LEFT].set(left)
+        bits = bits.at[:, TURN_RIGHT].set(right)
+        for b, (now, want) in enumerate(zip((m1, m2, m3, m4), nxt, strict=True)):
+            bits = bits.at[:, SET_LOADED + 2 * b].set(want & ~now)
+            bits = bits.at[:, SET_LOADED + 2 * b + 1].set(now & ~want)
+        return bits
+
+    return policy
+
+
+BASELINES = {"random": random_policy, "greedy": greedy_policy, "designer": designer_policy}
 
 
 def baseline_policy(name: str, n_behaviours: int) -> Policy:
