@@ -17,7 +17,7 @@ from antjax.evolve.baseline import baseline_table, evaluate_baseline
 from antjax.evolve.champion import summarise
 from antjax.world.behaviours import NAMES
 from antjax.world.layout import BLUE, FLOOR, RED
-from antjax.world.scripted import baseline_policy, greedy_policy
+from antjax.world.scripted import baseline_policy, designer_policy, greedy_policy
 from antjax.world.sensors import INPUT, LP_CENTER, LP_LEFT
 from antjax.world.sim import rollout_from
 from antjax.world.state import WorldParams, state_from_arrays
@@ -25,6 +25,7 @@ from antjax.world.state import WorldParams, state_from_arrays
 K = 12
 B = {name: NAMES.index(name) for name in NAMES[:K]}
 GREEDY = jax.jit(greedy_policy(K))
+DESIGNER = jax.jit(designer_policy(K))
 MOTIONS = ("dump", "move_forward", "turn_right", "turn_left")
 
 
@@ -42,10 +43,11 @@ def reading(v=(0, 0, 0, 0), c=(FLOOR,) * 4, s=(0, 0), lp=LP_CENTER, ld=0, m=(0, 
     return bits
 
 
-def decisions(obs, robots: int = 512, seed: int = 0):
-    """The greedy controller's bits for ``robots`` copies of one reading (random words differ
-    per robot): a list of the triggered behaviour names per robot."""
-    out = np.asarray(GREEDY(np.repeat(obs[None], robots, 0), jax.random.key(seed)))
+def decisions(obs, robots: int = 512, seed: int = 0, policy=GREEDY):
+    """The bits of ``policy`` (the greedy controller by default) for ``robots`` copies of one
+    reading (random words differ per robot): a list of the triggered behaviour names per
+    robot."""
+    out = np.asarray(policy(np.repeat(obs[None], robots, 0), jax.random.key(seed)))
     return [tuple(NAMES[k] for k in np.flatnonzero(row)) for row in out]
 
 
@@ -165,6 +167,8 @@ def test_unknown_baseline_and_too_few_behaviours_are_refused():
         baseline_policy("smart", K)
     with pytest.raises(ValueError, match="greedy needs the 8 basis behaviours"):
         greedy_policy(4)
+    with pytest.raises(ValueError, match="designer needs the 12 basis behaviours"):
+        designer_policy(8)
 
 
 def test_baseline_command_prints_the_evaluate_json(capsys):
@@ -204,3 +208,102 @@ def test_brigade_verdicts_follow_the_thresholds():
     assert not summarise(table | {"relayed": np.array([1.0, 1.0, 1.0, 0.0])},
                          run)["bucket_brigade"]
     assert not summarise(table, run)["handoff_brigade"]  # no hand-offs at all
+
+
+def designed(obs, robots: int = 512):
+    """The designer's decisions on one reading (as ``decisions``), as a set."""
+    return set(decisions(obs, robots, policy=DESIGNER))
+
+
+def test_designer_marks_a_pickup_only_once_it_went():
+    # unloaded, a unit straight ahead: step onto it, pickup pending (M3), not yet loaded
+    assert designed(reading(v=(0, 1, 0, 0), ld=5)) == {("move_forward", "set_bit_3")}
+    # next step, pending: nothing blocks the way, so the step (and the pickup) went: loaded,
+    # homing (M3 now the side the beacon was last seen on: kept while it is ahead)
+    went = designed(reading(lp=LP_CENTER, ld=4, m=(0, 0, 1, 0)))
+    assert went == {("move_forward", "set_bit_1")}
+    assert designed(reading(lp=LP_LEFT, ld=4, m=(0, 0, 1, 0))) == {
+        ("move_forward", "set_bit_1", "clear_bit_3")}
+    # blocked with the unit still ahead: the step did not go; try again later, not loaded
+    stopped = designed(reading(v=(0, 1, 0, 0), s=(1, 0), ld=5, m=(0, 0, 1, 0)))
+    assert stopped == {("turn_left", "clear_bit_3"), ("turn_right", "clear_bit_3")}
+
+
+def test_designer_loaded_and_blind_turns_in_place_toward_where_the_beacon_was():
+    # the beacon last seen on the right (M3): turn right in place, note the blind turn (M4)
+    assert designed(reading(ld=0, m=(1, 0, 1, 0))) == {("turn_right", "set_bit_4")}
+    assert designed(reading(ld=0, m=(1, 0, 0, 0))) == {("turn_left", "set_bit_4")}
+    # still blind after that turn: the beacon is off (or behind) — search by walking
+    walk = designed(reading(ld=0, m=(1, 0, 0, 1)), robots=2048)
+    assert walk == {("move_forward",), ("turn_left",), ("turn_right",)}
+    # seen again: home, remember its side, forget the blind turn
+    assert designed(reading(lp=LP_LEFT, ld=4, m=(1, 0, 1, 1))) == {
+        ("move_forward", "clear_bit_3", "clear_bit_4")}
+
+
+def test_designer_dumps_only_with_its_front_left_cell_on_the_red_ring():
+    # loaded, RED ahead of the front-left cell, at the rim (level 2): step onto it, arm (M2)
+    assert designed(reading(c=(BLUE, RED, RED, BLUE), lp=LP_CENTER, ld=2, m=(1, 0, 0, 0))) == {
+        ("move_forward", "set_bit_2")}
+    # armed, the way was free: the step went, so the front-left cell is RED: dump, forget all
+    assert designed(reading(c=(RED, FLOOR, FLOOR, RED), ld=1, m=(1, 1, 1, 0))) == {
+        ("dump", "clear_bit_1", "clear_bit_2", "clear_bit_3")}
+    # armed but blocked with RED still ahead: the step may have failed (front-left on the
+    # BLUE ring): no dump there — disarm and turn away
+    assert designed(reading(c=(BLUE, RED, RED, BLUE), s=(1, 1), ld=2, m=(1, 1, 0, 0))) == {
+        ("turn_left", "clear_bit_2"), ("turn_right", "clear_bit_2")}
+
+
+def test_designer_uses_units_at_the_sides_and_keeps_out_of_the_dump_unloaded():
+    # a unit at V1: step forward (it is now beside the front row), then turn toward it
+    assert designed(reading(v=(1, 0, 0, 0), ld=6)) == {("move_forward", "set_bit_4")}
+    assert designed(reading(v=(0, 0, 0, 1), ld=6)) == {("move_forward", "set_bit_3",
+                                                         "set_bit_4")}
+    assert designed(reading(ld=6, m=(0, 0, 0, 1))) == {("turn_left", "clear_bit_4")}
+    assert designed(reading(ld=6, m=(0, 0, 1, 1))) == {("turn_right", "clear_bit_3",
+                                                        "clear_bit_4")}
+    # the dump's rings ahead, from outside: turn, never step on (and no pickup from them)
+    for obs in (reading(c=(FLOOR, BLUE, BLUE, FLOOR), ld=2),
+                reading(v=(0, 1, 0, 0), c=(RED,) * 4, ld=2)):
+        assert designed(obs) == {("turn_left",), ("turn_right",)}
+
+
+def test_designer_bits_are_the_native_designers_on_structured_readings():
+    """``kernels.designer_bits`` against ``designer_policy`` on 8,192 structured readings and
+    the same random words; every motion and memory write fires somewhere."""
+    from antjax.engine import kernels
+    from antjax.world.sim import policy_words
+
+    obs = _structured_readings(np.random.default_rng(7), 8192)
+    key = jax.random.key(8)
+    want = np.asarray(DESIGNER(obs, key))
+    words = np.asarray(policy_words(key, len(obs)))
+    masks = (obs.astype(np.uint64) << np.arange(41, dtype=np.uint64)).sum(-1, dtype=np.uint64)
+    got = np.array([kernels.designer_bits(m, w) for m, w in zip(masks, words, strict=True)])
+    np.testing.assert_array_equal((got[:, None] >> np.arange(K, dtype=np.uint32)) & 1 == 1, want)
+    assert (want.mean(0) > 0.005).all()  # all 12 behaviours, set and clear of each bit
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("overrides, robots", [
+    (["world.partitions=16", "world.capacity=3"], 8),
+    (["world.beacon_on=false", "world.timesteps=100"], 4),
+    (["world.behaviours=primitives", "world.handoffs=false"], 2),
+])
+def test_designer_scores_the_same_on_both_engines(overrides, robots):
+    tables = {e: baseline_table("designer", load_run(None, [*overrides,
+                                                            f'evaluation.engine="{e}"']),
+                                8, n_robots=robots) for e in ("jax", "native")}
+    for metric, want in tables["jax"].items():
+        np.testing.assert_array_equal(tables["native"][metric], want, err_msg=metric)
+    assert tables["jax"]["delivered"].mean() > 0  # the designer delivers
+
+
+@pytest.mark.slow
+def test_designer_beats_greedy_and_meets_its_floor():
+    # the floor of issue 25 (paper world, T 300) on 48 held-out scenarios of seed 0
+    run = load_run("configs/paper.toml")
+    one = evaluate_baseline("designer", run, 48, n_robots=1)["fitness"]["mean"]
+    four = evaluate_baseline("designer", run, 48)["fitness"]["mean"]
+    greedy = evaluate_baseline("greedy", run, 48, n_robots=1)["fitness"]["mean"]
+    assert one >= 0.33 and four >= 0.85 and one > 1.5 * greedy

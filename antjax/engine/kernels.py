@@ -411,7 +411,7 @@ def _ring(mask, j, level):
 
 
 # the designer's tuned probabilities in eighths (``antjax.world.scripted``: the same numbers)
-DESIGNER_TOWARD, DESIGNER_WALK_TURN = 0, 2
+DESIGNER_TOWARD, DESIGNER_WALK_TURN = 0, 1
 
 
 @nb.njit(cache=True)
