@@ -1,7 +1,8 @@
 """Confidence intervals used wherever antjax reports a number (champions, experiments).
 
 Plain NumPy, no SciPy: Student's t quantile from a table (df ≤ 30) and a Cornish–Fisher
-expansion beyond it, the Wilson score interval for proportions.
+expansion beyond it, the Wilson score interval for proportions, Fisher's exact test of two
+proportions, Holm's adjustment for many tests, and how many seeds would settle a difference.
 """
 
 from __future__ import annotations
@@ -131,3 +132,63 @@ def welch(a, b) -> dict:
     t = diff / se
     return {"mean_difference": diff, "ci95": [diff - half, diff + half], "t": t, "df": float(df),
             "p_t": t_two_sided_p(t, df)}
+
+
+def _hypergeometric(a: int, row: int, col: int, n: int) -> float:
+    """P(the top-left cell = a) for a 2 × 2 table with first row sum ``row``, first column sum
+    ``col`` and total ``n`` (margins fixed)."""
+    return math.exp(_log_comb(row, a) + _log_comb(n - row, col - a) - _log_comb(n, col))
+
+
+def _log_comb(n: int, k: int) -> float:
+    return math.lgamma(n + 1) - math.lgamma(k + 1) - math.lgamma(n - k + 1)
+
+
+def fisher_exact(k1: int, n1: int, k2: int, n2: int) -> float:
+    """Two-sided p of Fisher's exact test that ``k1`` successes of ``n1`` and ``k2`` of ``n2``
+    come from one proportion: the total probability, with all margins fixed, of the tables no
+    more likely than the observed one (the usual two-sided rule, with a relative tolerance of
+    1e-7 for ties)."""
+    if not (0 <= k1 <= n1 and 0 <= k2 <= n2) or n1 + n2 == 0:
+        raise ValueError(f"counts {k1}/{n1}, {k2}/{n2} are not allowed: need 0 <= k <= n")
+    n, col = n1 + n2, k1 + k2
+    lo, hi = max(0, col - (n - n1)), min(n1, col)
+    observed = _hypergeometric(k1, n1, col, n)
+    p = sum(q for a in range(lo, hi + 1)
+            if (q := _hypergeometric(a, n1, col, n)) <= observed * (1 + 1e-7))
+    return min(1.0, p)
+
+
+def holm(p_values) -> list[float]:
+    """Holm–Bonferroni adjusted p-values, in the input's order: the i-th smallest p times
+    (m − i + 1), made monotone and capped at 1. Rejecting where the adjusted p < α controls
+    the family-wise error at α over the m tests. NaN inputs stay NaN and do not count."""
+    p = [float(x) for x in p_values]
+    ranked = sorted((x, i) for i, x in enumerate(p) if not math.isnan(x))
+    m, out, running = len(ranked), [math.nan] * len(p), 0.0
+    for j, (x, i) in enumerate(ranked):
+        running = max(running, min(1.0, (m - j) * x))
+        out[i] = running
+    return out
+
+
+def seeds_to_settle(mean: float, sd: float, most: int = 1000) -> int | None:
+    """The fewest seeds n ≥ 2 whose paired 95 % t-interval, at this mean difference and
+    standard deviation of the differences, excludes 0 (t_{0.975, n−1}·sd/√n < |mean|); None
+    when no n ≤ ``most`` does (a zero mean never does)."""
+    if sd == 0:
+        return 2 if mean != 0 else None
+    for n in range(2, most + 1):
+        if t95(n - 1) * sd / math.sqrt(n) < abs(mean):
+            return n
+    return None
+
+
+def runs_to_separate(k1: int, n1: int, k2: int, n2: int, most: int = 200) -> int | None:
+    """The fewest runs n per group at which the observed proportions k1/n1 and k2/n2 (counts
+    rounded) give a Fisher p < 0.05; None when no n ≤ ``most`` does (equal proportions)."""
+    p1, p2 = k1 / n1, k2 / n2
+    for n in range(2, most + 1):
+        if fisher_exact(round(p1 * n), n, round(p2 * n), n) < 0.05:
+            return n
+    return None
