@@ -6,7 +6,7 @@
     antjax evaluate DIR [--scenarios N] [--robots N] [--beacon on|off] [--timesteps T]
     antjax render DIR [--out FILE.gif] [--scenario K]
     antjax plot DIR
-    antjax baseline random|greedy [CONFIG] [--set ...] [--scenarios N] [--robots N] ...
+    antjax baseline random|greedy|designer [CONFIG] [--set ...] [--scenarios N] [--robots N] ...
     antjax episode [CONFIG] [--set ...] [--out DIR]     (a random-policy episode)
 
 Bad input (config values, folders, checkpoints) ends with one clear ``antjax: error:`` line and

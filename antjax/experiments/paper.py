@@ -99,16 +99,18 @@ def _per_run(evals: list[dict]) -> dict[str, list[float]]:
     return {k: [e[k]["mean"] for e in evals] for k in names}
 
 
-def _baselines(study: Study, overrides: list[str], **world) -> dict:
-    """Every hand-designed controller on each seed's held-out scenarios of a condition: the
+def baseline_summary(study: Study, name: str, overrides: list[str], **world) -> dict:
+    """Hand-designed controller ``name`` on each seed's held-out scenarios of a condition: the
     mean over seeds (95 % t-interval) and per-seed values of each metric."""
-    out = {}
-    for name in BASELINES:
-        evals = [study.baseline(name, overrides, seed, **world) for seed in range(study.seeds)]
-        per_run = _per_run(evals)
-        out[name] = {k: mean_ci(v) for k, v in per_run.items()} | {
-            "per_run": per_run, "bucket_brigade": [e["bucket_brigade"] for e in evals]}
-    return out
+    evals = [study.baseline(name, overrides, seed, **world) for seed in range(study.seeds)]
+    per_run = _per_run(evals)
+    return {k: mean_ci(v) for k, v in per_run.items()} | {
+        "per_run": per_run, "bucket_brigade": [e["bucket_brigade"] for e in evals]}
+
+
+def _baselines(study: Study, overrides: list[str], **world) -> dict:
+    """Every hand-designed controller (``scripted.BASELINES``) as ``baseline_summary``."""
+    return {name: baseline_summary(study, name, overrides, **world) for name in BASELINES}
 
 
 def _condition(study: Study, overrides: list[str], **world) -> dict:
@@ -122,7 +124,8 @@ def _condition(study: Study, overrides: list[str], **world) -> dict:
 def _summary(study: Study, folders: list[Path], evals: list[dict], baselines: dict) -> dict:
     """Means over runs (95 % t-intervals) of the champions' held-out metrics, the training
     curves, how many champions are bucket-brigade solutions and how many solve the task on
-    held-out scenarios, the baselines, and ``vs_greedy`` (champion − greedy, paired by seed)."""
+    held-out scenarios, the baselines, and ``vs_designer`` / ``vs_greedy`` (champion − the
+    designer / greedy, paired by seed)."""
     per_run = _per_run(evals)
     curves = study.curves(folders)
     threshold = study.base.evaluation.solution_threshold
@@ -137,13 +140,20 @@ def _summary(study: Study, folders: list[Path], evals: list[dict], baselines: di
             "bucket_brigade_runs": int(sum(e["bucket_brigade"] for e in evals)),
             "held_out_solutions": solved,
             "held_out_solutions_ci95": list(wilson(solved, len(evals))),
-            "baselines": baselines,
-            "vs_greedy": _compare(per_run["fitness"], baselines["greedy"]["per_run"]["fitness"])}
+            "baselines": baselines, **versus_baselines(per_run["fitness"], baselines)}
 
 
-def _compare(a: list[float], b: list[float]) -> dict | None:
+def versus_baselines(fitness: list[float], baselines: dict) -> dict:
+    """``vs_designer`` and ``vs_greedy``: per-seed champion fitness − each of the two
+    designed controllers' (``baselines[name]["per_run"]["fitness"]``), paired by seed."""
+    return {f"vs_{name}": paired_lists(fitness, baselines[name]["per_run"]["fitness"])
+            for name in ("designer", "greedy")}
+
+
+def paired_lists(a: list[float], b: list[float]) -> dict | None:
     """``stats.paired`` of two per-seed lists (None with fewer than two seeds)."""
     return paired(a, b) if len(a) >= 2 else None
+
 
 
 PLATEAU_GAIN = 0.02  # fitness gained over the last quarter below which a curve is flat
@@ -170,7 +180,7 @@ def plateau(curves: np.ndarray, window: float = 0.25, tolerance: float = PLATEAU
 
 def _paired_runs(a: dict, b: dict, metric: str = "fitness") -> dict | None:
     """Two conditions' champions compared seed by seed (``stats.paired``, a − b)."""
-    return _compare(a["per_run"][metric], b["per_run"][metric])
+    return paired_lists(a["per_run"][metric], b["per_run"][metric])
 
 
 def _density_conditions() -> dict[str, list[str]]:
@@ -207,9 +217,9 @@ def solutions(study: Study) -> dict:
     ``evaluation.solution_threshold`` (the training-scenario count is kept for reference).
     Champions of the same seed are scored on the same held-out scenarios, so methods are also
     compared seed by seed: ``wins[a][b]`` runs in which a's champion beat b's, and
-    ``paired[a][b]`` the paired a − b; ``vs_greedy`` per method likewise."""
+    ``paired[a][b]`` the paired a − b; ``vs_designer`` and ``vs_greedy`` per method likewise."""
     threshold = study.base.evaluation.solution_threshold
-    greedy = _baselines(study, [])["greedy"]
+    baselines = _baselines(study, [])
     out = {}
     for name, overrides in METHODS.items():
         folders = study.runs(overrides)
@@ -220,17 +230,18 @@ def solutions(study: Study) -> dict:
             "held_out_fitness": mean_ci(held_out), "held_out_per_run": held_out,
             "held_out_solved": solved, "held_out_solved_fraction": solved / len(folders),
             "held_out_solved_ci95": list(wilson(solved, len(folders))),
-            "vs_greedy": _compare(held_out, greedy["per_run"]["fitness"]),
+            **versus_baselines(held_out, baselines),
             "in_paper": name not in NOT_IN_PAPER, "folders": [str(f) for f in folders]}
         if study.progress is not None:
             print(f"{name:15s} solved {solved}/{len(folders)} held out "
                   f"({out[name]['solved']} on training scenarios)  held-out fitness "
                   f"{out[name]['held_out_fitness']['mean']:.3f}", file=study.progress, flush=True)
     per_run = {name: m["held_out_per_run"] for name, m in out.items()}
-    return {"methods": out, "solution_threshold": threshold, "greedy": greedy["fitness"],
+    return {"methods": out, "solution_threshold": threshold,
+            "designer": baselines["designer"]["fitness"], "greedy": baselines["greedy"]["fitness"],
             "wins": {a: {b: int(sum(x > y for x, y in zip(per_run[a], per_run[b], strict=True)))
                          for b in per_run if b != a} for a in per_run},
-            "paired": {a: {b: _compare(per_run[a], per_run[b]) for b in per_run if b != a}
+            "paired": {a: {b: paired_lists(per_run[a], per_run[b]) for b in per_run if b != a}
                        for a in per_run}}
 
 
@@ -257,50 +268,60 @@ def _scalability_conditions(study: Study) -> tuple[dict, dict]:
 def scalability(study: Study) -> dict:
     """Fig. 8: champions trained with n robots (basis behaviours and primitives) and by hybrid
     training on 1 and n_max robots (three weightings, basis behaviours), each evaluated with
-    1..16 robots; the greedy baseline at every count; each trained condition's scalability
-    (``scalability_scores``); paired tests of the paper's claims — teams trained with more
-    robots do worse alone, primitives beat basis behaviours, hybrids scale best — and of each
-    hybrid against the specialist at 1 and at n_max robots; the hybrid weighting chosen."""
+    1..16 robots; the baselines at every count; each trained condition's scalability against
+    the designer (``scalability_fields``); paired tests of the paper's claims — teams trained
+    with more robots do worse alone, primitives beat basis behaviours, hybrids scale best — and
+    of each hybrid against the specialist at 1 and at n_max robots; the hybrid weighting
+    chosen."""
     trained_basis, trained_prims = _scalability_conditions(study)
     (basis, basis_runs), (prims, prims_runs) = (_scalability_rows(study, trained_basis),
                                                 _scalability_rows(study, trained_prims))
     baselines = {kind: {name: {str(m): _baselines(study, [*_robots(m), *extra])[name]["fitness"]
                                for m in ROBOTS} for name in BASELINES}
                  for kind, extra in (("basis", []), ("primitives", PRIMITIVES))}
-    greedy = baselines["basis"]["greedy"]  # scripted: the same whatever the behaviour set
-    alone = {name: {n: _compare(rows[n]["1"]["per_run"], rows["1"]["1"]["per_run"])
+    alone = {name: {n: paired_lists(rows[n]["1"]["per_run"], rows["1"]["1"]["per_run"])
                     for n in map(str, ROBOTS[1:])}
              for name, rows in (("basis", basis), ("primitives", prims))}
     lo, hi = str(min(ROBOTS)), str(max(ROBOTS))
     hybrids = [label for label in basis if label.startswith(HYBRID)]
-    hybrid_vs = {label: {m: _compare(basis[label][m]["per_run"], basis[m][m]["per_run"])
+    hybrid_vs = {label: {m: paired_lists(basis[label][m]["per_run"], basis[m][m]["per_run"])
                          for m in (lo, hi)} for label in hybrids}
-    scores = {kind: {label: scalability_scores(row, greedy) for label, row in rows.items()}
-              for kind, rows in (("basis", basis), ("primitives", prims))}
-    specialists = [label for label in basis if label not in hybrids]
     return {"robots": list(ROBOTS), "folders": basis_runs + prims_runs, "trained": basis,
-            "trained_primitives": prims, "greedy": greedy, "baselines": baselines,
-            "trained_n_alone_vs_trained_1": alone,
-            "primitives_vs_basis": {m: _compare(prims[m][m]["per_run"], basis[m][m]["per_run"])
+            "trained_primitives": prims, "greedy": baselines["basis"]["greedy"],
+            "baselines": baselines, "trained_n_alone_vs_trained_1": alone,
+            "primitives_vs_basis": {m: paired_lists(prims[m][m]["per_run"], basis[m][m]["per_run"])
                                     for m in map(str, ROBOTS)},
             "hybrid_vs_specialist": hybrid_vs,
+            **scalability_fields(basis, prims, baselines["basis"]["designer"])}
+
+
+def scalability_fields(basis: dict, prims: dict, reference: dict) -> dict:
+    """Fig. 8's scalability against ``reference`` (a baseline's fitness per count, the
+    designer's; scripted, so the same whatever the behaviour set): each trained condition's
+    scores (``scalability_scores``), each hybrid's paired difference from every specialist's,
+    and the hybrid weighting chosen."""
+    hybrids = [label for label in basis if label.startswith(HYBRID)]
+    specialists = [label for label in basis if label not in hybrids]
+    scores = {kind: {label: scalability_scores(row, reference) for label, row in rows.items()}
+              for kind, rows in (("basis", basis), ("primitives", prims))}
+    return {"scalability_reference": "designer",
             "scalability": {kind: {label: mean_ci(v) | {"per_run": v}
                                    for label, v in by_label.items()}
                             for kind, by_label in scores.items()},
             "hybrid_vs_specialists_scalability": {
-                h: {m: _compare(scores["basis"][h], scores["basis"][m]) for m in specialists}
+                h: {m: paired_lists(scores["basis"][h], scores["basis"][m]) for m in specialists}
                 for h in hybrids},
             "hybrid_choice": hybrid_choice({h: scores["basis"][h] for h in hybrids})}
 
 
-def scalability_scores(row: dict, greedy: dict) -> list[float]:
+def scalability_scores(row: dict, reference: dict) -> list[float]:
     """A trained condition's scalability, per run: the worst over the evaluated robot counts
-    of its champion's held-out fitness divided by the greedy baseline's mean at that count
-    (``row[m]["per_run"]``, ``greedy[m]["mean"]`` per count ``m``). Dividing by greedy puts a
-    lone robot's 0.2 and a team's 0.9 on one scale; the worst count is what a controller meant
-    for any team size is worth."""
+    of its champion's held-out fitness divided by a baseline's mean at that count
+    (``row[m]["per_run"]``, ``reference[m]["mean"]`` per count ``m``; the designer's). Dividing
+    by a designer puts a lone robot's 0.4 and a team's 0.99 on one scale; the worst count is
+    what a controller meant for any team size is worth."""
     counts = list(row)
-    return [min(row[m]["per_run"][i] / max(greedy[m]["mean"], 1e-3) for m in counts)
+    return [min(row[m]["per_run"][i] / max(reference[m]["mean"], 1e-3) for m in counts)
             for i in range(len(row[counts[0]]["per_run"]))]
 
 
@@ -341,7 +362,7 @@ def brigades(study: Study) -> dict:
             **{m: c[m] for m in c["per_run"]}, "per_run": c["per_run"],
             "baselines": c["baselines"],
             "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
-            "handoffs_worth": _compare(c["per_run"]["fitness"], ablated)}
+            "handoffs_worth": paired_lists(c["per_run"]["fitness"], ablated)}
     return {"robots": list(ROBOTS), "controllers": out, "thresholds": _brigade_rules(study)}
 
 

@@ -43,10 +43,11 @@ class Scale:
 
 
 SCALES = {
-    # The paper's generation (P 100, 100 scenarios, 300 steps) for the paper's 200
-    # generations, with half its seeds: with the native engine about an hour of this 2-core
-    # CPU per experiment (docs/results.md). Folder names do not depend on the scale, so the
-    # paper scale in the same output folder reuses these runs as its first five seeds.
+    # The paper's generation (P 100, 100 scenarios, 300 steps) for 200 generations
+    # (configs/paper.toml; the paper gives no generation count), with 5 seeds: with the
+    # native engine about an hour of this 2-core CPU per experiment (docs/results.md).
+    # Folder names do not depend on the scale, so the paper scale in the same output folder
+    # reuses these runs as its first five seeds.
     "cpu": Scale(seeds=5, generations=200, held_out=1000, overrides=()),
     # The paper's budget (configs/paper.toml: P 100, 100 scenarios, 300 steps); a GPU job.
     "paper": Scale(seeds=10, generations=200, held_out=1000, overrides=()),
