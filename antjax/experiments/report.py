@@ -6,12 +6,19 @@ docs/results.md. Nothing in the text is typed by hand: a claim of the paper is a
 JSON (a paired difference between conditions that share seeds, an ordering, a level), and its
 verdict follows from the numbers:
 
-- **reproduced** — the paired difference has the paper's sign and its 95 % t-interval
-  excludes 0 (for a level: the paper's value lies in our 95 % interval; for two proportions,
-  such as solutions or brigades per run: their Wilson intervals separate);
-- **weaker** — the paper's sign, but the interval includes 0 (or the level is below the
-  paper's interval, or the Wilson intervals overlap);
-- **not reproduced** — the opposite sign (or nothing to compare, e.g. no run solves).
+- **reproduced** — the paired 95 % t-interval excludes 0 in the paper's direction (a level:
+  the paper's value lies in our interval and the interval is informative, i.e. excludes the
+  paper's other levels; two proportions, such as solutions or brigades per run: Fisher's
+  exact p < 0.05 in the paper's direction);
+- **inconclusive** — the interval includes 0 (or the level, uninformatively; or Fisher's
+  p ≥ 0.05); the row says how many seeds would settle it at the observed spread;
+- **contradicted** — the interval excludes 0 against the paper (or excludes the paper's
+  level; or Fisher's p < 0.05 against it).
+
+Each claim row carries its test's p (paired t, one-sample t for a level, Fisher for
+proportions); the page counts each comparison once (a row whose comparison an earlier
+section already counted is marked so) and gives Holm's adjustment over the counted tests.
+Rows that check the project itself (not claims of the paper) are shown apart, untallied.
 """
 
 from __future__ import annotations
@@ -20,11 +27,21 @@ import math
 import re
 
 from antjax.experiments.study import SCALES
-from antjax.stats import wilson
+from antjax.stats import (
+    fisher_exact,
+    holm,
+    paired,
+    runs_to_separate,
+    seeds_to_settle,
+    t95,
+    t_two_sided_p,
+)
 
 PAPER_EPISODES_PER_RUN = 100 * (SCALES["paper"].generations + 1) * 100  # P × (G + 1) × S
-REPRODUCED, WEAKER, NOT_REPRODUCED = "reproduced", "weaker", "not reproduced"
-VERDICTS = (REPRODUCED, WEAKER, NOT_REPRODUCED)
+REPRODUCED, INCONCLUSIVE, CONTRADICTED = "reproduced", "inconclusive", "contradicted"
+VERDICTS = (REPRODUCED, INCONCLUSIVE, CONTRADICTED)
+PASSED, FAILED = "passed", "failed"  # the project's own checks (not claims of the paper)
+ALPHA = 0.05
 
 
 def _num(x: float, digits: int = 3) -> str:
@@ -55,47 +72,132 @@ def _sub(n: int) -> str:
     return str(n).translate(str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉"))
 
 
-def order_verdict(d: dict | None, direction: int = 1) -> tuple[str, str]:
-    """Verdict on "a > b" (``direction`` 1) or "a < b" (−1) from the paired a − b."""
+def _settle(d: dict) -> str:
+    """How many seeds would make a paired interval exclude 0 at its mean and spread."""
+    n, half = d["n"], (d["ci95"][1] - d["ci95"][0]) / 2
+    sd = half * math.sqrt(n) / t95(n - 1) if n >= 2 else math.nan
+    need = seeds_to_settle(d["mean_difference"], sd) if not math.isnan(sd) else None
+    return (f"about {need} seeds would settle it at this spread" if need else
+            "no number of seeds up to 1000 settles it at this mean and spread")
+
+
+def order_verdict(d: dict | None, direction: int = 1) -> tuple[str, str, float]:
+    """Verdict on "a > b" (``direction`` 1) or "a < b" (−1) from the paired a − b, with the
+    reason and the paired t-test's two-sided p."""
     if d is None:
-        return NOT_REPRODUCED, "fewer than two seeds: nothing to compare"
-    m, lo = direction * d["mean_difference"], min(direction * v for v in d["ci95"])
-    if m > 0 and lo > 0:
-        return REPRODUCED, "the paired 95 % interval excludes 0"
-    if m > 0:
-        return WEAKER, "the paper's direction, but the paired 95 % interval includes 0"
-    return NOT_REPRODUCED, "the paired mean difference has the opposite sign"
+        return INCONCLUSIVE, "fewer than two seeds: nothing to compare", math.nan
+    lo, hi = sorted(direction * v for v in d["ci95"])
+    if lo > 0:
+        return REPRODUCED, "the paired 95 % interval excludes 0", d["p_t"]
+    if hi < 0:
+        return CONTRADICTED, "the paired 95 % interval excludes 0 against the paper", d["p_t"]
+    side = "the paper's" if direction * d["mean_difference"] > 0 else "the opposite"
+    return (INCONCLUSIVE, f"the paired 95 % interval includes 0 ({side} direction); "
+            f"{_settle(d)}", d["p_t"])
 
 
-def _claims(rows: list[tuple[str, str, str, tuple[str, str]]]) -> list[str]:
-    """A Markdown table of claims: (paper says, paper value, ours, (verdict, reason))."""
-    out = ["| the paper | paper | this project | verdict | why |", "|---|---|---|---|---|"]
-    out += [f"| {a} | {b} | {c} | **{v}** | {why} |" for a, b, c, (v, why) in rows]
+def proportion_verdict(k: tuple[int, int], j: tuple[int, int]) -> tuple[str, str, float]:
+    """Verdict on "k's runs succeed more often than j's" ((successes, runs) each) by Fisher's
+    exact test, with the runs per group that would settle it at the observed proportions."""
+    p = fisher_exact(k[0], k[1], j[0], j[1])
+    more = k[0] / k[1] > j[0] / j[1]
+    if p < ALPHA:
+        return ((REPRODUCED, f"more often; Fisher's exact p = {_num(p)}", p) if more else
+                (CONTRADICTED, f"less often; Fisher's exact p = {_num(p)}", p))
+    need = runs_to_separate(*k, *j)
+    return (INCONCLUSIVE, f"{'more' if more else 'not more'} often, Fisher's exact p = "
+            f"{_num(p)}; " + (f"about {need} runs each would settle it at these proportions"
+                              if need else "no number of runs settles equal proportions"), p)
+
+
+def level_verdict(level: float, d: dict, others: list[float],
+                  scale: float = 1.0) -> tuple[str, str, float]:
+    """Verdict on "the paper's ``level``" against our ``stats.mean_ci`` ``d`` (times
+    ``scale``): reproduced when the interval holds it and excludes the paper's ``others``
+    (informative), contradicted when it excludes it; the one-sample t-test's p."""
+    lo, hi = (scale * v for v in d["ci95"])
+    mean, n = scale * d["mean"], d["n"]
+    se = (hi - lo) / 2 / t95(n - 1)
+    p = t_two_sided_p((mean - level) / se, n - 1) if se > 0 else math.nan
+    where = f"the paper's {_num(level, 0)} against our interval [{_num(lo, 1)}, {_num(hi, 1)}]"
+    if not lo <= level <= hi:
+        return CONTRADICTED, f"{where}: outside it", p
+    if any(lo <= o <= hi for o in others):
+        return INCONCLUSIVE, f"{where}: inside, but so is another of the paper's levels", p
+    return REPRODUCED, f"{where}: inside, and no other of the paper's levels is", p
+
+
+def check_verdict(passed: bool, why: str) -> tuple[str, str, float]:
+    """A row of the project's own checks (shown apart, not in the tally)."""
+    return (PASSED if passed else FAILED), why, math.nan
+
+
+def _claims(rows: list[tuple[str, str, str, tuple[str, str, float]]]) -> list[str]:
+    """Markdown tables of the rows (paper says, paper value, ours, (verdict, reason, p)):
+    the paper's claims, then (apart, untallied) the project's own checks."""
+    claims = [r for r in rows if r[3][0] in VERDICTS]
+    checks = [r for r in rows if r[3][0] not in VERDICTS]
+    out = ["| the paper | paper | this project | verdict | p | why |",
+           "|---|---|---|---|---|---|"]
+    out += [f"| {a} | {b} | {c} | **{v}** | {_num(p)} | {why} |" for a, b, c, (v, why, p) in claims]
+    if checks:
+        out += ["", "The project's own checks (not claims of the paper; not counted):", "",
+                "| check | expected | this project | result | why |", "|---|---|---|---|---|"]
+        out += [f"| {a} | {b} | {c} | {v} | {why} |" for a, b, c, (v, why, _) in checks]
     return out
 
 
-def _tally(lines: list[str]) -> dict[str, int]:
-    """How many claims of each verdict the rendered lines of a section hold."""
-    found = [m.group(1) for line in lines
-             if (m := re.search(r"\| \*\*(" + "|".join(VERDICTS) + r")\*\* \|", line))]
-    return {v: found.count(v) for v in VERDICTS}
+CLAIM_ROW = re.compile(r"^\| .* \| (.*) \| \*\*(" + "|".join(VERDICTS)
+                       + r")\*\* \| ([^|]*) \| .* \|$")
+
+
+def _tally(lines: list[str], seen: dict[str, str], title: str) -> tuple[list[str], dict, list]:
+    """The section's lines with every claim row whose paired comparison an earlier section
+    already counted marked so; the verdicts counted here; their p-values. A paired comparison
+    is known by its "this project" cell (difference, interval, t, p and sign-flip p of the
+    same runs: Table 3's one-partition runs are Fig. 5's four-robot runs); other rows (counts
+    of runs, levels) are each their own test."""
+    out, counts, ps = [], {v: 0 for v in VERDICTS}, []
+    for line in lines:
+        m = CLAIM_ROW.match(line)
+        if m and "sign-flip p" not in m.group(1):
+            counts[m.group(2)] += 1
+            ps.append(float("nan") if m.group(3) == "n/a" else float(m.group(3)))
+        elif m and m.group(1) in seen:
+            line = line[:-2] + f"; the same comparison as in {seen[m.group(1)]}: counted there |"
+        elif m:
+            seen[m.group(1)] = title
+            counts[m.group(2)] += 1
+            ps.append(float("nan") if m.group(3) == "n/a" else float(m.group(3)))
+        out.append(line)
+    return out, counts, ps
+
+
+BASELINE_NAMES = ("designer", "greedy", "random")  # the designer first: what evolution faces
+NO_DESIGNER = "n/a (run `python scripts/designer_results.py`)"
 
 
 def _baseline_cells(cond: dict) -> str:
     b = cond.get("baselines", {})
-    return " · ".join(f"{name} {ci(b[name]['fitness'])}" for name in ("greedy", "random")
+    return " · ".join(f"{name} {ci(b[name]['fitness'])}" for name in BASELINE_NAMES
                       if name in b)
 
 
+def _vs(c: dict, name: str) -> str:
+    """The paired champion − baseline ``name`` of a condition as text."""
+    return pair(c[f"vs_{name}"]) if f"vs_{name}" in c else NO_DESIGNER
+
+
 def _condition_table(conditions: dict, label: str) -> list[str]:
-    out = [f"| {label} | champions' held-out fitness [95 % CI] | per run | held-out solutions "
-           "(fitness > threshold) | vs greedy (paired) | baselines | still rising at the end? |",
-           "|---|---|---|---|---|---|---|"]
+    out = [f"| {label} | champions' held-out fitness [95 % CI] | per run | best run | held-out "
+           "solutions (fitness > threshold) | vs designer (paired) | vs greedy (paired) | "
+           "baselines | still rising at the end? |", "|---|---|---|---|---|---|---|---|---|"]
     for name, c in conditions.items():
         runs = ", ".join(_num(v) for v in c["fitness_per_run"])
-        out.append(f"| {name} | {ci(c['fitness'])} | {runs} | "
-                   f"{c['held_out_solutions']} of {len(c['fitness_per_run'])} | "
-                   f"{pair(c['vs_greedy'])} | {_baseline_cells(c)} | {_rising(c)} |")
+        out.append(f"| {name} | {ci(c['fitness'])} | {runs} | {_num(max(c['fitness_per_run']))} "
+                   f"| {c['held_out_solutions']} of {len(c['fitness_per_run'])} | "
+                   f"{_vs(c, 'designer')} | {_vs(c, 'greedy')} | {_baseline_cells(c)} | "
+                   f"{_rising(c)} |")
     return out
 
 
@@ -112,26 +214,26 @@ def _rising(c: dict) -> str:
     return f"{word} (+{ci(p['gain'])} over the last quarter)"
 
 
-def _beats_greedy(conditions: dict) -> list[tuple]:
-    """Claim rows "evolution beats a designer": each condition's champions − greedy, paired."""
-    return [(f"evolution beats a designer ({name})", "—",
-             f"ANT − greedy: {pair(c['vs_greedy'])}", order_verdict(c["vs_greedy"]))
-            for name, c in conditions.items()]
+def _beats_designer(conditions: dict, per_run: str = "fitness_per_run") -> list[tuple]:
+    """Claim rows "evolution beats a designer": each condition's champions − the designer,
+    paired by seed (verdict on the mean), with the best run and greedy (a second, weaker
+    reference) beside it."""
+    rows = []
+    for name, c in conditions.items():
+        d = c.get("vs_designer")
+        best = f"; best run {_num(max(c[per_run]))}; − greedy: {_vs(c, 'greedy')}"
+        rows.append((f"evolution beats a designer ({name})", "—",
+                     f"ANT − designer: {_vs(c, 'designer')}{best}",
+                     order_verdict(d) if d else
+                     (INCONCLUSIVE, "the designer's scores are not in this result", math.nan)))
+    return rows
 
 
 def _density(r: dict) -> list[str]:
     cond, best = r["conditions"], str(r["optimal_robots"])
     lo, hi = str(min(r["robots"])), str(max(r["robots"]))
-    rows = [("fitness rises with robots up to an optimal density", "optimum inside 1..16",
-             f"optimum at {best} robots; {best} − {lo}: {pair(r['optimum_vs'].get(lo))}",
-             order_verdict(r["optimum_vs"].get(lo)) if best != lo else
-             (NOT_REPRODUCED, "the optimum is one robot")),
-            ("beyond it, more robots reduce fitness (antagonism)", "falls after the optimum",
-             f"{best} − {hi}: {pair(r['optimum_vs'].get(hi))}" if best != hi else
-             f"the optimum is the largest team tried ({hi} robots): no fall seen",
-             order_verdict(r["optimum_vs"].get(hi)) if best != hi else
-             (NOT_REPRODUCED, "the optimum is the largest team"))]
-    rows += _beats_greedy({_count(n, "robot"): c for n, c in cond.items()})
+    rows = _optimum_rows(r, best, lo, hi)
+    rows += _beats_designer({_count(n, "robot"): c for n, c in cond.items()})
     antagonism = ["| robots | units taken out of the dump / episode | blocked ratio |",
                   "|---:|---:|---:|"]
     antagonism += [f"| {n} | {ci(c['removed'], 1)} | {ci(c['blocked_ratio'])} |"
@@ -140,19 +242,42 @@ def _density(r: dict) -> list[str]:
             + [""] + antagonism + [""] + _claims(rows))
 
 
+def _optimum_rows(r: dict, best: str, lo: str, hi: str) -> list[tuple]:
+    """Fig. 5's claims: fitness rises up to an optimum inside the counts tried, then falls.
+    An optimum at a boundary is no optimum inside: the claim is then tested against the
+    neighbouring count (the optimum − its neighbour excluding 0 contradicts it)."""
+    counts = [str(n) for n in r["robots"]]
+    vs = r["optimum_vs"]
+    if best in (lo, hi):
+        near = counts[1] if best == lo else counts[-2]
+        d = vs.get(near)
+        verdict = order_verdict(d, -1)
+        where = "the fewest" if best == lo else "the most"
+        return [("fitness rises with robots up to an optimal density, then falls",
+                 f"optimum inside {lo}..{hi}",
+                 f"optimum at {best} robots ({where} tried); {best} − {near}: {pair(d)}",
+                 (verdict[0], f"the optimum lies at the boundary; {verdict[1]}", verdict[2]))]
+    return [("fitness rises with robots up to an optimal density", f"optimum inside {lo}..{hi}",
+             f"optimum at {best} robots; {best} − {lo}: {pair(vs.get(lo))}",
+             order_verdict(vs.get(lo))),
+            ("beyond it, more robots reduce fitness (antagonism)", "falls after the optimum",
+             f"{best} − {hi}: {pair(vs.get(hi))}", order_verdict(vs.get(hi)))]
+
+
 def _solutions(r: dict) -> list[str]:
     """Fig. 7: solutions per method on held-out and training scenarios, held-out fitness, the
     methods seed by seed (wins, paired differences) and the paper's claims about them."""
     methods = r["methods"]
     table = ["| method | solved on held-out scenarios [95 % Wilson] | solved on training "
-             "scenarios | held-out fitness [95 % CI] | per run | vs greedy (paired) | still "
-             "rising at the end? |", "|---|---|---|---|---|---|---|"]
+             "scenarios | held-out fitness [95 % CI] | per run | best run | vs designer (paired) "
+             "| vs greedy (paired) | still rising at the end? |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for name, m in methods.items():
         runs = ", ".join(_num(v) for v in m["held_out_per_run"])
         held = _wilson_cell(m["held_out_solved"], m["runs"], m["held_out_solved_ci95"])
         table.append(f"| {name} | {held} | {m['solved']}/{m['runs']} | "
-                     f"{ci(m['held_out_fitness'])} | {runs} | {pair(m['vs_greedy'])} | "
-                     f"{_rising(m)} |")
+                     f"{ci(m['held_out_fitness'])} | {runs} | {_num(max(m['held_out_per_run']))}"
+                     f" | {_vs(m, 'designer')} | {_vs(m, 'greedy')} | {_rising(m)} |")
     names = list(methods)
     wins = [f"Seed by seed (the same held-out scenarios): in how many of the "
             f"{methods[names[0]]['runs']} runs the row's champion beat the column's.", "",
@@ -169,22 +294,14 @@ def _method_claims(r: dict) -> list[tuple]:
     solved = {k: m["held_out_solved"] for k, m in methods.items()}
     fitness = {k: m["held_out_fitness"]["mean"] for k, m in methods.items()}
     best, most = max(fitness, key=fitness.get), max(solved.values())
-    leaders = [k for k, v in solved.items() if v == most]
     counts = ", ".join(f"{k} {v}" for k, v in solved.items())
     prims = "ANT primitives"
-    apart = prims in methods and all(
-        methods[prims]["held_out_solved_ci95"][0] > m["held_out_solved_ci95"][1]
-        for k, m in methods.items() if k != prims)
+    designer = f"designer {ci(r['designer'])}; " if "designer" in r else ""
     rows = [("ANT, particularly with primitives, is the most likely to find a solution",
              "ANT primitives highest", f"held-out solutions: {counts}; highest held-out "
-             f"fitness: {best}; greedy {ci(r['greedy'])}",
-             (NOT_REPRODUCED, "no run solves") if most == 0 else
-             (REPRODUCED, "the most solutions; the Wilson intervals separate") if
-             leaders == [prims] and apart else
-             (WEAKER, "the most solutions, but the Wilson intervals overlap") if
-             leaders == [prims] else
-             (WEAKER, "tied for the most solutions") if prims in leaders else
-             (NOT_REPRODUCED, f"the most solutions: {', '.join(leaders)}"))]
+             f"fitness: {best}; {designer}greedy {ci(r['greedy'])}",
+             _most_solutions(methods, prims) if most else
+             (INCONCLUSIVE, "no run solves: nothing to compare", math.nan))]
     ants = [k for k in methods if k.startswith("ANT")]
     others = [k for k in methods if not k.startswith("ANT")]
     if prims in ants:
@@ -195,20 +312,35 @@ def _method_claims(r: dict) -> list[tuple]:
     if "FC" in methods:
         rest = [k for k in methods if k != "FC"]
         worst = min(fitness, key=fitness.get)
-        lowest = worst == "FC"
-        separated = all(order_verdict(r["paired"][k]["FC"])[0] == REPRODUCED for k in rest)
         rows += [("FC is the worst method", "lower than all others",
                   f"FC's held-out fitness {ci(methods['FC']['held_out_fitness'])}; lowest mean: "
-                  f"{worst}",
-                  (REPRODUCED, "the lowest mean, every paired interval excludes 0") if
-                  lowest and separated else
-                  (WEAKER, "the lowest mean, not every paired interval excludes 0") if lowest
-                  else (NOT_REPRODUCED, "another method is lower")),
+                  f"{worst}", _all_of([order_verdict(r["paired"][k]["FC"]) for k in rest],
+                                      "every other method − FC")),
                  ("FC finds no solution", "0 solutions", f"{solved['FC']} of "
                   f"{methods['FC']['runs']} on held-out scenarios",
-                  (REPRODUCED, "no FC champion solves") if solved["FC"] == 0 else
-                  (NOT_REPRODUCED, "an FC champion solves"))]
+                  (REPRODUCED, "no FC champion solves", math.nan) if solved["FC"] == 0 else
+                  (CONTRADICTED, "an FC champion solves", math.nan))]
     return rows
+
+
+def _all_of(verdicts: list[tuple[str, str, float]], what: str) -> tuple[str, str, float]:
+    """A claim made of several tests (each a verdict): reproduced when all are, contradicted
+    when any is; its p the largest (the claim stands or falls with its weakest test)."""
+    kinds = [v[0] for v in verdicts]
+    p = max(v[2] for v in verdicts)
+    if all(k == REPRODUCED for k in kinds):
+        return REPRODUCED, f"{what}: every test excludes 0 in the paper's direction", p
+    if CONTRADICTED in kinds:
+        return CONTRADICTED, f"{what}: {kinds.count(CONTRADICTED)} test(s) against the paper", p
+    return INCONCLUSIVE, f"{what}: {kinds.count(INCONCLUSIVE)} of {len(kinds)} inconclusive", p
+
+
+def _most_solutions(methods: dict, best: str) -> tuple[str, str, float]:
+    """"``best`` finds solutions most often": Fisher's exact test against every other method."""
+    k = (methods[best]["held_out_solved"], methods[best]["runs"])
+    return _all_of([proportion_verdict(k, (m["held_out_solved"], m["runs"]))
+                    for name, m in methods.items() if name != best],
+                   f"{best}'s solutions against each other method's (Fisher)")
 
 
 def _scalability(r: dict) -> list[str]:
@@ -217,8 +349,10 @@ def _scalability(r: dict) -> list[str]:
     behaviours; hybrids scale best), the hybrids against the specialists, the weighting chosen."""
     robots = [str(m) for m in r["robots"]]
     lo, hi = robots[0], robots[-1]
+    ref = r.get("scalability_reference", "greedy")
     out = [f"Scalability = the worst over {lo}–{hi} robots of a champion's held-out fitness ÷ "
-           "greedy's at that count (per run, then mean and interval; greedy itself is 1).", ""]
+           f"the {ref}'s at that count (per run, then mean and interval; the {ref} itself is "
+           "1).", ""]
     for title, key, kind in (("basis behaviours", "trained", "basis"),
                              ("behaviour primitives", "trained_primitives", "primitives")):
         out += [f"**{title}** (rows: trained with; columns: evaluated with)", "",
@@ -229,8 +363,9 @@ def _scalability(r: dict) -> list[str]:
             out.append(f"| {label} | " + " | ".join(ci(row[m]) for m in robots)
                        + f" | {ci(r['scalability'][kind][label], 2)} |")
         out += [f"| {name} (baseline) | " + " | ".join(ci(r["baselines"][kind][name][m])
-                                                   for m in robots) + f" | {score} |"
-                for name, score in (("greedy", "1"), ("random", "—"))]
+                                                   for m in robots)
+                + f" | {'1' if name == ref else '—'} |"
+                for name in BASELINE_NAMES if name in r["baselines"][kind]]
         out.append("")
     rows = []
     for kind, claims in r["trained_n_alone_vs_trained_1"].items():
@@ -240,12 +375,15 @@ def _scalability(r: dict) -> list[str]:
     rows += [(f"behaviour primitives beat basis behaviours ({_count(m, 'robot')})", "higher",
               f"primitives − basis, trained and evaluated with {m}: {pair(d)}", order_verdict(d))
              for m, d in r["primitives_vs_basis"].items()]
+    rows += _team_claims(r, robots)
     scores = r["scalability"]["basis"]
     for label, vs in r["hybrid_vs_specialists_scalability"].items():
         best = max(vs, key=lambda m: scores[m]["mean"])
         rows.append((f"{label} shows the best scalability", "best",
                      f"{ci(scores[label], 2)}; − the best-scaling specialist (trained {best}): "
-                     f"{pair(vs[best])}", _scales_best(vs)))
+                     f"{pair(vs[best])}",
+                     _all_of([order_verdict(d) for d in vs.values()],
+                             "the hybrid − each specialist")))
     for label, by_m in r["hybrid_vs_specialist"].items():
         rows += [(f"{label} keeps the one-robot skill", "—",
                   f"{label} − trained {lo}, at {lo} robot: {pair(by_m[lo])}",
@@ -260,24 +398,42 @@ def _scalability(r: dict) -> list[str]:
     return out + _claims(rows)
 
 
-def _scales_best(vs: dict[str, dict | None]) -> tuple[str, str]:
-    """A hybrid's "best scalability": its paired scalability minus every specialist's."""
-    verdicts = {m: order_verdict(d)[0] for m, d in vs.items()}
-    if all(v == REPRODUCED for v in verdicts.values()):
-        return REPRODUCED, "above every specialist; every paired interval excludes 0"
-    behind = [m for m, v in verdicts.items() if v == NOT_REPRODUCED]
-    if not behind:
-        return WEAKER, "above every specialist, but not every paired interval excludes 0"
-    return NOT_REPRODUCED, "trained " + ", ".join(behind) + " scale at least as well"
+def _team_claims(r: dict, robots: list[str]) -> list[tuple]:
+    """§5.2 / Fig. 8's claims on team sizes, both behaviour sets, paired by seed (champions of
+    one seed are scored on the same held-out scenarios): a few robots are understaffed
+    (trained and evaluated with 1 < with the middle count, 4); a controller trained for one
+    robot gains little
+    in a team (trained 1 < trained n, both evaluated with n); controllers evaluated beyond
+    their training count decline (trained n at the largest team < trained n at n, n ≥ 4)."""
+    rows, lo, mid, hi = [], robots[0], robots[len(robots) // 2], robots[-1]
+    for kind, key in (("basis", "trained"), ("primitives", "trained_primitives")):
+        def diff(a, ma, b, mb, t=r[key]):
+            return paired(t[a][ma]["per_run"], t[b][mb]["per_run"])
+        d = diff(mid, mid, lo, lo)
+        rows.append((f"few robots are understaffed ({kind})", f"low with {_count(lo, 'robot')}",
+                     f"(trained {mid}, {mid} robots) − (trained {lo}, {_count(lo, 'robot')}): "
+                     f"{pair(d)}", order_verdict(d)))
+        for n in robots[1:]:
+            d = diff(lo, n, n, n)
+            rows.append((f"a {lo}-robot controller gains little in a team of {n} ({kind})",
+                         "below the team-trained", f"(trained {lo}) − (trained {n}), "
+                         f"{n} robots: {pair(d)}", order_verdict(d, -1)))
+        for n in [m for m in robots if int(mid) <= int(m) < int(hi)]:
+            d = diff(n, hi, n, n)
+            rows.append((f"beyond its training count a controller declines (trained {n}, "
+                         f"{kind})", "lower", f"(at {hi} robots) − (at {n}): {pair(d)}",
+                         order_verdict(d, -1)))
+    return rows
 
 
-def _not_worse(d: dict | None) -> tuple[str, str]:
-    """A hybrid's claim "no worse than the specialist": the paired interval reaches 0."""
+def _not_worse(d: dict | None) -> tuple[str, str, float]:
+    """The project's check "a hybrid is no worse than the specialist": the paired interval
+    reaches 0."""
     if d is None:
-        return NOT_REPRODUCED, "fewer than two seeds"
+        return check_verdict(False, "fewer than two seeds")
     if d["ci95"][1] >= 0:
-        return REPRODUCED, "no worse: the paired 95 % interval reaches 0 or above"
-    return NOT_REPRODUCED, "worse: the whole paired 95 % interval is below 0"
+        return check_verdict(True, "no worse: the paired 95 % interval reaches 0 or above")
+    return check_verdict(False, "worse: the whole paired 95 % interval is below 0")
 
 
 def _wilson_cell(k: int, n: int, interval) -> str:
@@ -316,16 +472,13 @@ def _pooled(per_n: dict) -> tuple[int, int]:
     return sum(c["brigade_runs"] for c in teams), sum(c["runs"] for c in teams)
 
 
-def _more_often(k: tuple[int, int], j: tuple[int, int]) -> tuple[str, str]:
-    """Verdict of "k's runs are brigades more often than j's" (successes, runs): the paper's
-    direction with separated Wilson intervals, the direction only, or neither."""
+def _more_often(k: tuple[int, int], j: tuple[int, int]) -> tuple[str, str, float]:
+    """Verdict of "k's runs are brigades more often than j's" (successes, runs) by Fisher's
+    exact test (``proportion_verdict``)."""
     if k[0] == j[0] == 0:
-        return NOT_REPRODUCED, "no brigade champion in either"
-    if k[0] / k[1] <= j[0] / j[1]:
-        return NOT_REPRODUCED, "not more often"
-    if wilson(*k)[0] > wilson(*j)[1]:
-        return REPRODUCED, "more often; the Wilson intervals separate"
-    return WEAKER, "more often, but the Wilson intervals overlap"
+        return (INCONCLUSIVE, "no brigade champion in either: nothing to compare",
+                fisher_exact(*k, *j))
+    return proportion_verdict(k, j)
 
 
 def _brigade_claims(r: dict) -> list[tuple]:
@@ -372,35 +525,51 @@ def _brigade_worth(c: dict) -> tuple[str, str]:
     one, the fitness lost when no robot may pick up another's drop is what hand-offs of any
     kind (churn included) were worth to these controllers, not what relays were."""
     if c["brigade_runs"] == 0:
-        return NOT_REPRODUCED, ("no brigade champion: the ablation's loss is what picking up "
-                                "other robots' drops of any kind is worth, not relays")
+        return INCONCLUSIVE, ("no brigade champion: the ablation's loss is what picking up "
+                              "other robots' drops of any kind is worth, not relays"), math.nan
     return order_verdict(c["handoffs_worth"])
 
 
 def _beacon(r: dict) -> list[str]:
-    rows = [(f"the beacon helps, T = {t}", "substantial when time is short" if i else "smaller",
-             f"on − off: {pair(d)}", order_verdict(d))
-            for i, (t, d) in enumerate(r["on_vs_off"].items())]
+    """Fig. 10's claim, "the beacon helps, substantially when time is short", as the
+    interaction it is: (on − off at the short length) − (on − off at the long), paired by
+    seed; and the beacon's effect at the short length itself."""
+    (long_t, long_d), (short_t, short_d) = r["on_vs_off"].items()
+    runs = {k: c["per_run"]["fitness"] for k, c in r["conditions"].items()}
+
+    def effect(t):
+        return [a - b for a, b in zip(runs[f"beacon on, T={t}"], runs[f"beacon off, T={t}"],
+                                      strict=True)]
+    inter = paired(effect(short_t), effect(long_t))
+    rows = [(f"the beacon helps when time is short (T = {short_t})", "substantial",
+             f"on − off: {pair(short_d)}", order_verdict(short_d)),
+            (f"it helps more when time is short (T = {short_t}) than long (T = {long_t})",
+             "interaction > 0", f"(on − off at {short_t}) − (on − off at {long_t}): "
+             f"{pair(inter)}; on − off at {long_t}: {pair(long_d)}", order_verdict(inter))]
     return _condition_table(r["conditions"], "condition") + [""] + _claims(rows)
 
 
 def _templates(r: dict) -> list[str]:
     cond = r["conditions"]
-    table = ["| partitions | this project (%) [95 % CI] | per run (%) | greedy (%) | paper (%) "
-             "| still rising at the end? |", "|---|---|---|---|---|---|"]
+    table = ["| partitions | this project (%) [95 % CI] | per run (%) | best run (%) | "
+             "designer (%) | greedy (%) | paper (%) | still rising at the end? |",
+             "|---|---|---|---|---|---|---|---|"]
     for p, c in cond.items():
         per_run = ", ".join(_num(100 * v, 0) for v in c["fitness_per_run"])
+        designer = (ci(c["baselines"]["designer"]["fitness"], 0, 100)
+                    if "designer" in c["baselines"] else "n/a")
         table.append(f"| {p} | {ci(c['fitness'], 0, 100)} | {per_run} | "
+                     f"{_num(100 * max(c['fitness_per_run']), 0)} | {designer} | "
                      f"{ci(c['baselines']['greedy']['fitness'], 0, 100)} | "
                      f"{c['paper_percent'][0]} ± {c['paper_percent'][1]} | {_rising(c)} |")
-    one = cond["1"]
-    lo, hi = (100 * v for v in one["fitness"]["ci95"])
-    level = (REPRODUCED if lo <= 71 <= hi else WEAKER if hi < 71 else NOT_REPRODUCED,
-             f"the paper's 71 % against our interval [{_num(lo, 0)}, {_num(hi, 0)}] %")
+    levels = {p: c["paper_percent"][0] for p, c in cond.items()}
     rows = [(f"{k}: fewer partitions, higher fitness", "71 > 59 > 49 %", pair(d), order_verdict(d))
             for k, d in r["paired"].items()]
-    rows.append(("4 robots, 1 partition: 71 %", "71 ± 3 %", ci(one["fitness"], 0, 100), level))
-    rows += _beats_greedy({_count(p, "partition"): c for p, c in cond.items()})
+    rows += [(f"4 robots, {_count(p, 'partition')}: {levels[p]} %",
+              f"{levels[p]} ± {c['paper_percent'][1]} %", ci(c["fitness"], 1, 100),
+              level_verdict(levels[p], c["fitness"], [v for q, v in levels.items() if q != p],
+                            100)) for p, c in cond.items()]
+    rows += _beats_designer({_count(p, "partition"): c for p, c in cond.items()})
     return table + [""] + _claims(rows)
 
 
@@ -411,9 +580,10 @@ def _cues(r: dict) -> list[str]:
     rows = []
     for k, d in r["vs_fixed_designed"].items():
         if r["conditions"][k].get("control"):
+            v = order_verdict(d, direction=-1)
             rows.append((f"{k} vs fixed designed cues", "(control) the placement of the cues "
                          "matters: a fixed random layout does worse", pair(d),
-                         order_verdict(d, direction=-1)))
+                         check_verdict(v[0] == REPRODUCED, v[1])))
         else:
             rows.append((f"{k} vs fixed designed cues", "co-evolved cues help under time "
                          "pressure", pair(d), order_verdict(d)))
@@ -449,9 +619,10 @@ def _snapshots(r: dict) -> list[str]:
                        f"relayed {m['relayed']} of {m['delivered']} deliveries ({share}); the "
                        f"relay rule: ≥ {t['relay_units']} and ≥ "
                        f"{_num(100 * t['relay_share'], 0)} %",
-                       (REPRODUCED, "the episode passes the relay rule") if brigade else
-                       (NOT_REPRODUCED, f"the episode richest in relays of "
-                        f"{r['candidates']} held-out scenarios fails the relay rule"))])]
+                       (REPRODUCED, "the episode passes the relay rule", math.nan) if brigade
+                       else (INCONCLUSIVE, f"the episode richest in relays of "
+                             f"{r['candidates']} held-out scenarios fails the relay rule (one "
+                             "episode cannot refute that some show it)", math.nan))])]
 
 
 SECTIONS = {  # name: (title, body)
@@ -486,18 +657,21 @@ def render(results: dict[str, dict]) -> str:
     out = ["# What this project measured", "",
            "Generated by `python scripts/results_report.py` from `docs/figures/*.json` (the "
            "experiments' own output); do not edit by hand. Intervals are 95 % Student-t over "
-           "runs (one value per run: its champion's mean on the held-out scenarios), "
-           "proportions 95 % Wilson; conditions that share seeds are compared seed by seed "
-           "(paired t, and the exact sign-flip test, whose smallest two-sided p with 5 seeds "
-           "is 1/16). Verdicts: **reproduced** = the paper's direction with a paired interval "
-           "that excludes 0 (a level: the paper's value inside our interval; proportions: "
-           "their Wilson intervals separate); **weaker** = the paper's direction, interval "
-           "includes 0 (or overlap); **not reproduced** = the opposite "
-           "direction, or nothing to compare.", ""]
-    summary: list[tuple[str, dict[str, int]]] = []
+           "runs (one value per run: its champion's mean on the held-out scenarios; the best "
+           "run, the paper's \"fittest solution\", is shown beside the mean, the verdict is on "
+           "the mean), proportions 95 % Wilson; conditions that share seeds are compared seed "
+           "by seed (paired t, and the exact sign-flip test, whose smallest two-sided p with 5 "
+           "seeds is 1/16); proportions by Fisher's exact test. Verdicts: **reproduced** = the "
+           "paired interval excludes 0 in the paper's direction (a level: the paper's value "
+           "inside our interval, which excludes its other levels; proportions: Fisher p < "
+           "0.05 in its direction); **inconclusive** = the interval includes 0 (or the level, "
+           "or Fisher p ≥ 0.05), with the seeds that would settle it at the observed spread; "
+           "**contradicted** = the interval excludes 0 (or the level) against the paper. "
+           "\"Designer\" is the hand-designed controller of docs/decisions.md; greedy, a "
+           "simpler one, is a second reference.", ""]
     if results:
         out += _budget(results) + [""]
-    sections = []
+    summary, sections, seen, p_values = [], [], {}, []
     for name, (title, body) in SECTIONS.items():
         sections += [f"## {title}", ""]
         if name not in results:
@@ -512,17 +686,44 @@ def render(results: dict[str, dict]) -> str:
         png = results[name].get("png_name")
         if png:
             sections += [f"![{title}](figures/{png})", ""]
-        lines = body(results[name])
-        summary.append((title, _tally(lines)))
+        lines, counts, ps = _tally(body(results[name]), seen, title.split(" — ")[0])
+        summary.append((title, counts))
+        p_values += ps
         sections += lines + [""]
     if summary:
-        out += ["Verdicts per result (every row of each section's claims table; rows whose "
+        out += ["Claims of the paper per result (each comparison counted once, in the first "
+                "section that shows it; the project's own checks are not counted; rows whose "
                 "paper value is — test the paper's point rather than a number of it, e.g. "
-                "evolution against the greedy designer):", "",
+                "evolution against the designer):", "",
                 "| result | " + " | ".join(VERDICTS) + " |", "|---|" + "---:|" * len(VERDICTS)]
         out += [f"| {title} | " + " | ".join(str(n[v]) for v in VERDICTS) + " |"
                 for title, n in summary]
         total = {v: sum(n[v] for _, n in summary) for v in VERDICTS}
-        out += ["| all | " + " | ".join(f"**{total[v]}**" for v in VERDICTS) + " |", ""]
+        out += ["| all | " + " | ".join(f"**{total[v]}**" for v in VERDICTS) + " |", "",
+                _multiplicity(p_values), "", *UNTESTED, ""]
     out += sections
     return "\n".join(out)
+
+
+def _multiplicity(p_values: list[float]) -> str:
+    """The multiplicity note: how many of the page's counted tests stay below 0.05 after
+    Holm's adjustment over all of them."""
+    tested = [p for p in p_values if not math.isnan(p)]
+    raw = sum(p < ALPHA for p in tested)
+    adjusted = sum(p < ALPHA for p in holm(tested))
+    return (f"Multiplicity: the page counts {len(tested)} tests with a p-value; {raw} have p "
+            f"< {ALPHA} alone, {adjusted} after Holm's adjustment over all {len(tested)} "
+            "(family-wise error 5 %). A verdict above is per test; read a single "
+            "\"reproduced\" with this in mind.")
+
+
+UNTESTED = [  # claims of the paper the committed results cannot test (docs/decisions.md)
+    "Claims of the paper with no test on this page yet (they need runs the committed "
+    "results do not have: the rerun of issue 25, item 4):",
+    "",
+    "- §5.3 / Fig. 9: \"fixed neural networks show limited scalability\" — needs FC champions "
+    "trained at every robot count, each evaluated with 1–16 robots.",
+    "- §5.2: \"we analyze the fittest ANT solutions\" — the paper's curves are of its best "
+    "runs; the page shows each condition's best run beside the mean, but a verdict on best "
+    "runs needs many more seeds than 5 (the maximum of 5 is a noisy statistic).",
+]
