@@ -133,20 +133,27 @@ def _structured_readings(rng, n: int) -> np.ndarray:
     return obs
 
 
+def _native_agrees(policy, kernel, n: int, seed: int) -> np.ndarray:
+    """``kernel`` (a ``kernels`` step: sensor mask, random word → behaviour mask) against the
+    JAX ``policy`` on ``n`` structured readings and the same random words; the policy's bits."""
+    from antjax.world.sim import policy_words
+
+    obs = _structured_readings(np.random.default_rng(seed), n)
+    key = jax.random.key(seed + 1)
+    want = np.asarray(policy(obs, key))
+    words = np.asarray(policy_words(key, len(obs)))
+    masks = (obs.astype(np.uint64) << np.arange(41, dtype=np.uint64)).sum(-1, dtype=np.uint64)
+    got = np.array([kernel(m, w) for m, w in zip(masks, words, strict=True)])
+    np.testing.assert_array_equal((got[:, None] >> np.arange(K, dtype=np.uint32)) & 1 == 1, want)
+    return want
+
+
 def test_native_greedy_decides_like_the_jax_greedy():
     """The native engine's greedy step (``kernels.greedy_bits``) against ``greedy_policy`` on
     4,096 structured readings and the same random words."""
     from antjax.engine import kernels
-    from antjax.world.sim import policy_words
 
-    obs = _structured_readings(np.random.default_rng(5), 4096)
-    key = jax.random.key(6)
-    want = np.asarray(GREEDY(obs, key))
-    words = np.asarray(policy_words(key, len(obs)))
-    masks = (obs.astype(np.uint64) << np.arange(41, dtype=np.uint64)).sum(-1, dtype=np.uint64)
-    got = np.array([kernels.greedy_bits(m, w) for m, w in zip(masks, words, strict=True)])
-    np.testing.assert_array_equal((got[:, None] >> np.arange(K, dtype=np.uint32)) & 1 == 1, want)
-    fired = want.mean(0)
+    fired = _native_agrees(GREEDY, kernels.greedy_bits, 4096, 5).mean(0)
     assert all(fired[B[name]] > 0.01 for name in (*MOTIONS, "set_bit_1", "set_bit_2"))
 
 
@@ -272,15 +279,8 @@ def test_designer_bits_are_the_native_designers_on_structured_readings():
     """``kernels.designer_bits`` against ``designer_policy`` on 8,192 structured readings and
     the same random words; every motion and memory write fires somewhere."""
     from antjax.engine import kernels
-    from antjax.world.sim import policy_words
 
-    obs = _structured_readings(np.random.default_rng(7), 8192)
-    key = jax.random.key(8)
-    want = np.asarray(DESIGNER(obs, key))
-    words = np.asarray(policy_words(key, len(obs)))
-    masks = (obs.astype(np.uint64) << np.arange(41, dtype=np.uint64)).sum(-1, dtype=np.uint64)
-    got = np.array([kernels.designer_bits(m, w) for m, w in zip(masks, words, strict=True)])
-    np.testing.assert_array_equal((got[:, None] >> np.arange(K, dtype=np.uint32)) & 1 == 1, want)
+    want = _native_agrees(DESIGNER, kernels.designer_bits, 8192, 7)
     assert (want.mean(0) > 0.005).all()  # all 12 behaviours, set and clear of each bit
 
 

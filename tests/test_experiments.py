@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -323,20 +324,27 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
     # 16 → 0.5 (at 1 robot: 0.10 / 0.2 …), the hybrid 1.1, 1.125, 1.075
     assert any(line.startswith("| 1 | 0.300") and line.endswith("| 0.75 [0.69, 0.81] |")
                for line in lines)
-    assert "**reproduced** | above every specialist" in claims[f"{hybrid} shows the best "
-                                                                "scalability"]
+    assert "**reproduced** | 0.0052 | the hybrid − each specialist: every test" in claims[
+        f"{hybrid} shows the best scalability"]  # its p: the larger of the two paired tests
     assert "the best-scaling specialist (trained 1)" in claims[f"{hybrid} shows the best "
                                                               "scalability"]
     assert "**reproduced**" in claims["behaviour primitives beat basis behaviours (1 robot)"]
-    assert "**not reproduced**" in claims["behaviour primitives beat basis behaviours (16 "
-                                          "robots)"]
+    assert "**contradicted**" in claims["behaviour primitives beat basis behaviours (16 "
+                                        "robots)"]
     assert "**reproduced**" in claims["teams trained with 16 robots do worse alone (basis)"]
+    # §5.2: 1 robot understaffed (trained 16 at 16 − trained 1 at 1 > 0); the 1-robot
+    # controller below the 16-robot one in a team of 16 (0.60 vs 0.90)
+    assert "**reproduced**" in claims["few robots are understaffed (basis)"]
+    assert "**reproduced**" in claims["a 1-robot controller gains little in a team of 16 "
+                                      "(basis)"]
     assert f"chosen: **{hybrid}**" in "\n".join(lines)
     assert "| random (baseline) | 0.010 [0.010, 0.010] | 0.060 [0.060, 0.060] | — |" in lines
-    noisy = {"1": paired([1.0, 0.5, 0.9], [0.75, 0.75, 0.75]), "16": None}
-    assert report._scales_best(noisy)[0] == report.NOT_REPRODUCED  # too few seeds for one
-    noisy["16"] = paired([1.0, 0.5, 0.9], [0.5, 0.5, 0.5])
-    assert report._scales_best(noisy)[0] == report.WEAKER
+    tests = [report.order_verdict(paired([1.0, 0.5, 0.9], [0.75, 0.75, 0.75])),
+             report.order_verdict(None)]
+    verdict = report._all_of(tests, "x")
+    assert verdict[0] == report.INCONCLUSIVE and math.isnan(verdict[2])  # one has no p
+    tests[1] = report.order_verdict(paired([0.4, 0.5, 0.45], [0.5, 0.6, 0.55]))
+    assert report._all_of(tests, "x")[0] == report.CONTRADICTED  # one excludes 0 against
 
 
 def test_plateau_reads_the_last_quarter_of_best_so_far():
@@ -464,16 +472,6 @@ def test_solution_probability_experiment(study, monkeypatch):
         assert png.size == (int(16.5 * 110), 4 * 110)  # three 5.5 x 4 in panels at 110 dpi
 
 
-def test_order_verdicts_hand_worked():
-    from antjax.experiments.report import NOT_REPRODUCED, REPRODUCED, WEAKER, order_verdict
-
-    clear = paired([0.5, 0.6, 0.55], [0.1, 0.2, 0.15])  # +0.4 every seed
-    noisy = paired([0.5, 0.1, 0.55], [0.1, 0.2, 0.15])  # +0.4, −0.1, +0.4
-    assert order_verdict(clear)[0] == REPRODUCED and order_verdict(noisy)[0] == WEAKER
-    assert order_verdict(clear, -1)[0] == NOT_REPRODUCED  # the paper said "lower"
-    assert order_verdict(None)[0] == NOT_REPRODUCED
-
-
 def test_report_renders_the_experiments_json(study, tmp_path):
     from antjax.experiments import report
 
@@ -538,27 +536,37 @@ def test_baselines_are_cached_by_world_and_rules_not_by_condition(tmp_path, monk
         "base", "evaluation.relay_share=0.2", "world.n_robots=2"]
 
 
-def test_table3_section_compares_partitions_and_the_greedy_baseline():
-    """Table 3's page from a hand-made result: the paired claims, the 71 % level, and
-    "evolution beats a designer" per partition count with its verdict."""
+def test_table3_section_compares_partitions_and_the_designer():
+    """Table 3's page from a hand-made result: the paired claims, the paper's three levels,
+    and "evolution beats a designer" per partition count with its verdict (greedy beside)."""
     from antjax.experiments import report
 
-    def cond(values, greedy):
+    def cond(values, level, greedy=0.58, designer=0.65):
         runs = np.array(values)
+        n = len(runs)
         return {"fitness": mean_ci(runs), "fitness_per_run": list(runs),
-                "baselines": {"greedy": {"fitness": mean_ci([greedy] * len(runs))}},
-                "paper_percent": [71, 3], "plateau": FLAT,
-                "vs_greedy": paired(runs, [greedy] * len(runs))}
+                "baselines": {"greedy": {"fitness": mean_ci([greedy] * n)},
+                              "designer": {"fitness": mean_ci([designer] * n)}},
+                "paper_percent": [level, 3], "plateau": FLAT,
+                "vs_greedy": paired(runs, [greedy] * n),
+                "vs_designer": paired(runs, [designer] * n)}
 
-    conditions = {"1": cond([0.70, 0.72, 0.74], 0.58), "4": cond([0.50, 0.62, 0.55], 0.58),
-                  "16": cond([0.60, 0.61, 0.59], 0.58)}
+    conditions = {"1": cond([0.70, 0.72, 0.74], 71), "4": cond([0.50, 0.62, 0.55], 59),
+                  "16": cond([0.60, 0.61, 0.59], 49)}
     r = {"conditions": conditions,
          "paired": {"1 vs 4": paired([0.70, 0.72, 0.74], [0.50, 0.62, 0.55])}}
     text = "\n".join(report._templates(r))
-    assert "| 1 | 72 [67, 77] | 70, 72, 74 |" in text  # mean 72 %, t-interval ± 4.97 %
-    assert "| 4 robots, 1 partition: 71 % | 71 ± 3 % | 72 [67, 77] | **reproduced** |" in text
-    assert "evolution beats a designer (1 partition) | — | ANT − greedy: +0.140" in text
-    assert "(4 partitions) | — | ANT − greedy: −0.023" in text and "**not reproduced**" in text
+    assert "| 1 | 72 [67, 77] | 70, 72, 74 | 74 | 65 [65, 65] | 58 [58, 58] |" in text
+    rows = {line.split(" | ")[0][2:]: line for line in text.splitlines() if "**" in line}
+    # 72 [67.0, 77.0] % holds 71 and neither 59 nor 49: reproduced; 55.7 [40.6, 70.7] holds
+    # 59 and 49 (uninformative); 60 [57.5, 62.5] % excludes 49
+    assert "| 72.0 [67.0, 77.0] | **reproduced** |" in rows["4 robots, 1 partition: 71 %"]
+    assert "**inconclusive**" in rows["4 robots, 4 partitions: 59 %"]
+    assert "**contradicted**" in rows["4 robots, 16 partitions: 49 %"]
+    one = rows["evolution beats a designer (1 partition)"]
+    assert "ANT − designer: +0.070" in one and "− greedy: +0.140" in one
+    assert "best run 0.740" in one and "**reproduced**" in one  # +0.05, +0.07, +0.09
+    assert "**inconclusive**" in rows["evolution beats a designer (4 partitions)"]
 
 
 def test_fig7_section_compares_methods_seed_by_seed():
@@ -588,14 +596,16 @@ def test_fig7_section_compares_methods_seed_by_seed():
     claims = {line.split(" | ")[0][2:]: line for line in text.splitlines()
               if "**" in line}
     most_likely = "ANT, particularly with primitives, is the most likely to find a solution"
-    assert "**weaker** | the most solutions, but the Wilson intervals overlap" in \
-        claims[most_likely]  # 1 of 3 vs 0 of 3
-    r["methods"]["ANT primitives"] |= {"held_out_solved": 3, "held_out_solved_ci95": [0.6, 1.0]}
-    again = "\n".join(report._solutions(r))
-    assert "**reproduced** | the most solutions; the Wilson intervals separate" in again
-    assert "**not reproduced**" in claims["ANT basis beats FC"]
+    assert "**inconclusive** | 1 |" in claims[most_likely]  # 1 of 3 vs 0 of 3: Fisher p = 1
+    for m in r["methods"].values():  # 5/5 against 0/5 each: Fisher p = 2/252
+        m |= {"runs": 5, "held_out_solved": 0}
+    r["methods"]["ANT primitives"] |= {"held_out_solved": 5}
+    again = {line.split(" | ")[0][2:]: line for line in report._solutions(r) if "**" in line}
+    assert "**reproduced** | 0.0079 |" in again[most_likely]
+    assert "**contradicted**" in claims["ANT basis beats FC"]
     assert "**reproduced**" in claims["ANT basis beats PC"]  # +0.10, +0.11, +0.10
-    assert "**not reproduced** | another method is lower" in claims["FC is the worst method"]
+    assert "**contradicted**" in claims["FC is the worst method"]  # ANT basis < FC
+    assert "2 test(s) against the paper" in claims["FC is the worst method"]  # ANT basis, PC
     assert "**reproduced**" in claims["FC finds no solution"]
     assert not any("ES" in k for k in claims)  # shown in the tables, no paper claim on it
     assert "| ES (FC) | 0/3 [0.00, 0.56] | 0/3 |" in text
@@ -619,18 +629,21 @@ def test_cue_claims_read_the_control_the_other_way():
          "vs_fixed_designed": {"co-evolved from random, T=100": paired(higher, base),
                                "fixed random layout, T=100": paired(lower, base)},
          "dump": [8, 8, 4]}
-    rows = [line for line in report._cues(r) if "vs fixed designed cues" in line]
-    assert len(rows) == 2 and all("**reproduced**" in line for line in rows)
-    assert "(control)" in rows[1] and "(control)" not in rows[0]
+    lines = report._cues(r)
+    rows = [line for line in lines if "vs fixed designed cues" in line]
+    assert len(rows) == 2 and "**reproduced**" in rows[0] and "(control)" not in rows[0]
+    # the control is the project's own check: shown apart, after the claims, not a verdict
+    assert "(control)" in rows[1] and "| passed |" in rows[1] and "**" not in rows[1]
+    assert lines.index(rows[1]) > lines.index(next(x for x in lines if "own checks" in x))
     r["vs_fixed_designed"]["fixed random layout, T=100"] = paired(higher, base)
     control = [line for line in report._cues(r) if "(control)" in line]
-    assert len(control) == 1 and "**not reproduced**" in control[0]
+    assert len(control) == 1 and "| failed |" in control[0]
 
 
-def test_fig9_claims_compare_brigade_counts_by_wilson_intervals():
+def test_fig9_claims_compare_brigade_counts_by_fisher():
     """Fig. 9's page from a hand-made result (5 seeds): "more robots, more brigades" and the
     controller comparisons count brigade champions and call a difference reproduced only
-    when the Wilson intervals separate; the efficiency claim reads the ablation's paired loss."""
+    when Fisher's exact p < 0.05; the efficiency claim reads the ablation's paired loss."""
     from antjax.experiments import report
 
     def cell(k, worth):
@@ -652,21 +665,21 @@ def test_fig9_claims_compare_brigade_counts_by_wilson_intervals():
                                             "4": cell(2, helps), "16": cell(5, hurts)},
                          "FC": {n: cell(0, helps) for n in ("1", "2", "4", "16")}}}
     claims = {line.split(" | ")[0][2:]: line for line in report._brigades(r) if "**" in line}
-    assert "**reproduced** | more often; the Wilson intervals separate" in \
-        claims["more robots, more brigades (ANT primitives)"]  # 0/5 → 5/5
-    assert "**weaker**" in claims["more robots, more brigades (ANT basis)"]  # 1/5 → 3/5
-    assert "**not reproduced** | no brigade champion in either" in \
+    assert "**reproduced** | 0.0079 | more often; Fisher's exact p = 0.008" in \
+        claims["more robots, more brigades (ANT primitives)"]  # 0/5 → 5/5: 2/252
+    assert "**inconclusive**" in claims["more robots, more brigades (ANT basis)"]  # 1/5 → 3/5
+    assert "**inconclusive** | 1 | no brigade champion in either" in \
         claims["more robots, more brigades (FC)"]
-    # pooled over teams of 2+ robots: primitives 7/15 [0.25, 0.70], basis 5/15 (overlap),
-    # FC 0/15 [0, 0.20]
-    assert "ANT primitives 7/15 vs ANT basis 5/15 | **weaker**" in \
+    # pooled over teams of 2+ robots: primitives 7/15, basis 5/15, FC 0/15
+    assert "ANT primitives 7/15 vs ANT basis 5/15 | **inconclusive**" in \
         claims["ANT primitives forms more brigades than ANT basis"]
     assert "ANT primitives 7/15 vs FC 0/15 | **reproduced**" in \
-        claims["fixed networks fail to use brigades"]
+        claims["fixed networks fail to use brigades"]  # Fisher p = 0.0063
     worth = "a bucket brigade makes the team more efficient ({}, 16 robots)"
     assert "**reproduced**" in claims[worth.format("ANT basis")]  # 3/5 brigades; they help
-    assert "**not reproduced**" in claims[worth.format("ANT primitives")]  # hand-offs hurt
-    assert "**not reproduced** | no brigade champion: the ablation's loss" in \
+    assert "**inconclusive**" in claims[worth.format("ANT primitives")]  # hurt, p = 0.053
+    assert "(the opposite direction)" in claims[worth.format("ANT primitives")]
+    assert "**inconclusive** | n/a | no brigade champion: the ablation's loss" in \
         claims[worth.format("FC")]  # they help, but no brigade
     assert "Null controllers that pass the relay rule: none." in report._brigades(r)
 
@@ -683,11 +696,116 @@ def test_fig6_claim_applies_the_relay_rule_to_the_episode_shown():
          "metrics": {"fitness": 0.9, "handoffs": 4, "delivered": 59, "relayed": 1,
                      "relay_share": 1 / 59}}
     row = next(line for line in report._snapshots(r) if "**" in line)
-    assert "relayed 1 of 59 deliveries (1.7 %)" in row and "**not reproduced**" in row
+    assert "relayed 1 of 59 deliveries (1.7 %)" in row and "**inconclusive**" in row
     assert "of 20 held-out scenarios" in row
     page = report.render({"fig6": r})
-    assert "| Fig. 6 — snapshots of a 4-robot champion | 0 | 0 | 1 |" in page
-    assert "| all | **0** | **0** | **1** |" in page
+    assert "| Fig. 6 — snapshots of a 4-robot champion | 0 | 1 | 0 |" in page
+    assert "| all | **0** | **1** | **0** |" in page
     r["metrics"] |= {"delivered": 40, "relayed": 8, "relay_share": 0.2}
-    assert "**reproduced** | the episode passes" in "\n".join(report._snapshots(r))
+    assert "**reproduced** | n/a | the episode passes" in "\n".join(report._snapshots(r))
     assert "| all | **1** | **0** | **0** |" in report.render({"fig6": r})
+
+
+def _paired_of(diffs) -> dict:
+    return paired(np.asarray(diffs, float), np.zeros(len(diffs)))
+
+
+def test_three_labels_on_paired_differences():
+    from antjax.experiments.report import CONTRADICTED, INCONCLUSIVE, REPRODUCED, order_verdict
+
+    clear = _paired_of([0.10, 0.12, 0.11, 0.09, 0.13])
+    assert order_verdict(clear)[0] == REPRODUCED
+    assert order_verdict(clear, -1)[0] == CONTRADICTED  # the paper said "lower"
+    # an interval that includes 0 is inconclusive whatever the mean's sign, and says how many
+    # seeds would settle it: mean 0.02, sd 0.1 → the first n with t·0.1/√n < 0.02 (n = 99)
+    noisy = _paired_of([0.15, -0.1, 0.12, -0.08, 0.01])
+    for direction in (1, -1):
+        verdict, why, p = order_verdict(noisy, direction)
+        assert verdict == INCONCLUSIVE and p == pytest.approx(noisy["p_t"])
+        sd = float(np.std([0.15, -0.1, 0.12, -0.08, 0.01], ddof=1))
+        from antjax.stats import seeds_to_settle
+        assert f"about {seeds_to_settle(0.02, sd)} seeds would settle it" in why
+    assert "the paper's direction" in order_verdict(noisy)[1]
+    assert "the opposite direction" in order_verdict(noisy, -1)[1]
+    assert order_verdict(None)[0] == INCONCLUSIVE
+
+
+def test_three_labels_on_proportions_by_fisher():
+    from antjax.experiments.report import CONTRADICTED, INCONCLUSIVE, REPRODUCED, proportion_verdict
+
+    assert proportion_verdict((5, 5), (0, 5))[0] == REPRODUCED  # p = 2/252
+    assert proportion_verdict((0, 5), (5, 5))[0] == CONTRADICTED
+    verdict, why, p = proportion_verdict((4, 5), (1, 5))  # p = 52/252 = 0.206
+    assert verdict == INCONCLUSIVE and p == pytest.approx(52 / 252)
+    assert "about 7 runs each would settle it" in why
+
+
+def test_three_labels_on_levels_and_their_information():
+    from antjax.experiments.report import CONTRADICTED, INCONCLUSIVE, REPRODUCED, level_verdict
+
+    narrow = mean_ci([0.70, 0.72, 0.71, 0.69, 0.73])  # 71 [69.0, 73.0] %
+    assert level_verdict(71, narrow, [59, 49], 100)[0] == REPRODUCED
+    wide = mean_ci([0.50, 0.90, 0.71, 0.60, 0.84])  # 71 [51, 91] %: holds 59 as well
+    assert level_verdict(71, wide, [59, 49], 100)[0] == INCONCLUSIVE
+    verdict, why, p = level_verdict(59, narrow, [71, 49], 100)
+    assert verdict == CONTRADICTED and "outside" in why and p < 0.001
+
+
+def test_fig5_optimum_at_the_boundary_is_no_optimum_inside():
+    from antjax.experiments.report import CONTRADICTED, INCONCLUSIVE, REPRODUCED, _optimum_rows
+
+    rising = _paired_of([0.1, 0.12, 0.11, 0.09, 0.13])  # 16 − 8 > 0: still rising at 16
+    r = {"robots": [1, 2, 4, 8, 16], "optimum_vs": {"8": rising, "1": rising}}
+    (row,) = _optimum_rows(r, "16", "1", "16")
+    assert row[3][0] == CONTRADICTED and "boundary" in row[3][1]
+    flat = _paired_of([0.1, -0.1, 0.05, -0.04, 0.0])
+    (row,) = _optimum_rows(r | {"optimum_vs": {"8": flat}}, "16", "1", "16")
+    assert row[3][0] == INCONCLUSIVE
+    inside = _optimum_rows({"robots": [1, 2, 4, 8, 16], "optimum_vs": {"1": rising,
+                                                                       "16": rising}},
+                           "8", "1", "16")
+    assert [x[3][0] for x in inside] == [REPRODUCED, REPRODUCED]
+
+
+def test_fig10_is_tested_as_the_interaction():
+    from antjax.experiments.report import REPRODUCED, _beacon
+
+    def cond(fitness):
+        return {"per_run": {"fitness": fitness}, "fitness_per_run": fitness,
+                "fitness": mean_ci(fitness), "held_out_solutions": 0, "baselines": {},
+                "plateau": {"trend": "unclear", "gain": mean_ci([0.0, 0.1])}}
+    on300, off300 = [0.8, 0.7, 0.9, 0.75, 0.85], [0.78, 0.69, 0.87, 0.74, 0.83]
+    on100, off100 = [0.5, 0.45, 0.55, 0.52, 0.48], [0.3, 0.28, 0.33, 0.3, 0.27]
+    conds = {"beacon on, T=300": cond(on300), "beacon on, T=100": cond(on100),
+             "beacon off, T=300": cond(off300), "beacon off, T=100": cond(off100)}
+    r = {"conditions": conds, "on_vs_off": {"300": paired(on300, off300),
+                                            "100": paired(on100, off100)}}
+    rows = [line for line in _beacon(r) if line.startswith("| it helps more")]
+    inter = paired(np.subtract(on100, off100), np.subtract(on300, off300))
+    assert len(rows) == 1 and f"+{inter['mean_difference']:.3f}" in rows[0]
+    assert f"**{REPRODUCED}**" in rows[0]
+
+
+def test_each_paired_comparison_is_counted_once_and_checks_apart():
+    from antjax.experiments.report import (
+        INCONCLUSIVE,
+        REPRODUCED,
+        _claims,
+        _tally,
+        check_verdict,
+        order_verdict,
+        pair,
+    )
+
+    d = _paired_of([0.1, 0.12, 0.11, 0.09, 0.13])
+    rows = [("a beats b", "—", pair(d), order_verdict(d)),
+            ("few brigades", "more", "0/5 → 0/5", (INCONCLUSIVE, "none", 1.0)),
+            ("no worse", "—", "x", check_verdict(True, "reaches 0"))]
+    seen: dict = {}
+    lines, counts, ps = _tally(_claims(rows), seen, "Fig. 5")
+    assert counts == {REPRODUCED: 1, INCONCLUSIVE: 1, "contradicted": 0}
+    assert ps == pytest.approx([d["p_t"], 1.0], rel=0.05)  # as shown: 2 significant digits
+    assert any("own checks" in line for line in lines)  # shown apart, not counted
+    again, counts, _ = _tally(_claims(rows[:2]), seen, "Table 3")
+    assert counts[REPRODUCED] == 0 and counts[INCONCLUSIVE] == 1  # counts of runs: own tests
+    assert any("counted there" in line and "Fig. 5" in line for line in again)

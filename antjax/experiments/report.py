@@ -68,6 +68,11 @@ def pair(d: dict | None) -> str:
             f"sign-flip p = {_num(d['p_sign_flip'], 3)}")
 
 
+def _p(p: float) -> str:
+    """A claim row's p-value, two significant digits (what the page's Holm note reads)."""
+    return "n/a" if math.isnan(p) else f"{p:.2g}"
+
+
 def _sub(n: int) -> str:
     return str(n).translate(str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉"))
 
@@ -139,7 +144,7 @@ def _claims(rows: list[tuple[str, str, str, tuple[str, str, float]]]) -> list[st
     checks = [r for r in rows if r[3][0] not in VERDICTS]
     out = ["| the paper | paper | this project | verdict | p | why |",
            "|---|---|---|---|---|---|"]
-    out += [f"| {a} | {b} | {c} | **{v}** | {_num(p)} | {why} |" for a, b, c, (v, why, p) in claims]
+    out += [f"| {a} | {b} | {c} | **{v}** | {_p(p)} | {why} |" for a, b, c, (v, why, p) in claims]
     if checks:
         out += ["", "The project's own checks (not claims of the paper; not counted):", "",
                 "| check | expected | this project | result | why |", "|---|---|---|---|---|"]
@@ -327,7 +332,8 @@ def _all_of(verdicts: list[tuple[str, str, float]], what: str) -> tuple[str, str
     """A claim made of several tests (each a verdict): reproduced when all are, contradicted
     when any is; its p the largest (the claim stands or falls with its weakest test)."""
     kinds = [v[0] for v in verdicts]
-    p = max(v[2] for v in verdicts)
+    ps = [v[2] for v in verdicts if not math.isnan(v[2])]
+    p = max(ps) if len(ps) == len(verdicts) else math.nan  # a test without p: no p at all
     if all(k == REPRODUCED for k in kinds):
         return REPRODUCED, f"{what}: every test excludes 0 in the paper's direction", p
     if CONTRADICTED in kinds:
