@@ -5,9 +5,10 @@
 For every docs/figures/NAME_SCALE.json, computes the designer (``antjax baseline designer``) on
 the held-out scenarios of every seed of every condition of the experiment — the scenarios its
 champions were scored on, so the two pair by seed — and writes the JSON back with them
-(``antjax.experiments.designer.with_designer``). The baselines are cached under
-CACHE/baselines like an experiment's, so a rerun is quick. Then rerun
-``python scripts/results_report.py`` to regenerate docs/results.md.
+(``antjax.experiments.designer.with_designer``) and redraws its figure from it
+(``figures.FIGURES``). The baselines are cached under CACHE/baselines like an experiment's,
+so a rerun is quick. Then rerun ``python scripts/results_report.py`` to regenerate
+docs/results.md.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 
 from antjax.experiments.common import write_json
 from antjax.experiments.designer import with_designer
+from antjax.experiments.figures import FIGURES
 from antjax.experiments.paper import EXPERIMENTS
 from antjax.experiments.study import Study
 
@@ -33,7 +35,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in EXPERIMENTS:
         path = Path(args.figures) / f"{name}_{args.scale}.json"
         if path.exists():
-            write_json(path, with_designer(name, json.loads(path.read_text()), study))
+            result = with_designer(name, json.loads(path.read_text()), study)
+            write_json(path, result)
+            if name in FIGURES:
+                FIGURES[name](result).savefig(path.with_suffix(".png"), dpi=110)
             print(f"{path}: designer added", flush=True)
     return 0
 

@@ -58,7 +58,8 @@ def _bars(ax, labels, cis: list[dict], ylabel: str, title: str) -> None:
     ax.tick_params(axis="x", rotation=20)
 
 
-BASELINE_STYLE = {"greedy": {"color": "#555555", "linestyle": ":"},
+BASELINE_STYLE = {"designer": {"color": "#111111", "linestyle": "--"},
+                  "greedy": {"color": "#555555", "linestyle": ":"},
                   "random": {"color": "#aaaaaa", "linestyle": "-."}}
 
 
@@ -107,8 +108,9 @@ def scalability_figure(r: dict) -> Figure:
                        label=label if hybrid else f"trained with {label}",
                        linestyle="--" if hybrid else "-")
         for name in BASELINE_STYLE:
-            _reference(ax, r["robots"], [r["baselines"][kind][name][str(m)]
-                                         for m in r["robots"]], name)
+            if name in r["baselines"][kind]:
+                _reference(ax, r["robots"], [r["baselines"][kind][name][str(m)]
+                                             for m in r["robots"]], name)
         _robot_axis(ax, r["robots"], xlabel="robots evaluated",
                     ylabel="champion fitness, held out (95 % CI)",
                     title=f"Fig. 8: scalability, {title}")
@@ -122,8 +124,9 @@ def scalability_figure(r: dict) -> Figure:
     bars.set_yticks(np.arange(len(scores)), [f"{label} ({kind})" for label, kind, _ in scores],
                     fontsize=7)
     bars.invert_yaxis()
-    bars.axvline(1.0, **BASELINE_STYLE["greedy"])
-    bars.set(xlabel="worst count's fitness ÷ greedy's (95 % CI; greedy = 1)",
+    ref = r.get("scalability_reference", "greedy")
+    bars.axvline(1.0, **BASELINE_STYLE[ref])
+    bars.set(xlabel=f"worst count's fitness ÷ the {ref}'s (95 % CI; {ref} = 1)",
              title="scalability of each trained condition")
     return fig
 
@@ -133,6 +136,9 @@ def _per_world_baselines(ax, robots, controllers: dict, metric: str) -> None:
     controllers (the behaviour set changes what a baseline does), labelled with the
     controllers that share it."""
     for name in BASELINE_STYLE:
+        if not all(name in c["baselines"] for per_n in controllers.values()
+                   for c in per_n.values()):
+            continue
         curves: dict[tuple, tuple[list, list]] = {}
         for label, per_n in controllers.items():
             cis = [c["baselines"][name][metric] for c in per_n.values()]
@@ -245,7 +251,9 @@ def solutions_figure(r: dict) -> Figure:
     held.plot(xs, runs, color="#bbbbbb", linewidth=0.8, marker=".", zorder=1)
     _errorbars(held, xs, [m["held_out_fitness"] for m in methods.values()], color="#3f6fd8",
                linestyle="none", zorder=2, label="mean (95 % CI); grey: each seed")
-    held.axhline(r["greedy"]["mean"], label="greedy (baseline)", **BASELINE_STYLE["greedy"])
+    for name in ("designer", "greedy"):
+        if name in r:
+            held.axhline(r[name]["mean"], label=f"{name} (baseline)", **BASELINE_STYLE[name])
     held.set(xticks=xs, xticklabels=names, ylim=(0, 1), ylabel="champion fitness, held out",
              title="held-out fitness, seed by seed")
     held.tick_params(axis="x", rotation=30)
