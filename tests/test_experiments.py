@@ -809,3 +809,34 @@ def test_each_paired_comparison_is_counted_once_and_checks_apart():
     again, counts, _ = _tally(_claims(rows[:2]), seen, "Table 3")
     assert counts[REPRODUCED] == 0 and counts[INCONCLUSIVE] == 1  # counts of runs: own tests
     assert any("counted there" in line and "Fig. 5" in line for line in again)
+
+
+def test_with_designer_adds_scores_and_pairs_them_with_the_committed_champions():
+    """``experiments.designer.with_designer`` on a hand-made Fig. 5 result: the designer's
+    per-seed scores (from ``Study.baseline``, here a stand-in: 0.5 + seed / 100 for 1 robot)
+    land in each condition's baselines, and vs_designer pairs them with the champions' per-run
+    fitness read from the result, which stays as it was."""
+    from types import SimpleNamespace
+
+    from antjax.experiments.designer import with_designer
+
+    asked = []
+
+    def baseline(name, overrides, seed):
+        asked.append((name, tuple(overrides), seed))
+        n = int(overrides[0].split("=")[1])
+        return {"fitness": {"mean": 0.5 + n / 100 + seed / 1000}, "bucket_brigade": False}
+
+    study = SimpleNamespace(seeds=3, scale=SimpleNamespace(held_out=10), baseline=baseline)
+    champions = {str(n): [0.6, 0.7, 0.8] for n in paper.ROBOTS}
+    result = {"seeds": 3, "held_out": 10, "conditions": {
+        n: {"per_run": {"fitness": list(v)}, "baselines": {}} for n, v in champions.items()}}
+    with_designer("fig5", result, study)
+    one = result["conditions"]["1"]
+    assert one["baselines"]["designer"]["per_run"]["fitness"] == pytest.approx(
+        [0.51, 0.511, 0.512])
+    assert one["vs_designer"]["mean_difference"] == pytest.approx(0.7 - 0.511)
+    assert one["per_run"]["fitness"] == [0.6, 0.7, 0.8]
+    assert {a[0] for a in asked} == {"designer"} and len(asked) == 3 * len(paper.ROBOTS)
+    with pytest.raises(ValueError, match="the study has 3 seeds"):
+        with_designer("fig5", result | {"seeds": 5}, study)

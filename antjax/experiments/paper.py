@@ -145,9 +145,10 @@ def _summary(study: Study, folders: list[Path], evals: list[dict], baselines: di
 
 def versus_baselines(fitness: list[float], baselines: dict) -> dict:
     """``vs_designer`` and ``vs_greedy``: per-seed champion fitness − each of the two
-    designed controllers' (``baselines[name]["per_run"]["fitness"]``), paired by seed."""
+    designed controllers' in ``baselines`` (``baselines[name]["per_run"]["fitness"]``),
+    paired by seed."""
     return {f"vs_{name}": paired_lists(fitness, baselines[name]["per_run"]["fitness"])
-            for name in ("designer", "greedy")}
+            for name in ("designer", "greedy") if name in baselines}
 
 
 def paired_lists(a: list[float], b: list[float]) -> dict | None:
