@@ -192,7 +192,9 @@ def test_density_experiment_summarises_seeds(study):
         assert c["baselines"]["greedy"]["per_run"]["fitness"][1] == pytest.approx(greedy)
         diffs = per_run - np.array(c["baselines"]["greedy"]["per_run"]["fitness"])
         assert c["vs_greedy"]["mean_difference"] == pytest.approx(diffs.mean())
-        assert set(c["baselines"]) == {"greedy", "random"}
+        assert set(c["baselines"]) == {"designer", "greedy", "random"}
+        designer = np.array(c["baselines"]["designer"]["per_run"]["fitness"])
+        assert c["vs_designer"]["mean_difference"] == pytest.approx((per_run - designer).mean())
         assert c["plateau"]["to_generation"] == TINY.generations
 
 
@@ -216,7 +218,7 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     assert set(r["controllers"]["FC"]) == {"1", "2"}
     c = r["controllers"]["FC"]["2"]
     assert c["ci95"] == list(wilson(c["brigade_runs"], c["runs"]))
-    assert set(c["baselines"]) == {"greedy", "random"}
+    assert set(c["baselines"]) == {"designer", "greedy", "random"}
     assert c["folders"] == [str(f) for f in s.runs(["world.n_robots=2"])]  # evolution time
 
 
