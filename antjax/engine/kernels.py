@@ -419,11 +419,12 @@ def controller_bits(kind, ant, fixed, neat, p, mask, scratch):
     return fixed_bits(fixed, p, mask, scratch[0], scratch[1])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def memo_slot(keys, shift, mask):
     """The memo table slot of ``mask`` (its own or the first empty one on its probe path),
-    or −1 when the path is full. keys uint64[2**(64 − shift)], 0 = empty; the probe path
-    starts at a multiplicative hash of the mask and is linear."""
+    or −1 when the path is full. keys uint64[2**(64 − shift)], 0 = empty (no input mask is
+    0: the bias bit is always set); the probe path starts at a multiplicative hash of the
+    mask and is linear."""
     size = keys.shape[0]
     slot = int((mask * np.uint64(0x9E3779B97F4A7C15)) >> np.uint64(shift))
     for k in range(TABLE_PROBES):
@@ -435,7 +436,7 @@ def memo_slot(keys, shift, mask):
 
 @nb.njit(cache=True, parallel=True)
 def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, start, orders, rows,
-             n_rows, set_last, groups, table_bits, scratch_len, counts, final):
+             n_rows, set_last, groups, table_bits, scratch_len, counts, final, memo_stats):
     """Every episode of P individuals × S scenarios, written to ``counts`` int32[P, S, 7]
     (units on the dumping area at the end, then the counters HANDOFFS..RELAYED) and, when
     ``final`` has P rows, the final world buffers to ``final`` int32[P, S, L].
@@ -447,17 +448,21 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
     (one world per individual); ``start`` int32[S, L] start buffers; ``orders`` int32[S, T, N]
     robot orders per step; ``rows`` int32[P, M, 5] and ``n_rows`` motion rows in execution
     order; ``set_last`` bool[P, 4]. Work is split into P × ``groups`` units (an individual and
-    a contiguous group of its scenarios), each with its own memo table of 2**``table_bits``."""
+    a contiguous group of its scenarios), each with its own memo table of 2**``table_bits``
+    inputs (``table_bits`` = 0: no table, every control step computed). When
+    ``memo_stats`` int64[P · groups, 2] has a row per unit, each unit writes its (control
+    steps, computed control steps) there."""
     n_p, n_s = rows.shape[0], start.shape[0]
     n_t, n = orders.shape[1], orders.shape[2]
     w = wc[W_WIDTH]
     length = start.shape[1]
-    shift = 64 - table_bits
+    shift = 64 - max(table_bits, 1)
     for unit in nb.prange(n_p * groups):
         p, g = unit // groups, unit % groups
         pw = p if colour.shape[0] > 1 else 0
         keys = np.zeros(1 << table_bits, np.uint64)
         vals = np.zeros(1 << table_bits, np.uint32)
+        lookups, computed = 0, 0
         scratch = np.zeros((5, scratch_len), np.int32)
         ws = np.empty(length, np.int32)
         masks = np.empty(n, np.uint64)
@@ -479,10 +484,12 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
                         if kind == GREEDY:
                             bits[i] = greedy_bits(masks[i], given[s, t, i])
                             continue
-                        slot = memo_slot(keys, shift, masks[i])
+                        lookups += 1
+                        slot = memo_slot(keys, shift, masks[i]) if table_bits > 0 else -1
                         if slot >= 0 and keys[slot] == masks[i]:
                             bits[i] = vals[slot]
                             continue
+                        computed += 1
                         bits[i] = controller_bits(kind, ant, fixed, neat, p, masks[i], scratch)
                         if slot >= 0:
                             keys[slot], vals[slot] = masks[i], bits[i]
@@ -496,3 +503,5 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
                 counts[p, s, 1 + c] = ws[length - N_COUNTERS + c]
             if final.shape[0] == n_p:
                 final[p, s] = ws
+        if memo_stats.shape[0] == n_p * groups:
+            memo_stats[unit, 0], memo_stats[unit, 1] = lookups, computed

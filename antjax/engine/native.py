@@ -18,6 +18,7 @@ a table of (LP, LD) readings over every beacon offset and heading computed by th
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -34,6 +35,7 @@ from antjax.world.step import RELAY_MIN, robot_order_from
 
 ANT_SCALE = 128  # SPEC §6.8: tissue genes are multiples of 1/128
 TABLE_BITS = 12  # memo table of 4096 inputs per work unit
+MAX_TABLE_BITS = 24
 UNITS_PER_THREAD = 4  # work units per thread when individuals are few (load balance)
 COUNTER_NAMES = ("handoffs", "delivered", "removed", "attempted", "blocked",
                  "relayed")  # kernels' order
@@ -228,18 +230,35 @@ def world_constants(params: WorldParams):
                             jnp.asarray(params.handoffs_on, jnp.int32)[None]])
 
 
+class HostRun(NamedTuple):
+    """What ``run_host`` returns: episode totals int32[P, S, 7], final buffers int32[P, S, L]
+    (empty unless asked for) and each work unit's (control steps, computed control steps)
+    int64[U, 2] (U = P · scenario groups)."""
+
+    counts: np.ndarray
+    final: np.ndarray
+    memo: np.ndarray
+
+
 def run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
-             behaviour_orders, final: bool = False, given=None):
-    """The kernels on NumPy arrays: counts int32[P, S, 7] (and final buffers [P, S, L] when
-    ``final``). ``given``: behaviour bits for ``kind`` = GIVEN, bool[S, T, N, K] or packed
-    (``pack_bits``) uint32[S, T, N]."""
+             behaviour_orders, final: bool = False, given=None,
+             table_bits: int = TABLE_BITS) -> HostRun:
+    """The kernels on NumPy arrays (``HostRun``; ``final``: keep the final buffers).
+    ``given``: behaviour bits for ``kind`` = GIVEN, bool[S, T, N, K] or packed
+    (``pack_bits``) uint32[S, T, N]. ``table_bits``: the memo table's size, 2**table_bits
+    inputs per work unit, 0 for none (the results are the same for every size)."""
+    if not 0 <= table_bits <= MAX_TABLE_BITS:
+        raise ValueError(f"table_bits = {table_bits} is not allowed: must be in "
+                         f"0..{MAX_TABLE_BITS}")
     rows, n_rows, set_last = motion_rows(behaviour_orders)
     ant, fixed, neat_nets = _host(ant), _host(fixed), _host(neat_nets)
     wc, start, beacon, orders = _host((wc, start, beacon, orders))
     (colour,) = _host((colour,), np.uint8)
     p, s = rows.shape[0], start.shape[0]
+    groups = _groups(p, s)
     counts = np.zeros((p, s, 1 + kernels.N_COUNTERS), np.int32)
     out = np.zeros((p, s, start.shape[1]) if final else (0, 0, start.shape[1]), np.int32)
+    memo = np.zeros((p * groups, 2), np.int64)
     if given is None:
         given = np.zeros((0, 0, 0), np.uint32)
     elif given.dtype != np.uint32:
@@ -248,9 +267,9 @@ def run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orde
     kernels.episodes(int(kind), ant, fixed, neat_nets, given, wc,
                      geometry_table(int(wc[kernels.W_SONAR])), colour,
                      _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows,
-                     set_last, _groups(p, s), TABLE_BITS,
-                     _scratch(ant, fixed, neat_nets).shape[1], counts, out)
-    return (counts, out) if final else counts
+                     set_last, groups, table_bits,
+                     _scratch(ant, fixed, neat_nets).shape[1], counts, out, memo)
+    return HostRun(counts, out, memo)
 
 
 def _packed(phenotypes, n_behaviours: int):
@@ -270,8 +289,9 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
     time loop. ``worlds`` is ``params`` or, for per-individual worlds, params with a P axis
     (only their colours and beacons differ). jit-compatible (``jax.pure_callback``)."""
     kind, ant, fixed, neat_nets = _packed(phenotypes, n_behaviours)
-    return _counts(params, worlds, kind, (ant, fixed, neat_nets), behaviour_orders, start,
-                   order_keys, jnp.zeros((0, 0, 0), jnp.uint32))
+    return _counts(kind, _kernel_inputs(params, worlds, (ant, fixed, neat_nets),
+                                        behaviour_orders, start, order_keys,
+                                        jnp.zeros((0, 0, 0), jnp.uint32)), start)
 
 
 def scripted_counts(params: WorldParams, kind, given, start: WorldState, order_keys) -> dict:
@@ -280,26 +300,54 @@ def scripted_counts(params: WorldParams, kind, given, start: WorldState, order_k
     ``given`` uint32[S, T, N] (bit k = behaviour k), or ``kernels.GREEDY`` with each robot's
     random word of each step. jit-compatible."""
     order = jnp.arange(params.n_behaviours, dtype=jnp.int32)[None]
-    return _counts(params, params, kind, (_EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT), order, start,
-                   order_keys, given.astype(jnp.uint32))
+    return _counts(kind, _kernel_inputs(params, params, (_EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT),
+                                        order, start, order_keys, given.astype(jnp.uint32)),
+                   start)
 
 
-def _counts(params, worlds, kind, nets, behaviour_orders, start, order_keys, given) -> dict:
-    """The kernels behind ``jax.pure_callback``: robot orders from the keys, start buffers,
-    world tables; the counts int32[P, S, 7] as ``COUNTS``."""
+def host_run(params: WorldParams, worlds: WorldParams, phenotypes, behaviour_orders,
+             start: WorldState, order_keys, n_behaviours: int,
+             table_bits: int = TABLE_BITS) -> HostRun:
+    """``episode_counts``' kernels on the host, not under jit, with their memo statistics and
+    a memo table of 2**``table_bits`` inputs (0: none): for benchmarks and for the checks that
+    the table never changes a result."""
+    kind, ant, fixed, neat_nets = _packed(phenotypes, n_behaviours)
+    inputs = _kernel_inputs(params, worlds, (ant, fixed, neat_nets), behaviour_orders, start,
+                            order_keys, jnp.zeros((0, 0, 0), jnp.uint32))
+    inputs = jax.tree_util.tree_map(np.asarray, inputs)
+    return run_host(kind, *inputs[:-1], given=inputs[-1], table_bits=table_bits)
+
+
+def memo_use(run: HostRun) -> dict:
+    """How the memo tables served a ``host_run``: control steps, those computed (the rest
+    were table hits) and the hit rate, summed over the work units."""
+    steps, computed = (int(x) for x in run.memo.sum(0))
+    return {"control_steps": steps, "computed": computed,
+            "hit_rate": 1 - computed / max(steps, 1)}
+
+
+def _kernel_inputs(params, worlds, nets, behaviour_orders, start, order_keys, given) -> tuple:
+    """``run_host``'s array arguments after ``kind`` (JAX arrays): the controller tuples,
+    world tables, start buffers, robot orders from the keys, behaviour orders, ``given``."""
     n = params.n_robots
     orders = jax.vmap(jax.vmap(lambda k: robot_order_from(k, n)))(order_keys)
     buffers = jax.vmap(lambda st: world_buffer(params, st))(start)
     colour, beacon = worlds.colour, worlds.beacon
     if colour.ndim == 2:
         colour, beacon = colour[None], beacon[None]
-    p, s = behaviour_orders.shape[0], buffers.shape[0]
+    return (*nets, world_constants(params), light_table(params), colour.astype(jnp.uint8),
+            beacon.astype(jnp.int32), buffers, orders.astype(jnp.int32),
+            behaviour_orders.astype(jnp.int32), given)
+
+
+def _counts(kind, inputs: tuple, start: WorldState) -> dict:
+    """The kernels behind ``jax.pure_callback`` on ``_kernel_inputs`` (of start states
+    ``start``); the counts int32[P, S, 7] as ``COUNTS``."""
+    p, s = inputs[-2].shape[0], inputs[-4].shape[0]
     shape = jax.ShapeDtypeStruct((p, s, 1 + kernels.N_COUNTERS), jnp.int32)
     counts = jax.pure_callback(
-        lambda k, *a: run_host(int(k), *a[:-1], given=a[-1]), shape,
-        jnp.asarray(kind, jnp.int32), *nets, world_constants(params), light_table(params),
-        colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers, orders.astype(jnp.int32),
-        behaviour_orders.astype(jnp.int32), given, vmap_method="sequential")
+        lambda k, *a: run_host(int(k), *a[:-1], given=a[-1]).counts, shape,
+        jnp.asarray(kind, jnp.int32), *inputs, vmap_method="sequential")
     total = jnp.broadcast_to(start.total_units[None, :], (p, s))
     counters = {name: counts[..., 1 + c] for c, name in enumerate(COUNTER_NAMES)}
     return {"inside": counts[..., 0], "total_units": total, **counters}
@@ -325,10 +373,9 @@ def rollout_given(params: WorldParams, start: WorldState, bits, orders,
     k = params.n_behaviours
     order = np.arange(k) if behaviour_order is None else np.asarray(behaviour_order)
     buffers = np.asarray(_world_buffers(params, start))
-    _, final = run_host(kernels.GIVEN, _EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT,
-                        *_world_arrays(params),
-                        buffers, np.asarray(orders, np.int32), order[None], final=True,
-                        given=bits)
+    final = run_host(kernels.GIVEN, _EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT,
+                     *_world_arrays(params), buffers, np.asarray(orders, np.int32),
+                     order[None], final=True, given=bits).final
     return state_from_buffers(params, final[0], np.asarray(start.t) + t,
                               np.asarray(start.total_units))
 
