@@ -12,7 +12,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from antjax.draws import random_bits
 from antjax.world.metrics import episode_metrics
 from antjax.world.sensors import observe
 from antjax.world.state import NO_DROPPER, NO_LOAD, WorldParams, WorldState, pack_cells
@@ -168,7 +167,7 @@ def policy_words(key, n: int):
     """uint32[N]: one random word per robot from a step's policy key — what the random
     policy (p = ½) and the greedy controller (``scripted``) draw each step, and what the
     native engine is given to replay them."""
-    return random_bits(key, n)
+    return jax.random.bits(key, (n,), jnp.uint32)
 
 
 def random_policy(n_behaviours: int, p: float = 0.5) -> Policy:

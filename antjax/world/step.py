@@ -31,7 +31,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import AUTO
-from antjax.draws import random_bits
 from antjax.world import behaviours, geometry
 from antjax.world.state import (
     DROP_MASK,
@@ -354,7 +353,7 @@ def robot_order_from(key, n_robots: int):
     if not _is_key(x):
         raise ValueError(f"key must be a PRNG key (jax.random.key(...)), got an array "
                          f"{_describe(x)}; pass an explicit robot order as order= instead")
-    words = random_bits(x, n_robots)
+    words = jax.random.bits(x, (n_robots,))
     if n_robots <= RANK_SORT_MAX:
         return _argsort_small(words).astype(jnp.int32)
     return jnp.argsort(words).astype(jnp.int32)
