@@ -23,7 +23,7 @@ and ``engines:end`` markers of docs/performance.md.
     python scripts/perf_report.py
 
 ``generation_native_before.json`` is that last ``benchmark.py`` command run on the commit before
-the fused threefry and the memo statistics (3748112), in the same session as
+this sitting's engine work (3748112), in the same session as
 ``generation_native_now.json``, so the two compare on one machine.
 ``compile_before.json`` is ``benchmark_compile.py --source`` of the commit before the compile
 work (an export of it); ``compile_robot_unroll_4.json`` and ``world_robot_unroll_4.json`` the
