@@ -111,6 +111,13 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):
         self.exit(2, f"antjax: error: {self.prog}: {message} (see {self.prog} --help)\n")
 
+    def _get_values(self, action, arg_strings):
+        # argparse drops a lone '--' from an option's value (``--robots=--``) and then hands
+        # the option an empty list without calling its type: refuse it as a bad value
+        if action.option_strings and action.nargs is None and arg_strings == ["--"]:
+            self.error(f"argument {action.option_strings[0]}: '--' is not a value")
+        return super()._get_values(action, arg_strings)
+
 
 def _number(kind, lo: float, hi: float | None = None):
     """An argparse type: a finite ``kind`` (int or float) in ``[lo, hi]``, else an error

@@ -77,7 +77,7 @@ def test_a_team_that_stands_still_repeats_its_inputs():
     p, s = run.counts.shape[:2]
     assert np.all(run.counts[..., ATTEMPTED] == 0)  # nobody moved
     assert use["computed"] <= p * s * params.n_robots  # at most one input per robot
-    assert use["hit_rate"] > 1 - 1 / params.timesteps
+    assert use["hit_rate"] >= 1 - 1 / params.timesteps  # one computed step per robot
 
 
 def test_table_size_is_checked():

@@ -143,7 +143,7 @@ def test_on_an_accelerator_auto_scores_with_jax_and_the_memory_check_counts_its_
     the JAX engine, whose episodes hold a whole world state, and the run's memory check (which
     reads the resolved engine) counts those."""
     run = load_run(None, ["ga.population=8", "evaluation.scenarios=3", "world.timesteps=40",
-                          "evaluation.batch_size=0"])
+                          "evaluation.batch_size=0", "evaluation.held_out=1"])
     controller = registry.make_controller(run)
     native, on_jax = (memory.run_bytes(run, controller, e) for e in ("native", "jax"))
     assert on_jax > native
