@@ -288,10 +288,8 @@ def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behavio
     states [S] with per-step robot-order keys [S, T] — the native equal of the JAX engine's
     time loop. ``worlds`` is ``params`` or, for per-individual worlds, params with a P axis
     (only their colours and beacons differ). jit-compatible (``jax.pure_callback``)."""
-    kind, ant, fixed, neat_nets = _packed(phenotypes, n_behaviours)
-    return _counts(kind, _kernel_inputs(params, worlds, (ant, fixed, neat_nets),
-                                        behaviour_orders, start, order_keys,
-                                        jnp.zeros((0, 0, 0), jnp.uint32)), start)
+    return _counts(*_controller_inputs(params, worlds, phenotypes, behaviour_orders, start,
+                                       order_keys, n_behaviours), start)
 
 
 def scripted_counts(params: WorldParams, kind, given, start: WorldState, order_keys) -> dict:
@@ -311,9 +309,8 @@ def host_run(params: WorldParams, worlds: WorldParams, phenotypes, behaviour_ord
     """``episode_counts``' kernels on the host, not under jit, with their memo statistics and
     a memo table of 2**``table_bits`` inputs (0: none): for benchmarks and for the checks that
     the table never changes a result."""
-    kind, ant, fixed, neat_nets = _packed(phenotypes, n_behaviours)
-    inputs = _kernel_inputs(params, worlds, (ant, fixed, neat_nets), behaviour_orders, start,
-                            order_keys, jnp.zeros((0, 0, 0), jnp.uint32))
+    kind, inputs = _controller_inputs(params, worlds, phenotypes, behaviour_orders, start,
+                                      order_keys, n_behaviours)
     inputs = jax.tree_util.tree_map(np.asarray, inputs)
     return run_host(kind, *inputs[:-1], given=inputs[-1], table_bits=table_bits)
 
@@ -324,6 +321,14 @@ def memo_use(run: HostRun) -> dict:
     steps, computed = (int(x) for x in run.memo.sum(0))
     return {"control_steps": steps, "computed": computed,
             "hit_rate": 1 - computed / max(steps, 1)}
+
+
+def _controller_inputs(params, worlds, phenotypes, behaviour_orders, start, order_keys,
+                       n_behaviours: int) -> tuple:
+    """(kind, ``_kernel_inputs``) of developed phenotypes [P] (no ``given`` bits)."""
+    kind, *nets = _packed(phenotypes, n_behaviours)
+    return kind, _kernel_inputs(params, worlds, tuple(nets), behaviour_orders, start,
+                                order_keys, jnp.zeros((0, 0, 0), jnp.uint32))
 
 
 def _kernel_inputs(params, worlds, nets, behaviour_orders, start, order_keys, given) -> tuple:
@@ -343,7 +348,7 @@ def _kernel_inputs(params, worlds, nets, behaviour_orders, start, order_keys, gi
 def _counts(kind, inputs: tuple, start: WorldState) -> dict:
     """The kernels behind ``jax.pure_callback`` on ``_kernel_inputs`` (of start states
     ``start``); the counts int32[P, S, 7] as ``COUNTS``."""
-    p, s = inputs[-2].shape[0], inputs[-4].shape[0]
+    p, s = inputs[-2].shape[0], start.total_units.shape[0]  # behaviour orders [P], starts [S]
     shape = jax.ShapeDtypeStruct((p, s, 1 + kernels.N_COUNTERS), jnp.int32)
     counts = jax.pure_callback(
         lambda k, *a: run_host(int(k), *a[:-1], given=a[-1]).counts, shape,

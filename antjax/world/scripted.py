@@ -45,6 +45,14 @@ def _front_colours(obs):
     return c[:, 1:3]
 
 
+def _readings(obs, key):
+    """What both hand-designed controllers read each step, for robots [N]: (coin int32 0..7 and
+    side bool from the robot's random word, bit 3; blocked (either sonar), LP and LD indices)."""
+    word = policy_words(key, obs.shape[0])
+    return ((word & 7).astype(jnp.int32), (word >> 3) & 1 == 1, obs[:, INPUT.S].any(-1),
+            jnp.argmax(obs[:, INPUT.LP], -1), jnp.argmax(obs[:, INPUT.LD], -1))
+
+
 def greedy_policy(n_behaviours: int) -> Policy:
     """The greedy controller above as a ``Policy`` (obs bool[N, 41], key) → bool[N, K]."""
     if n_behaviours < SET_ON_RED + 2:
@@ -52,14 +60,10 @@ def greedy_policy(n_behaviours: int) -> Policy:
                          f"{n_behaviours}")
 
     def policy(obs, key):
+        # coin 0..7: 0 turn left, 1 turn right, else forward; turn_right: an obstacle turn's side
         n = obs.shape[0]
-        word = policy_words(key, n)
-        coin = (word & 7).astype(jnp.int32)  # 0..7: 0 turn left, 1 turn right, else forward
-        turn_right = (word >> 3) & 1 == 1  # side of an obstacle turn
+        coin, turn_right, blocked, lp, level = _readings(obs, key)
         loaded, on_red = obs[:, INPUT.M.start], obs[:, INPUT.M.start + 1]
-        blocked = obs[:, INPUT.S].any(-1)
-        lp = jnp.argmax(obs[:, INPUT.LP], -1)
-        level = jnp.argmax(obs[:, INPUT.LD], -1)
         ahead = _front_colours(obs)
         red_ahead = ahead[:, :, RED].any(-1)
         in_rings = red_ahead | (ahead[:, :, BLUE].any(-1) & (level >= 1) & (level <= NEAR_BEACON))
@@ -115,14 +119,10 @@ def designer_policy(n_behaviours: int, toward_eighths: int = TOWARD_EIGHTHS,
                          f"{n_behaviours}")
 
     def policy(obs, key):
+        # side_right: the side of a turn not aimed at anything
         n = obs.shape[0]
-        word = policy_words(key, n)
-        coin = (word & 7).astype(jnp.int32)
-        side_right = (word >> 3) & 1 == 1  # side of a turn not aimed at anything
+        coin, side_right, blocked, lp, level = _readings(obs, key)
         m1, m2, m3, m4 = (obs[:, INPUT.M.start + b] for b in range(4))
-        blocked = obs[:, INPUT.S].any(-1)
-        lp = jnp.argmax(obs[:, INPUT.LP], -1)
-        level = jnp.argmax(obs[:, INPUT.LD], -1)
         colour = jnp.argmax(obs[:, INPUT.C].reshape(n, -1, N_COLOURS), -1)  # [N, 4]
         visible, inside = level > 0, level == 1  # level 1: the block overlaps the RED ring
         ring = (colour == RED) | ((colour == BLUE) & visible[:, None] & (level[:, None]
