@@ -163,3 +163,20 @@ def test_the_scoring_record_takes_a_resolved_engine_only():
     with pytest.raises(ValueError, match="engine = 'auto' is not allowed: must be 'jax' or "
                                          "'native'"):
         Scoring("auto")
+
+
+@pytest.mark.parametrize("overrides", [[], ['controller="fc"'], ["cues.evolve=true"]])
+def test_the_run_bound_counts_each_developed_phenotype_of_a_chunk(overrides):
+    """The lower bound holds one developed genome per individual of an evaluation chunk: its
+    bytes are those of a genome really developed, and a chunk of 10 instead of the whole
+    population of 1,000 lowers the bound by 990 phenotypes and their episodes' totals
+    (``ga.population = 250000`` on 4 scenarios passed the bound without them)."""
+    base = [*overrides, "ga.population=1000", "evaluation.scenarios=4"]
+    run, chunked = load_run(None, base), load_run(None, [*base, "evaluation.batch_size=10"])
+    controller = registry.make_controller(run)
+    developed = controller.develop(controller.init(jax.random.key(3)))
+    real = sum(np.asarray(a).nbytes for a in jax.tree_util.tree_leaves(developed))
+    assert memory.developed_bytes(controller) == real > 0
+    gap = memory.run_bytes(run, controller, "native") - memory.run_bytes(chunked, controller,
+                                                                         "native")
+    assert gap == 990 * (real + 4 * 7 * 4)  # native: units inside + six counters, int32

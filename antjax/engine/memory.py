@@ -33,10 +33,13 @@ paper's ANT evaluation on the CPU (per pair 2.3 kB, per robot 0.36 kB + 3.4 kB o
 or ``evaluation.scenarios = 10**12`` pass every range check, then die out of memory (or in an
 overflow) deep inside JAX. The bound counts only what must exist at once whatever the engine:
 the population and its offspring (``2 P`` genomes), the start state and per-step robot-order
-keys of every scenario (``S (state + 8 T)`` bytes), and six int32 counters per episode of an
-evaluation chunk (the native engine's ``[P, S, 6]`` table; the JAX engine holds a whole world
-state per episode instead). Sizes come from ``jax.eval_shape``, so nothing is allocated. A
-config whose bound exceeds the machine's physical memory is refused with the figure.
+keys of every scenario (``S (state + 8 T)`` bytes), and per individual of an evaluation chunk
+its developed phenotype and six int32 counters per episode (the native engine's ``[P, S, 6]``
+table; the JAX engine holds a whole world state per episode instead). Sizes come from
+``jax.eval_shape``, so nothing is allocated. A config whose bound exceeds the machine's
+physical memory is refused with the figure (``ga.population = 250000`` on 4 scenarios passed
+the bound without the phenotypes, 35 kB each for the paper's ANT, and died in XLA's
+allocator).
 """
 
 from __future__ import annotations
@@ -179,6 +182,16 @@ def genome_bytes(controller: Policy) -> int:
     return N_INPUTS * controller.n_behaviours * 4
 
 
+def developed_bytes(controller: Policy) -> int:
+    """Bytes of one developed genome (the arrays ``develop`` returns): exact for a
+    ``Breedable`` kind; for one bred elsewhere its connection weights (:func:`genome_bytes`),
+    a lower bound."""
+    if isinstance(controller, Breedable):
+        genome = jax.eval_shape(controller.init, jax.random.key(0))
+        return _nbytes(jax.eval_shape(controller.develop, genome))
+    return genome_bytes(controller)
+
+
 def scenario_bytes(params: WorldParams, engine: str) -> tuple[int, int]:
     """(bytes per scenario, bytes per episode) that an evaluation holds at once on the
     resolved ``engine``: a whole world state per episode on JAX, its counters on native."""
@@ -196,12 +209,17 @@ def _refuse(need: int, what: str) -> None:
 
 def run_bytes(run: RunConfig, controller: Policy, engine: str) -> int:
     """The lower bound of a run's memory on the resolved ``engine`` ("jax" or "native"):
-    its population and offspring, its training scenarios, one evaluation chunk's episodes."""
+    its population and offspring, its training scenarios, one evaluation chunk's phenotypes and
+    episodes ("auto" is all at once on the native engine, :func:`resolve_batch_size`, and
+    chunks to fit on JAX: one individual at least)."""
     p, s = run.ga.population, run.evaluation.scenarios
     batch = run.evaluation.batch_size
-    chunk = 1 if batch == AUTO else batch or p  # "auto" chunks to fit: one individual at least
+    if batch == AUTO:
+        batch = 0 if engine == "native" else 1
+    chunk = batch or p
     per_scenario, per_episode = scenario_bytes(WorldParams.from_config(run.world), engine)
-    return 2 * p * genome_bytes(controller) + s * per_scenario + chunk * s * per_episode
+    return (2 * p * genome_bytes(controller) + s * per_scenario
+            + chunk * (developed_bytes(controller) + s * per_episode))
 
 
 def check_run(run: RunConfig, controller: Policy, engine: str) -> None:
