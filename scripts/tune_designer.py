@@ -23,8 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import load_run
-from antjax.evolve.algorithm import SCENARIO_STREAM
-from antjax.evolve.evaluate import scenario_keys
+from antjax.world.scenarios import training_keys
 from antjax.world.scripted import designer_policy
 from antjax.world.sim import rollout
 from antjax.world.state import WorldParams
@@ -38,8 +37,8 @@ def training_fitness(n_robots: int, grid: list[tuple[int, int]]) -> list[float]:
     """Mean training-scenario fitness of each candidate with ``n_robots`` robots."""
     run = load_run("configs/paper.toml", [f"world.n_robots={n_robots}"])
     params = WorldParams.from_config(run.world)
-    keys = jnp.concatenate([scenario_keys(jax.random.fold_in(jax.random.key(s), SCENARIO_STREAM),
-                                          run.evaluation.scenarios)[:SCENARIOS] for s in SEEDS])
+    keys = jnp.concatenate([training_keys(jax.random.key(s), run.evaluation.scenarios)[:SCENARIOS]
+                            for s in SEEDS])
 
     @jax.jit
     def score(toward, walk_turn):

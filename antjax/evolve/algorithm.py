@@ -42,8 +42,6 @@ from antjax.evolve.evaluate import evaluate
 from antjax.evolve.scoring import Scoring, for_genome
 from antjax.program_cache import Program
 
-SCENARIO_STREAM = 1  # fold_in tag of the training-scenario keys (fixed scenarios)
-
 
 def _take(tree, i):
     return jax.tree_util.tree_map(lambda a: a[i], tree)

@@ -10,16 +10,16 @@ import numpy as np
 
 from antjax.config import RunConfig
 from antjax.engine import memory
-from antjax.evolve.evaluate import episode_table, scenario_keys
+from antjax.evolve.evaluate import episode_table
 from antjax.evolve.folder import replaced
 from antjax.evolve.run import open_run
 from antjax.evolve.scoring import Scoring
 from antjax.stats import mean_ci
 from antjax.world import render
+from antjax.world.scenarios import held_out_keys as held_out_of_seed
 from antjax.world.sim import rollout
 from antjax.world.state import WorldParams, to_numpy
 
-HELD_OUT_STREAM = 2  # fold_in tag: held-out scenarios never overlap the training ones
 SUMMARY_VERSION = 2  # bumped when ``summarise``'s fields change: cached evaluations are redone
 SUMMARY_METRICS = ("handoffs", "brigade_ratio", "relayed", "relay_share", "delivered", "removed",
                    "blocked_ratio")
@@ -31,8 +31,7 @@ _episode_table = jax.jit(episode_table, static_argnums=0,
 
 def held_out_keys(run: RunConfig, n: int | None = None):
     """The run's held-out scenario keys (``evaluation.held_out`` of them by default)."""
-    key = jax.random.fold_in(jax.random.key(run.seed), HELD_OUT_STREAM)
-    return scenario_keys(key, run.evaluation.held_out if n is None else n)
+    return held_out_of_seed(run.seed, run.evaluation.held_out if n is None else n)
 
 
 def check_scenarios(run: RunConfig, scenarios: int | None, engine: str) -> None:

@@ -22,8 +22,8 @@ import optax
 
 from antjax.config import ESConfig, EvaluationConfig, GAConfig
 from antjax.controllers.protocol import Controller
-from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm, no_best
-from antjax.evolve.evaluate import scenario_keys
+from antjax.evolve.algorithm import Algorithm, no_best
+from antjax.world.scenarios import resampled_keys, training_keys
 from antjax.world.state import WorldParams
 
 
@@ -106,8 +106,7 @@ class ES(Algorithm):
         """θ from the controller's ``init``; the first population sampled around it."""
         k_mean, k_next = jax.random.split(key)
         mean = self.controller.init(k_mean)
-        scenarios = scenario_keys(jax.random.fold_in(key, SCENARIO_STREAM),
-                                  self.evaluation.scenarios)
+        scenarios = training_keys(key, self.evaluation.scenarios)
         opt_state = self.optimizer.init(_floats(mean))
         return self._pending(mean, opt_state, k_next, scenarios, jnp.zeros((), jnp.int32),
                              *no_best(mean))
@@ -139,6 +138,6 @@ class ES(Algorithm):
         mean, opt_state = self.update(state)
         scenarios = state.scenarios
         if self.evaluation.resample:
-            scenarios = scenario_keys(k_scen, self.evaluation.scenarios)
+            scenarios = resampled_keys(k_scen, self.evaluation.scenarios)
         return self._pending(mean, opt_state, k_next, scenarios, state.generation + 1,
                              state.best, state.best_fitness)

@@ -31,11 +31,6 @@ from antjax.world.state import WorldParams
 from antjax.world.step import step
 
 
-def scenario_keys(key, n: int):
-    """``n`` scenario keys drawn from ``key``."""
-    return jax.random.split(key, n)
-
-
 def auto_batch_size(controller: Policy, params: WorldParams, genomes, n_scenarios: int,
                     robot_counts: tuple[int, ...], engine: str) -> tuple[int, memory.Estimate]:
     """(``evaluation.batch_size = "auto"`` as a number on the resolved ``engine``, the memory

@@ -19,8 +19,8 @@ import jax.numpy as jnp
 
 from antjax.config import EvaluationConfig, GAConfig
 from antjax.controllers.protocol import Controller
-from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm, _take, no_best
-from antjax.evolve.evaluate import scenario_keys
+from antjax.evolve.algorithm import Algorithm, _take, no_best
+from antjax.world.scenarios import resampled_keys, training_keys
 from antjax.world.state import WorldParams
 
 
@@ -57,8 +57,7 @@ class GA(Algorithm):
     def ask_init(self, key) -> tuple[Any, GAState]:
         """The initial population (pre-grown, SPEC §2.5) and its pending state."""
         k_pop, k_next = jax.random.split(key)
-        scenarios = scenario_keys(jax.random.fold_in(key, SCENARIO_STREAM),
-                                  self.evaluation.scenarios)
+        scenarios = training_keys(key, self.evaluation.scenarios)
         population = jax.vmap(self.controller.init)(
             jax.random.split(k_pop, self.ga.population))
         best, best_fitness = no_best(_take(population, 0))
@@ -90,7 +89,7 @@ class GA(Algorithm):
         population = self.breed(k_breed, state.population, state.fitness)
         scenarios = state.scenarios
         if self.evaluation.resample:
-            scenarios = scenario_keys(k_scen, self.evaluation.scenarios)
+            scenarios = resampled_keys(k_scen, self.evaluation.scenarios)
         return population, GAState(population=None, fitness=None, key=k_next,
                                    scenarios=scenarios, generation=state.generation + 1,
                                    best=state.best, best_fitness=state.best_fitness)

@@ -7,7 +7,7 @@
   (:func:`antjax.controllers.neat.pack`, with a capacity that only grows) and pads the
   population to a multiple of ``evaluation.batch_size``;
 - ``score`` is the GA's: one jitted :func:`antjax.evolve.evaluate.evaluate` call on the same
-  common training scenarios, ``split(fold_in(key(seed), 1), S)``;
+  common training scenarios (``antjax.world.scenarios.training_keys``);
 - ``tell`` gives every genome its fitness, writes the GA's per-generation record (plus
   ``species``, ``max_nodes``, ``max_conns``) and lets neat-python reproduce and speciate.
 
@@ -54,10 +54,10 @@ from antjax.controllers.neat import (
 )
 from antjax.engine import memory
 from antjax.evolve import neat_data
-from antjax.evolve.algorithm import SCENARIO_STREAM, Algorithm, Calls, generation_metrics
+from antjax.evolve.algorithm import Algorithm, Calls, generation_metrics
 from antjax.evolve.checkpoint import CheckpointStore, Document
-from antjax.evolve.evaluate import scenario_keys
 from antjax.evolve.loop import Run
+from antjax.world.scenarios import training_keys
 from antjax.world.state import WorldParams
 
 
@@ -134,7 +134,7 @@ class NEAT(Algorithm):
         return make_config(self.controller.n_behaviours, self.pop_size, dict(self.overrides))
 
     def _scenarios(self, key):
-        return scenario_keys(jax.random.fold_in(key, SCENARIO_STREAM), self.evaluation.scenarios)
+        return training_keys(key, self.evaluation.scenarios)
 
     def ask_init(self, key):
         """A fresh neat-python population (seeded from ``seed``), packed."""

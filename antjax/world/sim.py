@@ -13,6 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.world.metrics import episode_metrics
+from antjax.world.scenarios import episode_keys
 from antjax.world.sensors import observe
 from antjax.world.state import NO_DROPPER, NO_LOAD, WorldParams, WorldState, pack_cells
 from antjax.world.step import step
@@ -149,7 +150,7 @@ def scenario_streams(params: WorldParams, keys):
     """What ``rollout`` derives from scenario keys [S]: start states [S], and per-step policy
     and robot-order keys, each [S, T] — for evaluators that run the time loop elsewhere (the
     population evaluator, the native engine)."""
-    k_reset, k_run = jax.vmap(jax.random.split)(keys).transpose(1, 0)
+    k_reset, k_run = jax.vmap(episode_keys)(keys)
     start = jax.vmap(lambda k: reset(params, k))(k_reset)
     policy_keys, order_keys = jax.vmap(lambda k: step_keys(k, params.timesteps))(k_run)
     return start, policy_keys, order_keys
@@ -158,7 +159,7 @@ def scenario_streams(params: WorldParams, keys):
 def rollout(params: WorldParams, policy: Policy, key, behaviour_order=None,
             trajectory: bool = False, unroll: int | None = None):
     """A whole episode of one scenario: ``reset`` from the key, then ``rollout_from``."""
-    k_reset, k_run = jax.random.split(key)
+    k_reset, k_run = episode_keys(key)
     return rollout_from(params, reset(params, k_reset), policy, k_run, behaviour_order,
                         trajectory, unroll)
 
