@@ -380,6 +380,21 @@ def test_a_lock_file_that_is_a_hard_link_is_refused(tmp_path):
     assert target.read_text() == "keep me\n"
 
 
+def test_a_full_disk_at_the_lock_names_the_lock_file_and_leaves_none(tmp_path, monkeypatch):
+    """The holder's line is the first write of every command: on a full disk it fails with
+    the lock file's path (``[Errno 28] No space left on device`` alone said nothing), and
+    the lock file it created is removed again."""
+    def full(*_):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(os, "pwrite", full)
+    lock = run_folder.lock_path(tmp_path / "run")
+    with pytest.raises(OSError, match=f"No space left on device: '{lock}'"), \
+            run_folder.locked(tmp_path / "run"):
+        pass
+    assert not lock.exists()
+
+
 @pytest.mark.parametrize("name", [run_folder.METRICS_FILE, run_folder.CHECKPOINTS])
 def test_a_linked_log_or_checkpoint_folder_is_refused_by_name(done, tmp_path, capsys, name):
     folder = copy(done, tmp_path)

@@ -402,6 +402,18 @@ def _acquire(path: Path, folder, wait: bool) -> tuple[int, bool]:
         os.close(fd)
 
 
+def _write_holder(fd: int, path: Path) -> None:
+    """Write this process's pid, host, command and start time into the lock file ``fd``; a
+    failed write (a full disk) names the lock file."""
+    info = {"pid": os.getpid(), "host": socket.gethostname(),
+            "command": " ".join(sys.argv)[:200], "since": time.time()}
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(info).encode(), 0)
+    except OSError as err:
+        raise OSError(err.errno, err.strerror, str(path)) from None
+
+
 @contextlib.contextmanager
 def locked(folder: str | Path, wait: bool = True):
     """Hold the exclusive lock of run folder ``folder`` (``flock`` on ``<folder>.lock``,
@@ -427,12 +439,9 @@ def locked(folder: str | Path, wait: bool = True):
     fd, created = _acquire(path, folder, wait)
     lock = Lock(outermost=True)
     try:
-        info = {"pid": os.getpid(), "host": socket.gethostname(),
-                "command": " ".join(sys.argv)[:200], "since": time.time()}
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, json.dumps(info).encode(), 0)
         _HELD[name] = 1
         try:
+            _write_holder(fd, path)
             yield lock
         finally:
             del _HELD[name]
