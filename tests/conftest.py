@@ -39,8 +39,10 @@ def world_impl(request):
 
 @pytest.fixture(scope="session", autouse=True)
 def _compilation_cache(tmp_path_factory):
-    """Share compiled programs between tests (many build identical runs and worlds), and
-    between pytest-xdist's worker processes: their temporary folders share a parent."""
+    """Share compiled programs between tests (many build identical runs and worlds), between
+    pytest-xdist's worker processes (their temporary folders share a parent) and with every
+    child process a test starts (killed runs, signals, the notebook's kernel, the sharded
+    run), through JAX's own environment variables, which the children inherit."""
     import jax
 
     root = tmp_path_factory.getbasetemp()
@@ -49,3 +51,6 @@ def _compilation_cache(tmp_path_factory):
     jax.config.update("jax_compilation_cache_dir", str(cache))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    os.environ.update(JAX_COMPILATION_CACHE_DIR=str(cache),
+                      JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
+                      JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES="0")

@@ -9,7 +9,6 @@ from __future__ import annotations
 import signal
 import warnings
 
-import jax
 import pytest
 from tiny import TINY
 
@@ -18,13 +17,6 @@ from antjax.evolve import crashtest
 from antjax.evolve import run as runs
 
 GENERATIONS = 5
-
-
-def cache_env() -> dict:
-    """The child shares this session's compilation cache (tests/conftest.py)."""
-    return {"JAX_COMPILATION_CACHE_DIR": jax.config.jax_compilation_cache_dir,
-            "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
-            "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "0"}
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +35,7 @@ def straight(tmp_path_factory):
 def test_a_killed_run_resumes_to_the_uninterrupted_result(straight, tmp_path, fault):
     config, want = straight
     folder = tmp_path / "killed"
-    status = crashtest.killed_run(config, folder, GENERATIONS, fault, cache_env())
+    status = crashtest.killed_run(config, folder, GENERATIONS, fault)  # shares the cache
     assert status == -signal.SIGKILL
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the torn line's warning
