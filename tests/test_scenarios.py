@@ -47,11 +47,9 @@ def test_scenario_streams_split_each_key_as_one_episode_does():
     start, policy_keys, order_keys = scenario_streams(params, keys)
     for i in range(4):
         k_reset, k_run = scenarios.episode_keys(keys[i])
-        one = reset(params, k_reset)
-        for a, b in zip(jax.tree_util.tree_leaves(one),
-                        jax.tree_util.tree_leaves(jax.tree_util.tree_map(lambda x: x[i], start)),
-                        strict=True):
-            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+        for a, b in zip(jax.tree_util.tree_leaves(reset(params, k_reset)),
+                        jax.tree_util.tree_leaves(start), strict=True):
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b)[i])
         p, o = step_keys(k_run, params.timesteps)
         np.testing.assert_array_equal(_data(p), _data(policy_keys[i]))
         np.testing.assert_array_equal(_data(o), _data(order_keys[i]))
