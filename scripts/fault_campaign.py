@@ -189,6 +189,8 @@ def _toml(v) -> str:
 
 
 def _cli(argv: list[str], needle: str, cwd: Path) -> dict:
+    """Run ``antjax ARGV`` in this process: clean when it exits 2 with one ``antjax: error:``
+    line holding ``needle`` as its whole stderr, and ``cwd`` unchanged."""
     from antjax import cli
 
     before = sorted(p.name for p in cwd.iterdir())
@@ -310,6 +312,9 @@ def sizes(work: Path) -> list[dict]:
     out.append(_cli(["evolve", str(work / "ant.toml"), "--out", str(work / "inputs" / "x"),
                      "--set", "evaluation.held_out=1000000000000"], "evaluation.held_out",
                     work))
+    out.append(_cli(["evolve", str(work / "ant.toml"), "--out", str(work / "inputs" / "x"),
+                     "--set", "ga.population=250000", "--set", "evaluation.scenarios=4"],
+                    "ga.population", work))  # the issue's case: its phenotypes do not fit
     for args, needle in ((["--seed", str(2**64)], "--seed"), (["--seed", "-1"], "--seed"),
                          (["--p", "2"], "--p"), (["--p", "nan"], "--p"),
                          (["--every", "0"], "--every")):
@@ -355,49 +360,114 @@ def readers(work: Path, reads: int) -> list[dict]:
     return out
 
 
-def disk_full(work: Path) -> list[dict]:
-    """A file-size limit (``RLIMIT_FSIZE``, SIGXFSZ ignored: writes fail with EFBIG the way a
-    full disk fails them with ENOSPC) hit while the log or a checkpoint is written: one line,
-    exit 2, and the folder then resumes to the uninterrupted run."""
-    import resource
+def _cut_back(work: Path, kind: str, folder: Path) -> None:
+    """``folder``: a copy of the straight ``kind`` run cut back to generation 3 (log and
+    checkpoints), its programs compiled (in this process and the campaign's cache)."""
+    from antjax.evolve import run as runs
 
+    shutil.copytree(work / f"{kind}-straight", folder)
+    runs.open_run(folder)  # compile before the disk fills
+    metrics = folder / "metrics.jsonl"
+    metrics.write_text("".join(metrics.read_text().splitlines(keepends=True)[:4]))
+    for step in runs.open_run(folder).store.steps():
+        if step > 3:
+            shutil.rmtree(folder / "checkpoints" / str(step))
+
+
+def _failed_resume(folder: Path, case: str, env: dict, file_size: int | None = None) -> dict:
+    """``antjax evolve --resume FOLDER`` in a child process (everything it prints is seen)
+    while its writes fail — past ``file_size`` bytes per file when given (``RLIMIT_FSIZE``,
+    inherited from this process at the spawn; Python ignores SIGXFSZ, so writes fail with
+    EFBIG). Clean when it exits 2 and its stderr ends with one ``antjax: error:`` line
+    naming the file that failed, with only progress lines and one-line
+    ``antjax: warning:``s (a compilation-cache write failing too) before it."""
+    import os
+    import resource
+    import subprocess
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    if file_size is not None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (file_size, hard))
+    try:
+        child = subprocess.Popen([sys.executable, "-m", "antjax", "evolve", "--resume",
+                                  str(folder), "--generations", str(GENERATIONS), "--no-render"],
+                                 env={**os.environ, **env, "PYTHONPATH": str(ROOT)},
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+    _, stderr = child.communicate(timeout=900)
+    *first, last = stderr.strip().splitlines() or [""]
+    others = [line for line in first if not line.startswith("gen ")]
+    clean = (child.returncode == 2 and last.startswith("antjax: error:")
+             and str(folder.parent) in last  # it names the file (the folder's or its lock)
+             and all(line.startswith("antjax: warning:") for line in others))
+    return {"case": case, "status": child.returncode, "clean": clean,
+            "warnings": [line[:200] for line in others], "error": last[:300]}
+
+
+def _finish(row: dict, kind: str, folder: Path, work: Path) -> dict:
+    """``row`` once ``folder`` has been resumed with room again: held when the failed command
+    was clean and the folder then ends equal to the straight run."""
     from antjax.evolve import crashtest
     from antjax.evolve import run as runs
 
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        runs.resume(folder, GENERATIONS, progress=None)
+    equal = crashtest.fingerprint(folder) == crashtest.fingerprint(work / f"{kind}-straight")
+    row.update(resumed_equal=equal, clean=row["clean"] and equal)
+    print(f"{row['case']}: {row['status']}, resumed equal {equal}", flush=True)
+    return row
+
+
+def disk_full(work: Path, env: dict) -> list[dict]:
+    """A file-size limit (EFBIG) hit while the log or a checkpoint is written: one line,
+    exit 2, and the folder then resumes to the uninterrupted run."""
     out = []
-    previous = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
-    try:
-        for kind in KINDS:
-            want = crashtest.fingerprint(work / f"{kind}-straight")
-            for where, slack in (("metrics", 0), ("checkpoint", 2048)):
-                folder = work / f"full-{kind}-{where}"
-                shutil.copytree(work / f"{kind}-straight", folder)
-                runs.open_run(folder)  # compile outside the limit
-                metrics = (folder / "metrics.jsonl")
-                lines = metrics.read_text().splitlines(keepends=True)
-                metrics.write_text("".join(lines[:4]))
-                for step in runs.open_run(folder).store.steps():
-                    if step > 3:
-                        shutil.rmtree(folder / "checkpoints" / str(step))
-                resource.setrlimit(resource.RLIMIT_FSIZE, (metrics.stat().st_size + slack, hard))
-                try:
-                    row = _cli(["evolve", "--resume", str(folder), "--generations",
-                                str(GENERATIONS), "--no-render"], "antjax: error:", work)
-                finally:
-                    resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    runs.resume(folder, GENERATIONS, progress=None)
-                row.update(case=f"{kind}: limit hit during a {where} write",
-                           resumed_equal=crashtest.fingerprint(folder) == want)
-                row["clean"] = row["clean"] and row["resumed_equal"]
-                out.append(row)
-                print(f"disk full {kind} {where}: {row['status']}, resumed equal "
-                      f"{row['resumed_equal']}", flush=True)
-    finally:
-        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
-        signal.signal(signal.SIGXFSZ, previous)
+    for kind in KINDS:
+        for where, slack in (("metrics", 0), ("checkpoint", 2048)):
+            folder = work / f"full-{kind}-{where}"
+            _cut_back(work, kind, folder)
+            row = _failed_resume(folder, f"{kind}: limit hit during a {where} write", env,
+                                 (folder / "metrics.jsonl").stat().st_size + slack)
+            out.append(_finish(row, kind, folder, work))
+    return out
+
+
+NO_SPACE_FREE = (0, 16 << 10, 128 << 10)  # bytes left free on the file system
+
+
+def no_space(work: Path, env: dict) -> list[dict] | None:
+    """A file system that is really full (ENOSPC): the cut-back folder on a tmpfs of its own
+    whose free space is filled down to ``NO_SPACE_FREE`` bytes; resumed, then the tmpfs is
+    made larger and the folder resumed to the end. Needs root for ``mount`` (None
+    otherwise)."""
+    import os
+    import subprocess
+
+    if os.geteuid() != 0:
+        print("no space: skipped (mounting a tmpfs needs root)", flush=True)
+        return None
+    out = []
+    for kind in KINDS:
+        for free in NO_SPACE_FREE:
+            mount = work / f"tmpfs-{kind}-{free}"
+            mount.mkdir()
+            subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(mount)],
+                           check=True)
+            try:
+                folder = mount / "run"
+                _cut_back(work, kind, folder)
+                stat = os.statvfs(mount)
+                with open(mount / "filler", "wb") as fh:  # leave ``free`` bytes
+                    fh.truncate(0)
+                    fh.write(b"\0" * max(stat.f_bavail * stat.f_frsize - free, 0))
+                row = _failed_resume(folder, f"{kind}: {free // 1024} KiB free on the file "
+                                     "system", env)
+                (mount / "filler").unlink()
+                out.append(_finish(row, kind, folder, work))
+            finally:
+                subprocess.run(["umount", str(mount)], check=True)
     return out
 
 
@@ -433,7 +503,10 @@ def render(result: dict) -> str:
               "data is intact (the previous one when the data was damaged), without a "
               "traceback; invalid inputs were refused cleanly; links and sizes were refused "
               "with one line and the outside file was not written; reads during a run "
-              "returned a champion; a write past the size limit was one line and the folder "
+              "returned a champion; a write past the size limit or onto a full file system was "
+              "one error line naming the file that failed (after one warning line per failed "
+              "write of JAX's compilation cache when it shares the disk, or per truncated "
+              "entry such a write left behind, which JAX then compiles again) and the folder "
               "then resumed to the uninterrupted run. *lost*: the rest."]
     if "reads" in result:
         lines.append(f"\nReaders: {result['reads']} reads asked for, during a child run that "
@@ -448,11 +521,13 @@ def write_doc(result: dict) -> None:
     DOC.write_text(f"{head}{BEGIN}\n{render(result)}\n{END}{tail}")
 
 
-PARTS = ("kills", "corruptions", "inputs", "links", "sizes", "readers", "disk_full")
+PARTS = ("kills", "corruptions", "inputs", "links", "sizes", "readers", "disk_full",
+         "no_space")
 HOSTILE = {"links": "a symbolic link in a run folder or as its lock (GA and NEAT)",
            "sizes": "an unbounded size in a folder or a flag: one line, exit 2",
            "readers": "`load_champion` while a run checkpoints and prunes every generation",
-           "disk_full": "a write past a file-size limit (GA and NEAT), then resume"}
+           "disk_full": "a write past a file-size limit (GA and NEAT), then resume",
+           "no_space": "a full file system (ENOSPC on a tmpfs; GA and NEAT), then resume"}
 
 
 def main() -> int:
@@ -484,7 +559,8 @@ def main() -> int:
                      "inputs": lambda: inputs(work), "links": lambda: links(work),
                      "sizes": lambda: sizes(work),
                      "readers": lambda: readers(work, args.reads),
-                     "disk_full": lambda: disk_full(work)}
+                     "disk_full": lambda: disk_full(work, cache),
+                     "no_space": lambda: no_space(work, cache)}
             for part in PARTS:
                 if part in parts:
                     result[part] = steps[part]()
