@@ -12,6 +12,8 @@
     python scripts/experiment.py fig5 fig9 --out results     # several, in this order
     python scripts/experiment.py fig5 --scale paper          # the paper's budget (a GPU job)
     python scripts/experiment.py fig8 --set world.behaviours=primitives   # as in the paper
+    python scripts/experiment.py all --workers 2      # runs as Dask tasks, 2 local workers
+    python scripts/experiment.py all --scheduler tcp://head:8786   # on an existing cluster
 
 Every experiment is made of ordinary run folders under OUT/runs/<condition>/seed-<k>, shared
 between experiments (Fig. 5, 8 and 9 use the same robot-count runs). Interrupt it at any time
@@ -45,16 +47,34 @@ def main(argv: list[str] | None = None) -> int:
                     help="config override for every run of the study (repeatable), e.g. "
                          "world.behaviours=primitives; its runs get their own folders")
     ap.add_argument("--quiet", action="store_true", help="no per-generation progress lines")
+    where = ap.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="run the study's runs as Dask tasks on a local cluster of N worker "
+                            "processes (one core each; progress per finished run)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run them on the existing Dask cluster at ADDRESS (tcp://host:port); "
+                            "its workers must see --out")
     args = ap.parse_args(argv)
 
     def job():
-        study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
-                      progress=None if args.quiet else sys.stderr)
-        names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
-        study.evolve([c for name in names for c in CONDITIONS[name](study)])
-        for name in names:
-            run_experiment(name, study)
-            print(f"{name}: wrote {study.out / name}.json", flush=True)
+        client = None
+        if args.workers is not None or args.scheduler is not None:
+            from antjax.experiments import cluster
+
+            client = cluster.connect(args.workers, args.scheduler)
+        try:
+            study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
+                          progress=None if args.quiet else sys.stderr, client=client)
+            names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
+            study.evolve([c for name in names for c in CONDITIONS[name](study)])
+            for name in names:
+                run_experiment(name, study)
+                print(f"{name}: wrote {study.out / name}.json", flush=True)
+        finally:
+            if client is not None:
+                client.close()
+                if getattr(client, "cluster", None) is not None:
+                    client.cluster.close()
 
     return script_exit_code(job)
 

@@ -95,7 +95,7 @@ class Study:
 
     def __init__(self, out: str | Path, scale: str | Scale = "cpu",
                  config: str | None = "configs/paper.toml", seeds: int | None = None,
-                 overrides: tuple[str, ...] = (), progress=sys.stderr):
+                 overrides: tuple[str, ...] = (), progress=sys.stderr, client=None):
         if isinstance(scale, str) and scale not in SCALES:
             raise ValueError(f"scale = {scale!r} is not allowed: must be one of {sorted(SCALES)}")
         if seeds is not None and seeds < 1:
@@ -104,6 +104,7 @@ class Study:
         self.scale_name = scale if isinstance(scale, str) else "custom"
         self.scale = SCALES[scale] if isinstance(scale, str) else scale
         self.config_path, self.progress = config, progress
+        self.client = client  # a Dask client (``cluster.connect``): runs become its tasks
         self.seeds = seeds or self.scale.seeds
         # Folder names are relative to the scale's base config, not to the study's overrides,
         # so a study with e.g. world.behaviours=primitives never collides with the default one.
@@ -137,9 +138,21 @@ class Study:
         """Evolve every seed of every condition that no other process is evolving, without
         waiting. An experiment first calls this on all its conditions (``paper.CONDITIONS``),
         so that two processes sharing it wait for each other only at its very end, not at the
-        end of every condition (where one would idle for up to a whole run)."""
+        end of every condition (where one would idle for up to a whole run). With a Dask
+        ``client``, every run (each folder once) is a task of its cluster instead."""
+        if self.client is None:
+            for overrides in conditions:
+                self._free_seeds_evolved(overrides)
+            return
+        from antjax.experiments import cluster
+
+        jobs = {}
         for overrides in conditions:
-            self._free_seeds_evolved(overrides)
+            for seed in range(self.seeds):
+                folder = self.folder(overrides, seed)
+                jobs.setdefault(folder, (self.config_path, self._overrides(overrides, seed),
+                                         folder, self.scale.generations))
+        cluster.evolve_on(self.client, list(jobs.values()), self.progress)
 
     def _free_seeds_evolved(self, overrides: list[str]) -> list[int]:
         """Evolve the seeds of a condition that no other process holds; the busy ones."""

@@ -1,0 +1,86 @@
+"""A study's runs as Dask tasks: one task per run folder (a condition × seed), placed by Dask
+on a local cluster of worker processes or on an existing cluster (issue 24).
+
+Nothing here schedules, retries or talks over sockets itself: Dask distributed does. A task
+is :func:`evolve_run`, which evolves, resumes or skips one run folder exactly as a serial
+study does (``common.run_or_resume``, holding the folder's lock), so a run is the same bits
+wherever it runs, and a task whose worker dies is run again by Dask on another worker, which
+resumes the folder from its last checkpoint (the lock dies with the process). Run folders
+live on a filesystem every worker sees (this machine's disk for a local cluster; NFS or Lustre
+on a cluster: docs/scaling.md). The driver only submits, reports progress at the level of the
+study and, afterwards, summarises as a serial study does.
+
+Dask is an optional dependency (``pip install 'antjax[cluster]'``; the test extra includes it);
+it is imported only when a cluster is asked for.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}  # one core per worker process
+CONNECT_TIMEOUT_S = 30  # an existing scheduler that does not answer in this time: one error
+
+
+def connect(workers: int | None = None, scheduler: str | None = None):
+    """A Dask client: on a new local cluster of ``workers`` single-threaded worker processes
+    (their numba and BLAS on one core each), or on the existing cluster at ``scheduler``
+    (``tcp://host:port``). The caller closes it (``client.close()``, and its ``cluster``)."""
+    if (workers is None) == (scheduler is None):
+        raise ValueError("give either --workers N or --scheduler ADDRESS")
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:  # the optional extra is missing
+        raise ValueError("a cluster needs Dask distributed: pip install 'antjax[cluster]'"
+                         ) from None
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError) as err:
+            raise ValueError(f"scheduler {scheduler} did not answer within "
+                             f"{CONNECT_TIMEOUT_S} s ({err})") from None
+    if workers < 1:
+        raise ValueError(f"--workers = {workers} is not allowed: must be >= 1")
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, env=WORKER_ENV)
+    return Client(cluster)
+
+
+def evolve_run(config: str | None, overrides: list[str], folder: str, generations: int) -> dict:
+    """One study run, on a worker: evolve, resume or skip ``folder`` (``run_or_resume``,
+    waiting for its lock); what was done (generations evolved here, seconds, the worker's
+    pid)."""
+    from antjax.evolve import folder as run_folder
+    from antjax.experiments.common import run_or_resume
+
+    t0, path = time.perf_counter(), Path(folder)
+    before = run_folder.last_generation(path) + 1 if run_folder.is_run(path) else 0
+    run_or_resume(config, list(overrides), path, generations, progress=None, wait=True)
+    return {"folder": folder, "evolved": max(generations + 1 - before, 0),
+            "seconds": time.perf_counter() - t0, "pid": os.getpid()}
+
+
+def evolve_on(client, jobs: list[tuple[str | None, list[str], Path, int]], progress) -> None:
+    """Run every job (config, overrides, folder, generations) as one Dask task and wait for
+    all; one line per finished run to ``progress`` (runs done / total, generations per second
+    over the cluster, ETA). A task's error is raised here (after Dask's own retries of a task
+    whose worker died)."""
+    from distributed import as_completed
+
+    futures = [client.submit(evolve_run, config, list(overrides), str(folder), generations,
+                             key=f"evolve-{folder}", pure=False)
+               for config, overrides, folder, generations in jobs]
+    t0, done, evolved = time.perf_counter(), 0, 0
+    for future in as_completed(futures):
+        result = future.result()
+        done += 1
+        evolved += result["evolved"]
+        if progress is not None:
+            elapsed = time.perf_counter() - t0
+            eta = elapsed / done * (len(futures) - done)
+            print(f"study: {done}/{len(futures)} runs done, {evolved / elapsed:.1f} "
+                  f"generations/s over the cluster, ETA {eta / 60:.1f} min "
+                  f"({Path(result['folder']).parent.name}/{Path(result['folder']).name})",
+                  file=progress, flush=True)
