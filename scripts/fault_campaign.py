@@ -563,7 +563,9 @@ def main() -> int:
                      "no_space": lambda: no_space(work, cache)}
             for part in PARTS:
                 if part in parts:
-                    result[part] = steps[part]()
+                    rows = steps[part]()
+                    if rows is not None:  # a part this machine cannot run keeps its rows
+                        result[part] = rows
         RESULT.parent.mkdir(parents=True, exist_ok=True)
         RESULT.write_text(json.dumps(result, indent=1) + "\n")
     write_doc(json.loads(RESULT.read_text()))
