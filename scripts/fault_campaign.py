@@ -439,9 +439,9 @@ NO_SPACE_FREE = (0, 16 << 10, 128 << 10)  # bytes left free on the file system
 
 def no_space(work: Path, env: dict) -> list[dict] | None:
     """A file system that is really full (ENOSPC): the cut-back folder on a tmpfs of its own
-    whose free space is filled down to ``NO_SPACE_FREE`` bytes; resumed, then the tmpfs is
-    made larger and the folder resumed to the end. Needs root for ``mount`` (None
-    otherwise)."""
+    whose free space is filled down to ``NO_SPACE_FREE`` bytes; resumed (and, with none free,
+    plotted and rendered: one line naming the file), then the filler removed and the folder
+    resumed to the end. Needs root for ``mount`` (None otherwise)."""
     import os
     import subprocess
 
@@ -464,6 +464,10 @@ def no_space(work: Path, env: dict) -> list[dict] | None:
                     fh.write(b"\0" * max(stat.f_bavail * stat.f_frsize - free, 0))
                 row = _failed_resume(folder, f"{kind}: {free // 1024} KiB free on the file "
                                      "system", env)
+                if free == 0:
+                    for argv in (["plot", str(folder)], ["render", str(folder), "--every", "10"]):
+                        out.append(_cli(argv, str(folder), mount)
+                                   | {"case": f"{kind}: {argv[0]} on a full file system"})
                 (mount / "filler").unlink()
                 out.append(_finish(row, kind, folder, work))
             finally:
@@ -527,7 +531,7 @@ HOSTILE = {"links": "a symbolic link in a run folder or as its lock (GA and NEAT
            "sizes": "an unbounded size in a folder or a flag: one line, exit 2",
            "readers": "`load_champion` while a run checkpoints and prunes every generation",
            "disk_full": "a write past a file-size limit (GA and NEAT), then resume",
-           "no_space": "a full file system (ENOSPC on a tmpfs; GA and NEAT), then resume"}
+           "no_space": "a full file system (ENOSPC on a tmpfs; GA and NEAT): resume, plot, render"}
 
 
 def main() -> int:

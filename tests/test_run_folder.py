@@ -431,6 +431,19 @@ def test_outputs_replace_a_link_at_their_path_instead_of_writing_through_it(tmp_
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.txt", "outside.txt"]
 
 
+def test_a_write_that_fails_names_its_file_and_leaves_the_old_one(tmp_path):
+    """A plot, a GIF or a JSON whose writer fails on a full disk (matplotlib's and Pillow's
+    ``[Errno 28]`` name no file) is one error naming the file; the old file and no
+    temporary one are left."""
+    out = tmp_path / "fitness.png"
+    out.write_text("old")
+    with pytest.raises(OSError, match=f"No space left on device: '{out}'"), \
+            run_folder.replaced(out) as tmp:
+        tmp.write_text("half")
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    assert out.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == [out.name]
+
+
 def test_the_log_is_never_appended_through_a_link(tmp_path):
     target = outside_file(tmp_path)
     (tmp_path / "run").mkdir()

@@ -120,7 +120,8 @@ def replaced(path: str | Path):
     """Yield a temporary sibling of ``path`` (same suffix, so writers that pick the format
     by the name keep it; created exclusively, never through a link) for the caller to write;
     it is fsynced and renamed over ``path`` (which replaces a link there, never follows it)
-    when the block ends, removed if it raises. A crash leaves the old file or the new one."""
+    when the block ends, removed if it raises. A crash leaves the old file or the new one; a
+    failed write (a full disk: the writers' own errors name no file) names ``path``."""
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
     os.close(_exclusive(tmp))
@@ -132,6 +133,9 @@ def replaced(path: str | Path):
         finally:
             os.close(fd)
         tmp.replace(path)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        raise OSError(err.errno, err.strerror or str(err), str(path)) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
