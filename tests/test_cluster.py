@@ -97,3 +97,23 @@ def test_a_worker_killed_mid_run_is_replaced_and_its_run_resumed(serial, client,
     assert killed, "no run was caught with a checkpoint in progress"
     assert killed[0][1] < SCALE.generations  # killed in the middle of its run
     assert _folders(tmp_path) == _folders(serial)
+
+
+def test_a_run_finished_where_the_driver_cannot_see_it_is_one_clear_error(tmp_path,
+                                                                          monkeypatch):
+    """A worker whose ``--out`` is a disk of its own (here: a task that reports a finished
+    run but writes nothing the driver sees) stops the study with one line, instead of the
+    driver quietly evolving the run again."""
+    from distributed import Client, LocalCluster
+
+    def elsewhere(config, overrides, folder, generations):
+        return {"folder": folder, "generations": generations, "evolved": generations + 1,
+                "seconds": 0.0, "pid": 0, "host": "node7"}
+
+    monkeypatch.setattr(cluster, "evolve_run", elsewhere)  # threads of this process below
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as local, \
+            Client(local) as threads:
+        with pytest.raises(ValueError, match="a worker on node7 evolved .*seed-0 but this "
+                                             "driver does not see it there: --out must be"):
+            cluster.evolve_on(threads, [(None, [], tmp_path / "runs" / "base" / "seed-0", 3)],
+                              None)

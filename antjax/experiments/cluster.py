@@ -17,6 +17,7 @@ it is imported only when a cluster is asked for.
 from __future__ import annotations
 
 import os
+import socket
 import time
 from pathlib import Path
 
@@ -50,16 +51,28 @@ def connect(workers: int | None = None, scheduler: str | None = None):
 
 def evolve_run(config: str | None, overrides: list[str], folder: str, generations: int) -> dict:
     """One study run, on a worker: evolve, resume or skip ``folder`` (``run_or_resume``,
-    waiting for its lock); what was done (generations evolved here, seconds, the worker's
-    pid)."""
+    waiting for its lock); what was done (generations asked for and evolved here, seconds,
+    the worker's pid and host)."""
     from antjax.evolve import folder as run_folder
     from antjax.experiments.common import run_or_resume
 
     t0, path = time.perf_counter(), Path(folder)
     before = run_folder.last_generation(path) + 1 if run_folder.is_run(path) else 0
     run_or_resume(config, list(overrides), path, generations, progress=None, wait=True)
-    return {"folder": folder, "evolved": max(generations + 1 - before, 0),
-            "seconds": time.perf_counter() - t0, "pid": os.getpid()}
+    return {"folder": folder, "generations": generations,
+            "evolved": max(generations + 1 - before, 0), "seconds": time.perf_counter() - t0,
+            "pid": os.getpid(), "host": socket.gethostname()}
+
+
+def check_visible(folder: Path, generations: int, host: str) -> None:
+    """Refuse a run a worker finished where this driver cannot see it (``--out`` on a disk
+    of the worker's own, not one they share): the study would otherwise evolve it again."""
+    from antjax.evolve import folder as run_folder
+
+    if not run_folder.is_run(folder) or run_folder.last_generation(folder) < generations:
+        raise ValueError(f"a worker on {host} evolved {folder} but this driver does not see "
+                         "it there: --out must be on a filesystem the driver and every worker "
+                         "share")
 
 
 def evolve_on(client, jobs: list[tuple[str | None, list[str], Path, int]], progress) -> None:
@@ -75,6 +88,7 @@ def evolve_on(client, jobs: list[tuple[str | None, list[str], Path, int]], progr
     t0, done, evolved = time.perf_counter(), 0, 0
     for future in as_completed(futures):
         result = future.result()
+        check_visible(Path(result["folder"]), result["generations"], result["host"])
         done += 1
         evolved += result["evolved"]
         if progress is not None:
