@@ -34,8 +34,9 @@ or ``evaluation.scenarios = 10**12`` pass every range check, then die out of mem
 overflow) deep inside JAX. The bound counts only what must exist at once whatever the engine:
 the population and its offspring (``2 P`` genomes), the start state and per-step robot-order
 keys of every scenario (``S (state + 8 T)`` bytes), and per individual of an evaluation chunk
-its developed phenotype and six int32 counters per episode (the native engine's ``[P, S, 6]``
-table; the JAX engine holds a whole world state per episode instead). Sizes come from
+its developed phenotype and seven int32 totals per episode (the native engine's
+``[P, S, 7]`` table: units inside, six counters; the JAX engine holds a whole world state per
+episode instead). Sizes come from
 ``jax.eval_shape``, so nothing is allocated. A config whose bound exceeds the machine's
 physical memory is refused with the figure (``ga.population = 250000`` on 4 scenarios passed
 the bound without the phenotypes, 35 kB each for the paper's ANT, and died in XLA's
