@@ -11,12 +11,25 @@ import jax
 from antjax.engine import choose
 
 
+def cpu_model() -> str:
+    """The CPU's model name from /proc/cpuinfo ("" where there is none): ``platform`` names
+    only the kernel, which two machine classes of very different speed can share."""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return ""
+
+
 def machine() -> dict:
-    """Where a benchmark ran: platform, processor, CPU count, JAX devices and version, and
-    numba's version and threads (the native engine) when it imports."""
+    """Where a benchmark ran: platform, processor and CPU model, CPU count, JAX devices and
+    version, and numba's version and threads (the native engine) when it imports."""
     out = {"platform": platform.platform(), "processor": platform.processor(),
-           "cpus": os.cpu_count(), "devices": [str(d) for d in jax.devices()],
-           "jax": jax.__version__}
+           "cpu_model": cpu_model(), "cpus": os.cpu_count(),
+           "devices": [str(d) for d in jax.devices()], "jax": jax.__version__}
     if choose.native_available() is None:
         import numba
 

@@ -51,7 +51,10 @@ def _load(name: str) -> dict | None:
 
 
 def _machine(m: dict) -> str:
-    return (f"{m['cpus']} CPUs ({m['processor'] or m['platform']}), JAX {m['jax']}, "
+    """A benchmark's machine in words; results written before the CPU model was recorded are
+    marked as from the earlier sittings' Sapphire Rapids class (docs/performance.md)."""
+    model = m.get("cpu_model") or "Sapphire Rapids class, an earlier sitting"
+    return (f"{m['cpus']} CPUs ({model}; {m['processor'] or m['platform']}), JAX {m['jax']}, "
             f"numba {m.get('numba', '–')} with {m.get('numba_threads', '–')} threads")
 
 
