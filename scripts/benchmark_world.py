@@ -100,6 +100,8 @@ def main() -> None:
     ap.add_argument("--behaviours", default="basis", choices=["basis", "primitives"])
     ap.add_argument("--robot-unroll", type=int, help="JAX engine: robots per unrolled "
                     "robot-loop iteration (default: the backend's, world.step.robot_unroll)")
+    ap.add_argument("--engines", nargs="+", default=["jax", "native"], choices=["jax", "native"],
+                    help="engines to run (default both; the ratio needs both)")
     ap.add_argument("--out", help="also write the JSON here")
     args = ap.parse_args()
     compilation_cache.disable()  # compile times are part of the measurement
@@ -108,12 +110,15 @@ def main() -> None:
         "benchmark": "world", "config": {"n_robots": args.robots, "timesteps": 300,
                                          "behaviours": args.behaviours},
         "machine": machine(),
-        "jax": [bench_jax(cfg, n, args.repeats, args.robot_unroll) for n in args.worlds],
-        "native": [bench_native(cfg, n, args.repeats) for n in args.worlds],
+        "jax": [bench_jax(cfg, n, args.repeats, args.robot_unroll) for n in args.worlds
+                if "jax" in args.engines],
+        "native": [bench_native(cfg, n, args.repeats) for n in args.worlds
+                   if "native" in args.engines],
     }
-    results["native_over_jax"] = [
-        nat["robot_steps_per_s"] / jx["robot_steps_per_s"]
-        for nat, jx in zip(results["native"], results["jax"], strict=True)]
+    if results["jax"] and results["native"]:
+        results["native_over_jax"] = [
+            nat["robot_steps_per_s"] / jx["robot_steps_per_s"]
+            for nat, jx in zip(results["native"], results["jax"], strict=True)]
     if args.reference_episodes > 0:
         results["reference"] = bench_reference(cfg, args.reference_episodes)
         best = max(r["robot_steps_per_s"] for r in results["native"] + results["jax"])
