@@ -52,6 +52,7 @@ B_DUMP, B_FORWARD, B_TURN_RIGHT, B_TURN_LEFT = 0, 1, 2, 3
 B_SET_LOADED, B_CLEAR_LOADED, B_SET_ON_RED, B_CLEAR_ON_RED = 4, 5, 6, 7
 TABLE_PROBES = 16
 BIG = 1 << 30  # stands for ±∞ thresholds of the activation encoding (|net| < 2**20)
+U = np.uintp  # an index known non-negative: numba adds no wrap-around code for unsigned ones
 
 
 @nb.njit(cache=True)
@@ -69,6 +70,16 @@ def layout(hw, n):
 def dump_distance(cx, cy, x0, y0, x1, y1):
     """Chebyshev distance of cell (cx, cy) to the dumping area [x0, x1) × [y0, y1)."""
     return max(x0 - cx, cx - (x1 - 1), y0 - cy, cy - (y1 - 1), 0)
+
+
+@nb.njit(cache=True)
+def dump_distances(wc, dist):
+    """Fill ``dist`` int32[H·W] with each cell's ``dump_distance`` (flat index y·W + x): a
+    table lookup in ``act`` keeps the dumping area's four bounds out of its registers."""
+    w, h = wc[W_WIDTH], wc[W_HEIGHT]
+    for cy in range(h):
+        for cx in range(w):
+            dist[cy * w + cx] = dump_distance(cx, cy, wc[W_X0], wc[W_Y0], wc[W_X1], wc[W_Y1])
 
 
 @nb.njit(cache=True, inline="always")
@@ -104,25 +115,28 @@ def sense(ws, wc, geo, colour, light, bx, by, masks):
 
 
 @nb.njit(cache=True, inline="always")
-def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
+def act(ws, wc, geo, dist, bits, order, rows, n_rows, set_last):
     """One timestep's actuation (SPEC §1.6, §6.5): robots ``order`` int[N] act one after
     another, each running its triggered behaviours (``bits`` uint32[N]) in the execution order
     of ``rows`` int32[M, 5] (behaviour, lateral, forward, turn, pickup; the first ``n_rows``
     are used); then memory bits are written, the later in execution order winning where a bit
     is both set and cleared (``set_last`` bool[4]: set runs after clear). Drops and pickups
-    keep the relay tracking (``antjax.world.step``'s ``_dump`` / ``_pickup``).
+    keep the relay tracking (``antjax.world.step``'s ``_dump`` / ``_pickup``); ``dist``
+    int32[H·W] is ``dump_distances``.
 
     One function body on purpose (small helpers taking arrays cost a reference count per call
-    and are not inlined): collisions read the occupancy grid, moves rewrite it."""
+    and are not inlined): collisions read the occupancy grid, moves rewrite it. Every index is
+    non-negative and given as ``U`` (no wrap-around code); the counters are summed locally
+    and added to the buffer once."""
     w, h, n, cap = wc[W_WIDTH], wc[W_HEIGHT], wc[W_ROBOTS], wc[W_CAPACITY]
-    x0, y0, x1, y1 = wc[W_X0], wc[W_Y0], wc[W_X1], wc[W_Y1]
     handoffs_on = wc[W_HANDOFFS] != 0
     occ, rx, ry, rh, rc, rm, rf, rr, cnt, _ = layout(w * h, n)
+    handoffs, delivered, removed, attempted, blocked, relayed = 0, 0, 0, 0, 0, 0
     for j in range(n):
         i = order[j]
-        b = bits[i]
-        x, y, hd, load = ws[rx + i], ws[ry + i], ws[rh + i], ws[rc + i]
-        load_from, relay_load = ws[rf + i], ws[rr + i]
+        b = bits[U(i)]
+        x, y, hd, load = ws[U(rx + i)], ws[U(ry + i)], ws[U(rh + i)], ws[U(rc + i)]
+        load_from, relay_load = ws[U(rf + i)], ws[U(rr + i)]
         for q in range(n_rows):
             beh = rows[q, 0]
             if (b >> np.uint32(beh)) & np.uint32(1) == 0:
@@ -133,39 +147,40 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                 for c in range(2):
                     amount = (load + 1 - c) // 2
                     if amount > 0:
-                        cx, cy = x + geo[hd, G_FRONT + 2 * c], y + geo[hd, G_FRONT + 2 * c + 1]
-                        k = cy * w + cx
-                        d = dump_distance(cx, cy, x0, y0, x1, y1)
+                        cx = x + geo[U(hd), G_FRONT + 2 * c]
+                        cy = y + geo[U(hd), G_FRONT + 2 * c + 1]
+                        k = U(cy * w + cx)
+                        d = dist[k]
                         offer = (d >= RELAY_MIN) & (load_from - d >= RELAY_MIN)
                         ws[k] = (((ws[k] >> UNIT_SHIFT) + amount) << UNIT_SHIFT) | (
                             OFFERED * offer) | (i + 1)
                         out = amount * (d > 0)
-                        ws[cnt + DELIVERED] += amount - out
+                        delivered += amount - out
                         outside += out
-                ws[cnt + RELAYED] += max(relay_load - outside, 0)
+                relayed += max(relay_load - outside, 0)
                 load, load_from, relay_load = 0, NO_LOAD, 0
             moved = False
             translates = lateral != 0 or forward != 0
             if translates:  # branch-free below: whether a move is free is unpredictable
-                nx = x + lateral * geo[hd, G_RIGHT] + forward * geo[hd, G_FORWARD]
-                ny = y + lateral * geo[hd, G_RIGHT + 1] + forward * geo[hd, G_FORWARD + 1]
+                nx = x + lateral * geo[U(hd), G_RIGHT] + forward * geo[U(hd), G_FORWARD]
+                ny = y + lateral * geo[U(hd), G_RIGHT + 1] + forward * geo[U(hd), G_FORWARD + 1]
                 inside = (nx >= 0) & (ny >= 0) & (nx <= w - 2) & (ny <= h - 2)
                 top = occ + inside * (ny * w + nx)  # the grid's first cells when outside
                 moved = inside
-                for o in (ws[top], ws[top + 1], ws[top + w], ws[top + w + 1]):
+                for o in (ws[U(top)], ws[U(top + 1)], ws[U(top + w)], ws[U(top + w + 1)]):
                     moved &= (o == 0) | (o == i + 1)
                 old = occ + y * w + x
                 keep = 1 - moved  # clear the old block, then fill the new one (they overlap)
-                ws[old] *= keep
-                ws[old + 1] *= keep
-                ws[old + w] *= keep
-                ws[old + w + 1] *= keep
+                ws[U(old)] *= keep
+                ws[U(old + 1)] *= keep
+                ws[U(old + w)] *= keep
+                ws[U(old + w + 1)] *= keep
                 new = moved * (i + 1)
                 for c in (top, top + 1, top + w, top + w + 1):
-                    ws[c] = ws[c] * keep + new
+                    ws[U(c)] = ws[U(c)] * keep + new
                 x, y = x + moved * (nx - x), y + moved * (ny - y)
-                ws[cnt + ATTEMPTED] += 1
-                ws[cnt + BLOCKED] += keep
+                attempted += 1
+                blocked += keep
             turns = moved | (not translates) | (beh == 0)
             hd = (hd + turn * turns) & 3
             if moved and pickup != 0:
@@ -173,12 +188,13 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                     room = cap - load
                     if room <= 0:
                         break
-                    cx, cy = x + geo[hd, G_FRONT + 2 * c], y + geo[hd, G_FRONT + 2 * c + 1]
-                    k = cy * w + cx
+                    cx = x + geo[U(hd), G_FRONT + 2 * c]
+                    cy = y + geo[U(hd), G_FRONT + 2 * c + 1]
+                    k = U(cy * w + cx)
                     units = ws[k] >> UNIT_SHIFT
                     if units == 0:
                         continue
-                    d = dump_distance(cx, cy, x0, y0, x1, y1)
+                    d = dist[k]
                     last = (ws[k] & MAX_ROBOTS) - 1
                     handed = (d > 0) & (last >= 0) & (last != i)
                     if handed & (not handoffs_on):
@@ -187,11 +203,14 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
                     ws[k] -= take << UNIT_SHIFT
                     load_from = min(load_from + BIG * (load == 0), d)  # d when it was empty
                     load += take
-                    ws[cnt + REMOVED] += take * (d == 0)
-                    ws[cnt + HANDOFFS] += take * handed
+                    removed += take * (d == 0)
+                    handoffs += take * handed
                     relay_load += take * (handed & ((ws[k] & OFFERED) != 0))
-        ws[rx + i], ws[ry + i], ws[rh + i], ws[rc + i] = x, y, hd, load
-        ws[rf + i], ws[rr + i] = load_from, relay_load
+        ws[U(rx + i)], ws[U(ry + i)], ws[U(rh + i)], ws[U(rc + i)] = x, y, hd, load
+        ws[U(rf + i)], ws[U(rr + i)] = load_from, relay_load
+    for c, total in ((HANDOFFS, handoffs), (DELIVERED, delivered), (REMOVED, removed),
+                     (ATTEMPTED, attempted), (BLOCKED, blocked), (RELAYED, relayed)):
+        ws[U(cnt + c)] += total
     last = 0  # set_last as a 4-bit mask
     for bit in range(4):
         last |= int(set_last[bit]) << bit
@@ -202,7 +221,7 @@ def act(ws, wc, geo, bits, order, rows, n_rows, set_last):
             on |= ((b >> (4 + 2 * bit)) & 1) << bit
             off |= ((b >> (5 + 2 * bit)) & 1) << bit
         wins = on & (~off | last)
-        ws[rm + i] = (ws[rm + i] | wins) & ~(off & ~wins)
+        ws[U(rm + i)] = (ws[U(rm + i)] | wins) & ~(off & ~wins)
 
 
 @nb.njit(cache=True)
@@ -539,6 +558,8 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
         masks = np.empty(n, np.uint64)
         bits = np.empty(n, np.uint32)
         order = np.empty(n, np.int32)
+        dist = np.empty(w * wc[W_HEIGHT], np.int32)
+        dump_distances(wc, dist)
         floor, bx, by = colour[pw], beacon[pw, 0], beacon[pw, 1]
         rows_p, set_last_p = rows[p], set_last[p]
         for s in range(g * n_s // groups, (g + 1) * n_s // groups):
@@ -567,7 +588,7 @@ def episodes(kind, ant, fixed, neat, given, wc, geo, colour, light, beacon, star
                         bits[i] = controller_bits(kind, ant, fixed, neat, p, masks[i], scratch)
                         if slot >= 0:
                             keys[slot], vals[slot] = masks[i], bits[i]
-                act(ws, wc, geo, bits, order, rows_p, n_rows, set_last_p)
+                act(ws, wc, geo, dist, bits, order, rows_p, n_rows, set_last_p)
             inside = 0
             for y in range(wc[W_Y0], wc[W_Y1]):
                 for x in range(wc[W_X0], wc[W_X1]):
