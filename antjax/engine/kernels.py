@@ -22,7 +22,11 @@ Performance notes (measured, docs/performance.md): ``sense`` and ``act`` are inl
 ``episodes`` and each is one function body (small helpers taking arrays are not inlined by
 numba and reference-count every array argument per call); with random behaviour bits the cost
 is branch misprediction, so memory writes and moves are branch-free; per-step rows of the
-tables are read by index, never as views (a view is reference-counted too).
+tables are read by index, never as views (a view is reference-counted too). Indices known
+non-negative are cast to ``U`` (uintp): numba adds a wrap-around select to every signed index,
+and dropping it from ``act`` (with the counters summed in locals and the dump distances read
+from a table) ran the world alone 11–15 % faster on a 2-core AMD EPYC (1 thread, same bits);
+making the triggered-bit test or the pickup branch-free made it slower.
 """
 
 from __future__ import annotations
@@ -87,30 +91,31 @@ def sense(ws, wc, geo, colour, light, bx, by, masks):
     """Input masks uint64[N] of every robot, read from the state ``ws`` (SPEC §1.4, §6.2–6.4).
 
     ``colour`` uint8[H, W]; ``light`` uint64[4, 2H + 1, 2W + 1]: the LP / LD bits for heading h
-    and beacon − centre = (vx, vy) at ``[h, vy + H, vx + W]``; (bx, by) the beacon vertex."""
+    and beacon − centre = (vx, vy) at ``[h, vy + H, vx + W]``; (bx, by) the beacon vertex.
+    Every index is non-negative where it is read, so given as ``U`` (no wrap-around code)."""
     w, h, n, sonar = wc[W_WIDTH], wc[W_HEIGHT], wc[W_ROBOTS], wc[W_SONAR]
     occ, rx, ry, rh, _, rm, _, _, _, _ = layout(w * h, n)
     for i in range(n):
-        x, y, hd = ws[rx + i], ws[ry + i], ws[rh + i]
+        x, y, hd = ws[U(rx + i)], ws[U(ry + i)], ws[U(rh + i)]
         m = np.uint64(1) << np.uint64(BIAS_BIT)
-        m |= np.uint64(ws[rm + i]) << np.uint64(MEMORY_BIT)
+        m |= np.uint64(ws[U(rm + i)]) << np.uint64(MEMORY_BIT)
         for k in range(4):
-            cx, cy = x + geo[hd, G_AHEAD + 2 * k], y + geo[hd, G_AHEAD + 2 * k + 1]
+            cx, cy = x + geo[U(hd), G_AHEAD + 2 * k], y + geo[U(hd), G_AHEAD + 2 * k + 1]
             c = ORANGE
             if cx >= 0 and cx < w and cy >= 0 and cy < h:
-                c = colour[cy, cx]
-                if ws[cy * w + cx] >> UNIT_SHIFT > 0:
+                c = colour[U(cy), U(cx)]
+                if ws[U(cy * w + cx)] >> UNIT_SHIFT > 0:
                     m |= np.uint64(1) << np.uint64(k)
             m |= np.uint64(1) << np.uint64(COLOUR_BIT + 4 * k + c)
         for k in range(2 * sonar):
-            cx, cy = x + geo[hd, G_SONAR + 2 * k], y + geo[hd, G_SONAR + 2 * k + 1]
+            cx, cy = x + geo[U(hd), G_SONAR + 2 * k], y + geo[U(hd), G_SONAR + 2 * k + 1]
             hit = True
             if cx >= 0 and cx < w and cy >= 0 and cy < h:
-                o = ws[occ + cy * w + cx]
+                o = ws[U(occ + cy * w + cx)]
                 hit = o != 0 and o != i + 1
             if hit:
                 m |= np.uint64(1) << np.uint64(SONAR_BIT + k // sonar)
-        m |= light[hd, by - y - 1 + h, bx - x - 1 + w]
+        m |= light[U(hd), U(by - y - 1 + h), U(bx - x - 1 + w)]
         masks[i] = m
 
 
