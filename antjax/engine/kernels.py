@@ -124,8 +124,9 @@ def act(ws, wc, geo, dist, bits, order, rows, n_rows, set_last):
     """One timestep's actuation (SPEC §1.6, §6.5): robots ``order`` int[N] act one after
     another, each running its triggered behaviours (``bits`` uint32[N]) in the execution order
     of ``rows`` int32[M, 5] (behaviour, lateral, forward, turn, pickup; the first ``n_rows``
-    are used); then memory bits are written, the later in execution order winning where a bit
-    is both set and cleared (``set_last`` bool[4]: set runs after clear). Drops and pickups
+    are used); then its memory bits are written (in the same pass: no move reads them, so as
+    if after all robots), the later in execution order winning where a bit is both set and
+    cleared (``set_last`` bool[4]: set runs after clear). Drops and pickups
     keep the relay tracking (``antjax.world.step``'s ``_dump`` / ``_pickup``); ``dist``
     int32[H·W] is ``dump_distances``.
 
@@ -137,9 +138,12 @@ def act(ws, wc, geo, dist, bits, order, rows, n_rows, set_last):
     handoffs_on = wc[W_HANDOFFS] != 0
     occ, rx, ry, rh, rc, rm, rf, rr, cnt, _ = layout(w * h, n)
     handoffs, delivered, removed, attempted, blocked, relayed = 0, 0, 0, 0, 0, 0
+    set_mask = 0  # set_last as a 4-bit mask
+    for bit in range(4):
+        set_mask |= int(set_last[bit]) << bit
     for j in range(n):
         i = order[j]
-        b = bits[U(i)]
+        b = int(bits[U(i)])
         x, y, hd, load = ws[U(rx + i)], ws[U(ry + i)], ws[U(rh + i)], ws[U(rc + i)]
         load_from, relay_load = ws[U(rf + i)], ws[U(rr + i)]
         for q in range(n_rows):
@@ -213,20 +217,15 @@ def act(ws, wc, geo, dist, bits, order, rows, n_rows, set_last):
                     relay_load += take * (handed & ((ws[k] & OFFERED) != 0))
         ws[U(rx + i)], ws[U(ry + i)], ws[U(rh + i)], ws[U(rc + i)] = x, y, hd, load
         ws[U(rf + i)], ws[U(rr + i)] = load_from, relay_load
-    for c, total in ((HANDOFFS, handoffs), (DELIVERED, delivered), (REMOVED, removed),
-                     (ATTEMPTED, attempted), (BLOCKED, blocked), (RELAYED, relayed)):
-        ws[U(cnt + c)] += total
-    last = 0  # set_last as a 4-bit mask
-    for bit in range(4):
-        last |= int(set_last[bit]) << bit
-    for i in range(n):  # branch-free: the bits are unpredictable
-        b = int(bits[i])
-        on, off = 0, 0
+        on, off = 0, 0  # its memory bits, branch-free: the bits are unpredictable
         for bit in range(4):
             on |= ((b >> (4 + 2 * bit)) & 1) << bit
             off |= ((b >> (5 + 2 * bit)) & 1) << bit
-        wins = on & (~off | last)
+        wins = on & (~off | set_mask)
         ws[U(rm + i)] = (ws[U(rm + i)] | wins) & ~(off & ~wins)
+    for c, total in ((HANDOFFS, handoffs), (DELIVERED, delivered), (REMOVED, removed),
+                     (ATTEMPTED, attempted), (BLOCKED, blocked), (RELAYED, relayed)):
+        ws[U(cnt + c)] += total
 
 
 @nb.njit(cache=True)
