@@ -23,10 +23,11 @@ Performance notes (measured, docs/performance.md): ``sense`` and ``act`` are inl
 numba and reference-count every array argument per call); with random behaviour bits the cost
 is branch misprediction, so memory writes and moves are branch-free; per-step rows of the
 tables are read by index, never as views (a view is reference-counted too). Indices known
-non-negative are cast to ``U`` (uintp): numba adds a wrap-around select to every signed index,
-and dropping it from ``act`` (with the counters summed in locals and the dump distances read
-from a table) ran the world alone 11–15 % faster on a 2-core AMD EPYC (1 thread, same bits);
-making the triggered-bit test or the pickup branch-free made it slower.
+non-negative are cast to ``U`` (uintp): numba adds a wrap-around select to every signed index;
+dropping it from ``act``, with the counters summed in locals, the dump distances read from a
+table and each robot's memory bits written in its own pass, ran the world alone
+(``scripts/benchmark_world.py``, 10,000 worlds) 22–24 % faster on a 2-core AMD EPYC (1 and 2
+threads, same bits); making the triggered-bit test or the pickup branch-free made it slower.
 """
 
 from __future__ import annotations
