@@ -366,10 +366,10 @@ def _cut_back(work: Path, kind: str, folder: Path) -> None:
     from antjax.evolve import run as runs
 
     shutil.copytree(work / f"{kind}-straight", folder)
-    runs.open_run(folder)  # compile before the disk fills
+    run = runs.open_run(folder)  # compiles before the disk fills
     metrics = folder / "metrics.jsonl"
     metrics.write_text("".join(metrics.read_text().splitlines(keepends=True)[:4]))
-    for step in runs.open_run(folder).store.steps():
+    for step in run.store.steps():
         if step > 3:
             shutil.rmtree(folder / "checkpoints" / str(step))
 

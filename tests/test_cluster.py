@@ -108,7 +108,7 @@ def test_a_run_finished_where_the_driver_cannot_see_it_is_one_clear_error(tmp_pa
 
     def elsewhere(config, overrides, folder, generations):
         return {"folder": folder, "generations": generations, "evolved": generations + 1,
-                "seconds": 0.0, "pid": 0, "host": "node7"}
+                "host": "node7"}
 
     monkeypatch.setattr(cluster, "evolve_run", elsewhere)  # threads of this process below
     with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as local, \

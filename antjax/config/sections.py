@@ -27,6 +27,16 @@ from antjax.config.spec import (
 from antjax.config.validation import _check_auto_or_int, _check_fields, _fail, _spec
 
 
+def _check_size_range(section: str, init_size: tuple[int, int], most: int, what: str) -> None:
+    """Refuse ``section.init_size`` = [min, max] unless min <= max <= ``most`` (named
+    ``what`` in the message)."""
+    lo, hi = init_size
+    if lo > hi:
+        raise _fail(section, "init_size", init_size, "must be [min, max] with min <= max")
+    if hi > most:
+        raise _fail(section, "init_size", init_size, f"max must be <= {what}")
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """The open-pit mining world of SPEC §1 (grid cells, robots, episode length)."""
@@ -143,12 +153,8 @@ class TissueConfig:
         if x * y < N_INPUTS:
             raise _fail("tissue", "lattice", self.lattice,
                         f"X * Y must be >= {N_INPUTS} so the sensor layer holds every input bit")
-        lo, hi = self.init_size
-        if lo > hi:
-            raise _fail("tissue", "init_size", self.init_size, "must be [min, max] with min <= max")
-        if hi > self.n_sites:
-            raise _fail("tissue", "init_size", self.init_size,
-                        f"max must be <= {self.n_sites}, the sites of the {self.lattice} lattice")
+        _check_size_range("tissue", self.init_size, self.n_sites,
+                          f"{self.n_sites}, the sites of the {self.lattice} lattice")
         if self.max_decision > self.n_sites:
             raise _fail("tissue", "max_decision", self.max_decision,
                         f"must be in [1, {self.n_sites}]")
@@ -247,12 +253,8 @@ class FixedConfig:
         self.check()
 
     def check(self) -> None:
-        lo, hi = self.init_size
-        if lo > hi:
-            raise _fail("fixed", "init_size", self.init_size, "must be [min, max] with min <= max")
-        if hi > self.max_neurons:
-            raise _fail("fixed", "init_size", self.init_size,
-                        f"max must be <= max_neurons ({self.max_neurons})")
+        _check_size_range("fixed", self.init_size, self.max_neurons,
+                          f"max_neurons ({self.max_neurons})")
 
 
 @dataclass(frozen=True)

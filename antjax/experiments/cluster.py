@@ -16,7 +16,6 @@ it is imported only when a cluster is asked for.
 
 from __future__ import annotations
 
-import os
 import socket
 import time
 from pathlib import Path
@@ -51,17 +50,16 @@ def connect(workers: int | None = None, scheduler: str | None = None):
 
 def evolve_run(config: str | None, overrides: list[str], folder: str, generations: int) -> dict:
     """One study run, on a worker: evolve, resume or skip ``folder`` (``run_or_resume``,
-    waiting for its lock); what was done (generations asked for and evolved here, seconds,
-    the worker's pid and host)."""
+    waiting for its lock); what was done (generations asked for and evolved here, the
+    worker's host)."""
     from antjax.evolve import folder as run_folder
     from antjax.experiments.common import run_or_resume
 
-    t0, path = time.perf_counter(), Path(folder)
+    path = Path(folder)
     before = run_folder.last_generation(path) + 1 if run_folder.is_run(path) else 0
     run_or_resume(config, list(overrides), path, generations, progress=None, wait=True)
     return {"folder": folder, "generations": generations,
-            "evolved": max(generations + 1 - before, 0), "seconds": time.perf_counter() - t0,
-            "pid": os.getpid(), "host": socket.gethostname()}
+            "evolved": max(generations + 1 - before, 0), "host": socket.gethostname()}
 
 
 def check_visible(folder: Path, generations: int, host: str) -> None:

@@ -53,11 +53,15 @@ def _readings(obs, key):
             jnp.argmax(obs[:, INPUT.LP], -1), jnp.argmax(obs[:, INPUT.LD], -1))
 
 
+def _need_basis(who: str, n_behaviours: int, need: int) -> None:
+    """Refuse a world with fewer than the ``need`` basis behaviours ``who`` triggers."""
+    if n_behaviours < need:
+        raise ValueError(f"{who} needs the {need} basis behaviours, not {n_behaviours}")
+
+
 def greedy_policy(n_behaviours: int) -> Policy:
     """The greedy controller above as a ``Policy`` (obs bool[N, 41], key) → bool[N, K]."""
-    if n_behaviours < SET_ON_RED + 2:
-        raise ValueError(f"greedy needs the {SET_ON_RED + 2} basis behaviours, not "
-                         f"{n_behaviours}")
+    _need_basis("greedy", n_behaviours, SET_ON_RED + 2)
 
     def policy(obs, key):
         # coin 0..7: 0 turn left, 1 turn right, else forward; turn_right: an obstacle turn's side
@@ -114,9 +118,7 @@ def designer_policy(n_behaviours: int, toward_eighths: int = TOWARD_EIGHTHS,
     motion and the next memory, and writes only the bits that change (so no set and clear of
     one bit meet in a step). ``toward_eighths`` and ``walk_turn_eighths`` are the tuned
     probabilities; the native engine has the defaults."""
-    if n_behaviours < CLEAR_ON_RED + 5:
-        raise ValueError(f"designer needs the {CLEAR_ON_RED + 5} basis behaviours, not "
-                         f"{n_behaviours}")
+    _need_basis("designer", n_behaviours, CLEAR_ON_RED + 5)
 
     def policy(obs, key):
         # side_right: the side of a turn not aimed at anything
