@@ -177,3 +177,8 @@ class Algorithm:
         """Abstract scored state (shapes, dtypes) to restore checkpoints against."""
         state, _ = jax.eval_shape(self.init, jax.random.key(0))
         return state
+
+    def best_like(self):
+        """Abstract best genome (the structure, shapes and dtypes of ``state.best``): what a
+        run's exported champion is read against."""
+        return self.like().best

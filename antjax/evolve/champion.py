@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import zipfile
 from pathlib import Path
 
 import jax
@@ -11,7 +12,7 @@ import numpy as np
 from antjax.config import RunConfig
 from antjax.engine import memory
 from antjax.evolve.evaluate import episode_table
-from antjax.evolve.folder import replaced
+from antjax.evolve.folder import CHAMPION_FILE, config_hash, read_config, replaced
 from antjax.evolve.run import open_run
 from antjax.evolve.scoring import Scoring
 from antjax.stats import mean_ci
@@ -20,6 +21,8 @@ from antjax.world.scenarios import held_out_keys as held_out_of_seed
 from antjax.world.sim import rollout
 from antjax.world.state import WorldParams, to_numpy
 
+# What reading a missing, truncated or otherwise damaged ``champion.npz`` raises.
+UNREADABLE = (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile)
 SUMMARY_VERSION = 2  # bumped when ``summarise``'s fields change: cached evaluations are redone
 SUMMARY_METRICS = ("handoffs", "brigade_ratio", "relayed", "relay_share", "delivered", "removed",
                    "blocked_ratio")
@@ -81,11 +84,76 @@ def _loaded(source: str | Path | Champion) -> Champion:
 
 
 def load_champion(folder: str | Path) -> Champion:
-    """The champion from a run folder's newest readable checkpoint (GA, ES or NEAT)."""
+    """The champion from a run folder's newest readable checkpoint (GA, ES or NEAT), or from
+    its exported ``champion.npz`` when it has no checkpoint (:func:`export_champion`)."""
+    folder = Path(folder)
     r = open_run(folder)
+    if not r.store.steps() and (folder / CHAMPION_FILE).exists():
+        return _exported(folder, r)
     state = r.load_latest()
-    return Champion(Path(folder), r.config, r.algorithm.controller, state.best,
+    return Champion(folder, r.config, r.algorithm.controller, state.best,
                     int(state.generation), float(state.best_fitness), r.algorithm.scoring)
+
+
+def _genome_names(genome) -> list[str]:
+    return [f"genome{jax.tree_util.keystr(path)}"
+            for path, _ in jax.tree_util.tree_flatten_with_path(genome)[0]]
+
+
+def export_champion(folder: str | Path) -> Path:
+    """Write the champion of ``folder``'s newest checkpoint to the folder's ``champion.npz``
+    (its genome's arrays by tree path, its generation and training fitness, the run's config
+    hash) and return the file. A study keeps it for every finished run, so that a results
+    folder without its checkpoints (a few kB a run instead of about 1 MB: one that can be
+    committed) still evaluates and replays its champions."""
+    champ = load_champion(folder)
+    leaves = jax.tree_util.tree_leaves(champ.genome)
+    arrays = dict(zip(_genome_names(champ.genome), map(np.asarray, leaves), strict=True))
+    path = Path(folder) / CHAMPION_FILE
+    with replaced(path) as tmp:
+        np.savez_compressed(tmp, **arrays, generation=np.int64(champ.generation),
+                 training_fitness=np.float64(champ.training_fitness),
+                 config_hash=np.str_(config_hash(champ.run)))
+    return path
+
+
+def exported_generation(folder: str | Path) -> int | None:
+    """The generation of the champion in ``folder``'s ``champion.npz`` (None: no such file)."""
+    path = Path(folder) / CHAMPION_FILE
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            return int(f["generation"])
+    except UNREADABLE:
+        return None  # missing or damaged: written again from the checkpoints
+
+
+def _exported(folder: Path, r) -> Champion:
+    """The champion of ``folder``'s ``champion.npz``, read against the run's genome structure
+    (and, for fixed-shape genomes, its shapes and dtypes): a file of another run or config is
+    refused by name."""
+    path = folder / CHAMPION_FILE
+    like = r.algorithm.best_like()
+    names = _genome_names(like)
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            data = {k: f[k] for k in f.files}
+    except UNREADABLE as err:
+        raise ValueError(f"{path} cannot be read ({err!r}); evolve the run again") from None
+    missing = [n for n in [*names, "generation", "training_fitness", "config_hash"]
+               if n not in data]
+    if missing:
+        raise ValueError(f"{path} is not this run's champion: it lacks {', '.join(missing)}")
+    if str(data["config_hash"]) != config_hash(read_config(folder)):
+        raise ValueError(f"{path} was written for another config than {folder}/config.toml")
+    for name, want in zip(names, jax.tree_util.tree_leaves(like), strict=True):
+        shape = getattr(want, "shape", None)
+        if shape is not None and (data[name].shape, data[name].dtype) != (shape, want.dtype):
+            raise ValueError(f"{path}: {name} is {data[name].dtype}{list(data[name].shape)}, "
+                             f"this run's genome has {want.dtype}{list(shape)}")
+    genome = jax.tree_util.tree_unflatten(jax.tree_util.tree_structure(like),
+                                          [jax.numpy.asarray(data[n]) for n in names])
+    return Champion(folder, r.config, r.algorithm.controller, genome, int(data["generation"]),
+                    float(data["training_fitness"]), r.algorithm.scoring)
 
 
 def _scenario_table(champ: Champion, run: RunConfig, scenarios: int | None) -> dict:

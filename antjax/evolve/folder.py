@@ -47,6 +47,9 @@ CONFIG_FILE, METRICS_FILE, CHECKPOINTS = "config.toml", "metrics.jsonl", "checkp
 # meta["tissue_arithmetic"] of every checkpoint written since SPEC §6.8 (genes on the grid)
 EXACT_TISSUE = "SPEC 6.8"
 EVALUATIONS_FILE, PLOT_FILE = "evaluations.json", "fitness.png"
+# The champion alone (its genome as arrays), kept when a study stores a finished run without
+# its checkpoints (antjax.evolve.champion.export_champion).
+CHAMPION_FILE = "champion.npz"
 
 
 class Busy(Exception):

@@ -224,6 +224,11 @@ class NEAT(Algorithm):
     def like(self):
         return Document
 
+    def best_like(self) -> PackedPopulation:
+        """The best genome's structure (one packed network); its shapes depend on the run's
+        capacity, so the exported champion's own shapes are kept."""
+        return PackedPopulation(*(0,) * len(dataclasses.fields(PackedPopulation)))
+
     def encode(self, state: NEATState) -> Document:
         """A checkpoint document of ``state`` (with the settings it must be resumed with)."""
         data = neat_data.encode(state.population, state.rng["state"], state.best_genome,

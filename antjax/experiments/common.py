@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from antjax.config import load_run
+from antjax.evolve import champion as champions
 from antjax.evolve import folder as run_folder
 from antjax.evolve import run as runs
 from antjax.evolve.folder import Busy, locked
@@ -25,8 +26,9 @@ def run_or_resume(config: str | None, overrides: list[str], folder: Path,
                   generations: int, progress=sys.stderr,
                   wait: bool = True) -> dict[str, np.ndarray]:
     """Evolve into ``folder`` (resuming it if it has a run, skipping it when it has all
-    ``generations``) and return its metrics columns. ``wait`` False: raise :class:`Busy`
-    when another process is evolving it. A run stopped by a signal raises
+    ``generations``), export its champion (``champion.npz``, so the folder keeps its
+    champion without its checkpoints) and return its metrics columns. ``wait`` False: raise
+    :class:`Busy` when another process is evolving it. A run stopped by a signal raises
     :class:`Interrupted`, so a study does not go on to its next run."""
     wanted = load_run(config, overrides)
     with locked(folder, wait):
@@ -39,9 +41,12 @@ def run_or_resume(config: str | None, overrides: list[str], folder: Path,
                 runs.resume(folder, generations, progress=progress)
         else:
             runs.start(wanted, folder, generations, progress=progress)
-    metrics = run_folder.read_metrics(folder)
-    if int(metrics["generation"].max()) < generations:
-        raise Interrupted(f"{folder} stopped at generation {int(metrics['generation'].max())}")
+        metrics = run_folder.read_metrics(folder)
+        last = int(metrics["generation"].max())
+        if last < generations:
+            raise Interrupted(f"{folder} stopped at generation {last}")
+        if champions.exported_generation(folder) != last:
+            champions.export_champion(folder)
     return metrics
 
 

@@ -15,6 +15,7 @@ evaluation settings and the champion's generation.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import sys
 from dataclasses import dataclass
@@ -52,6 +53,44 @@ SCALES = {
     # The paper's budget (configs/paper.toml: P 100, 100 scenarios, 300 steps); a GPU job.
     "paper": Scale(seeds=10, generations=200, held_out=1000, overrides=()),
 }
+
+
+# The golden metrics of the byte-identity test (tests/test_golden.py): every change that
+# alters an evolution run's bits must regenerate them, so their digest names the bits a
+# study's runs were made with.
+GOLDEN = Path(__file__).resolve().parents[2] / "tests" / "golden"
+BITS_FILE = "bits.json"
+
+
+def recorded_bits(golden: Path = GOLDEN) -> str | None:
+    """sha256 over the golden metrics files (``tests/golden/*.jsonl``, names and bytes) of the
+    source tree antjax runs from; None when it runs without that tree's tests."""
+    files = sorted(golden.glob("*.jsonl"))
+    if not files:
+        return None
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def check_bits(out: Path, bits: str | None, write: bool) -> None:
+    """Refuse a study folder whose runs were made by code with other recorded bits (its
+    ``bits.json``): a study never mixes code versions that give different runs. ``write``:
+    record ours when the folder has none yet (the study is about to evolve into it)."""
+    path = out / BITS_FILE
+    if bits is None:
+        return  # no golden files to compare: an installed antjax without its tests
+    if path.exists():
+        theirs = json.loads(path.read_text()).get("recorded_bits")
+        if theirs != bits:
+            raise ValueError(f"{out} holds runs made by code whose recorded bits ({path}: "
+                             f"{str(theirs)[:12]}…) differ from this code's ({bits[:12]}…, "
+                             "tests/golden): a study must not mix code versions; use another "
+                             "--out, or rerun its runs")
+    elif write:
+        out.mkdir(parents=True, exist_ok=True)
+        run_folder.replace_text(path, json.dumps({"recorded_bits": bits}, indent=1) + "\n")
 
 
 def _flat(d: dict, prefix: str = "") -> dict:
@@ -112,6 +151,8 @@ class Study:
         self.overrides = (*self.scale.overrides, *overrides)
         self.base = self.config([])
         self._champions: dict[tuple[Path, int], champions.Champion] = {}
+        self.bits = recorded_bits()
+        check_bits(self.out, self.bits, write=False)
 
     def config(self, overrides: list[str], seed: int = 0) -> RunConfig:
         """The resolved config of a condition (scale and study overrides, then the
@@ -140,6 +181,7 @@ class Study:
         so that two processes sharing it wait for each other only at its very end, not at the
         end of every condition (where one would idle for up to a whole run). With a Dask
         ``client``, every run (each folder once) is a task of its cluster instead."""
+        check_bits(self.out, self.bits, write=True)
         if self.client is None:
             for overrides in conditions:
                 self._free_seeds_evolved(overrides)
@@ -165,6 +207,7 @@ class Study:
         return busy
 
     def _run(self, overrides: list[str], seed: int, wait: bool) -> None:
+        check_bits(self.out, self.bits, write=True)
         folder = self.folder(overrides, seed)
         if self.progress is not None:
             print(f"== {folder}", file=self.progress, flush=True)
