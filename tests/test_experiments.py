@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +16,7 @@ import pytest
 
 from antjax.config import load_run
 from antjax.evolve import champion as champions
+from antjax.evolve import run as run_module
 from antjax.evolve.baseline import evaluate_baseline
 from antjax.experiments import paper
 from antjax.experiments import study as study_module
@@ -842,3 +844,62 @@ def test_with_designer_adds_scores_and_pairs_them_with_the_committed_champions()
     assert {a[0] for a in asked} == {"designer"} and len(asked) == 3 * len(paper.ROBOTS)
     with pytest.raises(ValueError, match="the study has 3 seeds"):
         with_designer("fig5", result | {"seeds": 5}, study)
+
+
+def _committed_copy(out: Path, to: Path) -> Path:
+    """``out`` as a clone of the repository holds it: without what .gitignore keeps out of a
+    committed results folder (its ``/results/**/`` patterns)."""
+    rules = (Path(__file__).resolve().parents[1] / ".gitignore").read_text().splitlines()
+    patterns = [r.removeprefix("/results/**/").rstrip("/") for r in rules
+                if r.startswith("/results/**/")]
+    assert "checkpoints" in patterns
+    shutil.copytree(out, to, ignore=shutil.ignore_patterns(*patterns))
+    return to
+
+
+def test_a_committed_study_gives_the_same_results_without_evolving(study, tmp_path, monkeypatch):
+    """A study folder without checkpoints (as committed) summarises to the same JSON, its
+    champions re-evaluated from their champion.npz, and evolves nothing again."""
+    s, result = study
+    clone = _committed_copy(s.out, tmp_path / "clone")
+    assert not list(clone.rglob("checkpoints")) and list(clone.rglob("champion.npz"))
+    for cache in clone.rglob("evaluations.json"):
+        cache.unlink()  # the champions are scored again, from their exported files
+
+    def evolving(*args, **kw):
+        raise AssertionError("a finished run of a committed study was evolved again")
+
+    monkeypatch.setattr(run_module, "start", evolving)
+    monkeypatch.setattr(run_module, "resume", evolving)
+    again = paper.run_experiment("fig5", Study(clone, TINY, config=None, progress=None))
+    assert (json.dumps(again, sort_keys=True)
+            == json.dumps(result, sort_keys=True).replace(str(s.out), str(clone)))
+
+
+def test_recorded_bits_name_the_golden_files(tmp_path):
+    golden = tmp_path / "golden"
+    golden.mkdir()
+    assert study_module.recorded_bits(golden) is None
+    (golden / "a.jsonl").write_text('{"best": 0.5}\n')
+    bits = study_module.recorded_bits(golden)
+    (golden / "a.jsonl").write_text('{"best": 0.25}\n')
+    assert study_module.recorded_bits(golden) not in (None, bits)
+    (golden / "a.jsonl").write_text('{"best": 0.5}\n')
+    (golden / "b.jsonl").write_text("")
+    assert study_module.recorded_bits(golden) != bits  # one more case: other bits
+    assert len(study_module.recorded_bits()) == 64  # the source tree's own golden files
+
+
+def test_a_study_refuses_a_folder_of_code_with_other_bits(tmp_path, monkeypatch):
+    out, ours, theirs = tmp_path / "out", "a" * 64, "b" * 64
+    study_module.check_bits(out, ours, write=False)
+    assert not out.exists()  # only evolving writes the record
+    study_module.check_bits(out, ours, write=True)
+    assert json.loads((out / "bits.json").read_text()) == {"recorded_bits": ours}
+    study_module.check_bits(out, ours, write=True)
+    study_module.check_bits(out, None, write=True)  # no golden files: nothing to compare
+    with pytest.raises(ValueError, match=r"bits\.json: a{12}…\) differ from this code's \(b{12}…"):
+        study_module.check_bits(out, theirs, write=False)
+    monkeypatch.setattr(study_module, "recorded_bits", lambda: theirs)
+    with pytest.raises(ValueError, match="must not mix code versions"):
+        Study(out, TINY, config=None, progress=None)
