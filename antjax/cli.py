@@ -18,6 +18,7 @@ saved, with exit status 130 / 143 (a second one stops at once, also 130 / 143).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import math
@@ -30,11 +31,13 @@ import jax
 import numpy as np
 
 from antjax.config import MAX_SEED, load_run
+from antjax.engine import placement
 from antjax.evolve import baseline, champion, plot
 from antjax.evolve import run as runs
 from antjax.evolve.folder import Busy, replace_text
 from antjax.evolve.loop import Stopped
 from antjax.evolve.plan import dry_run
+from antjax.evolve.registry import make_algorithm
 from antjax.world.scripted import BASELINES
 from antjax.world.sim import random_policy, rollout
 from antjax.world.state import WorldParams, to_numpy
@@ -45,9 +48,12 @@ def cmd_evolve(args) -> dict:
         if args.config:
             raise ValueError("give either CONFIG (a new run) or --resume DIR, not both")
         folder = Path(args.resume)
+        read = lambda: runs.read_config(folder, args.set, args.force)  # noqa: E731
         if args.dry_run:
-            return dry_run(runs.read_config(folder, args.set, args.force))
-        runs.resume(folder, args.generations, args.set, args.force, on_stop=Stopped.raise_for)
+            return dry_run(read())
+        with _scoring_place(args, read):
+            runs.resume(folder, args.generations, args.set, args.force,
+                        on_stop=Stopped.raise_for)
     else:
         if not args.config:
             raise ValueError("evolve needs a CONFIG file (or --resume DIR)")
@@ -55,13 +61,33 @@ def cmd_evolve(args) -> dict:
         if args.dry_run:
             return dry_run(cfg)
         folder = Path(args.out or Path("runs") / Path(args.config).stem)
-        runs.start(cfg, folder, args.generations, on_stop=Stopped.raise_for)
+        with _scoring_place(args, lambda: cfg):
+            runs.start(cfg, folder, args.generations, on_stop=Stopped.raise_for)
     champ = champion.load_champion(folder)
     out = {"run": str(folder), "generation": champ.generation,
            "best_fitness": champ.training_fitness, "plot": str(plot.plot_run(folder))}
     if not args.no_render:
         out["episode"] = champion.render_champion(folder, every=args.every)["gif"]
     return out
+
+
+@contextlib.contextmanager
+def _scoring_place(args, config):
+    """``--workers`` / ``--scheduler``: score the run's populations (``config()``: its
+    config) on a Dask cluster (``antjax.engine.placement``); otherwise in this process."""
+    if args.workers is None and args.scheduler is None:
+        yield
+        return
+    cfg = config()
+    engine = make_algorithm(cfg).scoring.engine
+    if engine != "native":
+        raise ValueError(f"--workers / --scheduler score on the native engine, and this run's "
+                         f"evaluation.engine = {cfg.evaluation.engine!r} resolves to {engine!r}: "
+                         "set evaluation.engine = \"native\" (one CPU device)")
+    from antjax.experiments import cluster
+
+    with cluster.session(args.workers, args.scheduler) as client, placement.spread(client):
+        yield
 
 
 def cmd_evaluate(args) -> dict:
@@ -169,6 +195,13 @@ def build_parser() -> argparse.ArgumentParser:
                     "chunking and engine as JSON; run nothing, write nothing")
     ev.add_argument("--no-render", action="store_true", help="skip the champion's GIF")
     ev.add_argument("--every", type=POSITIVE, default=1, help="GIF: render every k-th state")
+    where = ev.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=POSITIVE, metavar="N",
+                       help="score each generation in chunks of the population on a local "
+                            "Dask cluster of N worker processes (native engine; breeding "
+                            "stays here)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="the same on the existing Dask cluster at ADDRESS (tcp://host:port)")
     _overrides(ev)
     ev.set_defaults(run=cmd_evolve)
 
@@ -233,6 +266,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"antjax: error: {_first_line(err)}", file=sys.stderr)
         return 2
     except jax.errors.JaxRuntimeError as err:
+        failure = placement.failure_in(err)
+        if failure is not None:  # --workers / --scheduler: the cluster did not score
+            print(f"antjax: error: {failure}; the run folder keeps its last checkpoint "
+                  "(--resume it)", file=sys.stderr)
+            return 69
         if "RESOURCE_EXHAUSTED" not in str(err):
             raise
         print(f"antjax: error: out of memory ({_first_line(err)}); lower ga.population, "

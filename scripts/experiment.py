@@ -27,8 +27,10 @@ confidence intervals over seeds) and OUT/NAME.png.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 
+from antjax.experiments import cluster
 from antjax.experiments.common import script_exit_code
 from antjax.experiments.paper import CONDITIONS, EXPERIMENTS, run_experiment
 from antjax.experiments.study import SCALES, Study
@@ -57,12 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     def job():
-        client = None
-        if args.workers is not None or args.scheduler is not None:
-            from antjax.experiments import cluster
-
-            client = cluster.connect(args.workers, args.scheduler)
-        try:
+        on_cluster = args.workers is not None or args.scheduler is not None
+        with (cluster.session(args.workers, args.scheduler) if on_cluster
+              else contextlib.nullcontext()) as client:
             study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
                           progress=None if args.quiet else sys.stderr, client=client)
             names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
@@ -70,11 +69,6 @@ def main(argv: list[str] | None = None) -> int:
             for name in names:
                 run_experiment(name, study)
                 print(f"{name}: wrote {study.out / name}.json", flush=True)
-        finally:
-            if client is not None:
-                client.close()
-                if getattr(client, "cluster", None) is not None:
-                    client.cluster.close()
 
     return script_exit_code(job)
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from antjax.controllers import neat
 from antjax.controllers.fixed import QUANTUM_BITS, FixedPhenotype
-from antjax.engine import kernels
+from antjax.engine import kernels, placement
 from antjax.tissue.develop import Phenotype
 from antjax.world import behaviours, geometry, layout, scripted
 from antjax.world.sensors import INPUT, LD_LEVELS, LP_CENTER, LP_LEFT, LP_RIGHT, N_COLOURS, light_of
@@ -345,14 +345,55 @@ def _kernel_inputs(params, worlds, nets, behaviour_orders, start, order_keys, gi
             behaviour_orders.astype(jnp.int32), given)
 
 
+def host_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
+                behaviour_orders, given) -> np.ndarray:
+    """``run_host``'s counts int32[P, S, 7], computed here or, inside
+    ``placement.spread(client)``, in contiguous chunks of the P individuals on the client's
+    workers (the same bits: see ``antjax.engine.placement``)."""
+    spread = placement.current()
+    p = behaviour_orders.shape[0]
+    if spread is None or p < 2:
+        return run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
+                        behaviour_orders, given=given).counts
+    per_individual = colour.shape[0] == p  # co-evolved cues: a world per individual
+
+    def chunk(lo: int, hi: int) -> tuple:
+        own = lambda arrays: tuple(a[lo:hi] for a in arrays)  # noqa: E731
+        worlds = (colour[lo:hi], beacon[lo:hi]) if per_individual else (colour, beacon)
+        return (kind, (*own(ant[:-1]), ant[-1]), own(fixed), (*own(neat_nets[:-1]),
+                neat_nets[-1]), wc, lp_ld, *worlds, start, orders, behaviour_orders[lo:hi],
+                given)
+
+    from distributed import wait  # only with a spread: Dask is an optional dependency
+
+    futures = [spread.client.submit(chunk_counts, *chunk(lo, hi), pure=False)
+               for lo, hi in spread.chunks(p)]
+    try:
+        wait(futures, timeout=spread.timeout_s)
+    except TimeoutError:
+        raise placement.ClusterFailure(f"the cluster's workers did not score a generation's "
+                                       f"chunks within {spread.timeout_s:g} s") from None
+    try:
+        return np.concatenate(spread.client.gather(futures), axis=0)
+    except Exception as err:  # a worker's own error (e.g. it cannot import antjax)
+        raise placement.ClusterFailure(f"a worker failed to score a chunk of the population: "
+                                       f"{type(err).__name__}: {err}") from None
+
+
+def chunk_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
+                 behaviour_orders, given) -> np.ndarray:
+    """A chunk of ``host_counts``, on a worker: ``run_host``'s counts in that process."""
+    return run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
+                    behaviour_orders, given=given).counts
+
+
 def _counts(kind, inputs: tuple, start: WorldState) -> dict:
     """The kernels behind ``jax.pure_callback`` on ``_kernel_inputs`` (of start states
     ``start``); the counts int32[P, S, 7] as ``COUNTS``."""
     p, s = inputs[-2].shape[0], start.total_units.shape[0]  # behaviour orders [P], starts [S]
     shape = jax.ShapeDtypeStruct((p, s, 1 + kernels.N_COUNTERS), jnp.int32)
-    counts = jax.pure_callback(
-        lambda k, *a: run_host(int(k), *a[:-1], given=a[-1]).counts, shape,
-        jnp.asarray(kind, jnp.int32), *inputs, vmap_method="sequential")
+    counts = jax.pure_callback(lambda k, *a: host_counts(int(k), *a), shape,
+                               jnp.asarray(kind, jnp.int32), *inputs, vmap_method="sequential")
     total = jnp.broadcast_to(start.total_units[None, :], (p, s))
     counters = {name: counts[..., 1 + c] for c, name in enumerate(COUNTER_NAMES)}
     return {"inside": counts[..., 0], "total_units": total, **counters}

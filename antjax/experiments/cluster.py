@@ -16,6 +16,7 @@ it is imported only when a cluster is asked for.
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import time
 from pathlib import Path
@@ -46,6 +47,18 @@ def connect(workers: int | None = None, scheduler: str | None = None):
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, env=WORKER_ENV)
     return Client(cluster)
+
+
+@contextlib.contextmanager
+def session(workers: int | None = None, scheduler: str | None = None):
+    """:func:`connect`'s client for the block; closed after it (with its local cluster)."""
+    client = connect(workers, scheduler)
+    try:
+        yield client
+    finally:
+        client.close()
+        if getattr(client, "cluster", None) is not None:
+            client.cluster.close()
 
 
 def evolve_run(config: str | None, overrides: list[str], folder: str, generations: int) -> dict:
