@@ -32,7 +32,7 @@ import numpy as np
 
 from antjax.config import MAX_SEED, load_run
 from antjax.engine import placement
-from antjax.evolve import baseline, champion, plot
+from antjax.evolve import baseline, champion, plot, processes
 from antjax.evolve import run as runs
 from antjax.evolve.folder import Busy, replace_text
 from antjax.evolve.loop import Stopped
@@ -44,6 +44,15 @@ from antjax.world.state import WorldParams, to_numpy
 
 
 def cmd_evolve(args) -> dict:
+    several = (args.coordinator, args.num_processes, args.process_id)
+    if any(x is not None for x in several):
+        if any(x is None for x in several):
+            raise ValueError("a run over several processes needs --coordinator, "
+                             "--num-processes and --process-id together")
+        if args.workers is not None or args.scheduler is not None:
+            raise ValueError("--workers / --scheduler (the native engine on a Dask cluster) "
+                             "and a run over several JAX processes exclude each other")
+        processes.initialize(args.coordinator, args.num_processes, args.process_id)
     if args.resume:
         if args.config:
             raise ValueError("give either CONFIG (a new run) or --resume DIR, not both")
@@ -63,6 +72,8 @@ def cmd_evolve(args) -> dict:
         folder = Path(args.out or Path("runs") / Path(args.config).stem)
         with _scoring_place(args, lambda: cfg):
             runs.start(cfg, folder, args.generations, on_stop=Stopped.raise_for)
+    if not processes.is_writer():  # process 0 reports, plots and renders the run
+        return {"run": str(folder), "process": jax.process_index()}
     champ = champion.load_champion(folder)
     out = {"run": str(folder), "generation": champ.generation,
            "best_fitness": champ.training_fitness, "plot": str(plot.plot_run(folder))}
@@ -167,6 +178,7 @@ def _number(kind, lo: float, hi: float | None = None):
 
 
 POSITIVE = _number(int, 1)  # --every: every k-th state, k >= 1
+NATURAL = _number(int, 0)  # --process-id: 0, 1, ...
 
 
 def _overrides(p):
@@ -202,6 +214,13 @@ def build_parser() -> argparse.ArgumentParser:
                             "stays here)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="the same on the existing Dask cluster at ADDRESS (tcp://host:port)")
+    ev.add_argument("--coordinator", metavar="HOST:PORT",
+                    help="one JAX run over several processes (jax.distributed): process 0's "
+                         "address; start the same command in every process")
+    ev.add_argument("--num-processes", type=_number(int, 2), metavar="N",
+                    help="the run's number of processes (with --coordinator)")
+    ev.add_argument("--process-id", type=NATURAL, metavar="I",
+                    help="this process's index, 0..N-1; process 0 alone writes the folder")
     _overrides(ev)
     ev.set_defaults(run=cmd_evolve)
 

@@ -256,3 +256,25 @@ def test_a_worker_that_cannot_score_is_one_line_and_leaves_no_half_run(tmp_path,
                        "ModuleNotFoundError: No module named 'antjax'; the run folder keeps "
                        "its last checkpoint (--resume it)")
     assert not (tmp_path / "run").exists()
+
+
+def test_a_worker_that_cannot_evolve_a_run_stops_the_study_with_one_line(tmp_path, monkeypatch,
+                                                                         capsys):
+    """A study task whose worker raises (here: it cannot import antjax) stops the study with
+    one line naming the run and the worker's error, exit 69 (the finished runs are kept)."""
+    from distributed import Client, LocalCluster
+
+    from antjax.experiments.common import script_exit_code
+
+    def cannot_import(config, overrides, folder, generations):
+        raise ModuleNotFoundError("No module named 'antjax'")
+
+    monkeypatch.setattr(cluster, "evolve_run", cannot_import)  # threads of this process below
+    folder = tmp_path / "runs" / "base" / "seed-0"
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=":0") as local, \
+            Client(local) as threads:
+        rc = script_exit_code(lambda: cluster.evolve_on(threads, [(None, [], folder, 3)], None))
+    assert rc == 69
+    assert capsys.readouterr().err.strip() == (
+        f"error: a worker failed to evolve a run (evolve-{folder}): ModuleNotFoundError: No "
+        "module named 'antjax'; run the same command again to go on")

@@ -127,7 +127,7 @@ def estimate(controller: Policy, params: WorldParams, phenotype, population: int
 
 def free_bytes() -> tuple[int, str]:
     """(bytes free for an evaluation, where the figure comes from: "device" or "host")."""
-    stats = jax.devices()[0].memory_stats()
+    stats = jax.local_devices()[0].memory_stats()  # this process's (jax.devices() spans all)
     if stats and "bytes_limit" in stats:
         return stats["bytes_limit"] - stats.get("bytes_in_use", 0), "device"
     try:

@@ -88,8 +88,15 @@ def shard_population(state):
     if len(devices) == 1 or p % len(devices):
         return state
     by_pop = NamedSharding(Mesh(np.array(devices), ("pop",)), P("pop"))
-    return dataclasses.replace(state, population=jax.device_put(state.population, by_pop),
-                               fitness=jax.device_put(state.fitness, by_pop))
+
+    def placed(x):
+        """``x`` (held whole by this process) as a global array sharded by ``by_pop``: each
+        process places its own devices' slices (several processes: ``jax.distributed``)."""
+        x = np.asarray(x)
+        return jax.make_array_from_callback(x.shape, by_pop, lambda index: x[index])
+
+    return dataclasses.replace(state, population=jax.tree_util.tree_map(placed, state.population),
+                               fitness=placed(state.fitness))
 
 
 class Calls(NamedTuple):

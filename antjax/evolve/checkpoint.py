@@ -31,6 +31,7 @@ import numpy as np
 import orbax.checkpoint as ocp
 
 from antjax.evolve.faults import fault_point
+from antjax.evolve.processes import check_writer
 
 _FORMAT = 1
 LIST_TRIES = 5  # listings of the steps before a step vanishing under them is an error
@@ -156,8 +157,13 @@ class CheckpointStore:
         if self._opened is None:
             self.directory.mkdir(parents=True, exist_ok=True)
             # Pruning is done here, by step number: orbax's max_to_keep prunes by save time.
+            # Each process uses orbax alone (in a multi-process run only process 0 writes,
+            # and the others only read: antjax.evolve.processes), so none waits on a barrier.
+            alone = ocp.options.MultiprocessingOptions(primary_host=jax.process_index(),
+                                                       active_processes={jax.process_index()})
             self._opened = ocp.CheckpointManager(
-                self.directory, options=ocp.CheckpointManagerOptions(create=True))
+                self.directory, options=ocp.CheckpointManagerOptions(
+                    create=True, multiprocessing_options=alone))
         return self._opened
 
     def steps(self) -> list[int]:
@@ -179,6 +185,7 @@ class CheckpointStore:
         may call it (a reader would delete a save in flight). Returns their names."""
         if not self.directory.is_dir():
             return []
+        check_writer(self.directory)
         leftovers = sorted(p for p in self.directory.iterdir() if TMP_MARK in p.name)
         for p in leftovers:
             if p.is_dir() and not p.is_symlink():
@@ -189,7 +196,9 @@ class CheckpointStore:
 
     def save(self, step: int, state, meta: dict) -> None:
         """Write ``state`` (a pytree of arrays, or a :class:`Document`) and ``meta`` as
-        ``step``; durable when this returns."""
+        ``step``; durable when this returns. Only a run's writer process saves
+        (``processes.check_writer``)."""
+        check_writer(self.directory)
         step = int(step)
         document = state if isinstance(state, Document) else None
         paths, leaves, _ = _flatten(() if document is not None else state)

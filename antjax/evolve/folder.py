@@ -42,6 +42,7 @@ import numpy as np
 
 from antjax.config import RunConfig, load_run, to_toml
 from antjax.evolve.faults import fault_point
+from antjax.evolve.processes import check_writer
 
 CONFIG_FILE, METRICS_FILE, CHECKPOINTS = "config.toml", "metrics.jsonl", "checkpoints"
 # meta["tissue_arithmetic"] of every checkpoint written since SPEC §6.8 (genes on the grid)
@@ -109,7 +110,9 @@ def check_no_links(folder: str | Path) -> None:
 
 def _exclusive(path: Path) -> int:
     """A descriptor of ``path``, a new file created exclusively (never a link's target): a
-    leftover of a crashed writer of the same name is removed first."""
+    leftover of a crashed writer of the same name is removed first. Only a run's writer
+    process creates files (``processes.check_writer``)."""
+    check_writer(path)
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW
     try:
         return os.open(path, flags, 0o644)
@@ -192,6 +195,7 @@ def append_metrics(path: str | Path, metrics: dict, seconds: float) -> None:
     symbolic link is refused (``LinkRefused``), not followed."""
     line = {k: np.asarray(v).item() for k, v in metrics.items()} | {"seconds": seconds}
     path = _metrics_path(path)
+    check_writer(path)
     fault_point("metrics", path)
     try:
         fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW, 0o644)
@@ -293,6 +297,7 @@ def truncate_metrics(path: str | Path, generation: int) -> None:
 
 def clear_metrics(path: str | Path) -> None:
     """Remove a metrics.jsonl (a run that starts from generation 0)."""
+    check_writer(_metrics_path(path))
     _metrics_path(path).unlink(missing_ok=True)
 
 
@@ -367,6 +372,7 @@ def _open_lock(path: Path) -> tuple[int, bool]:
     following a link, else a new one created exclusively (never a link's target). A link,
     a hard-linked file or anything but a plain file there is refused (``LinkRefused``): the
     holder writes into the lock, which must not land outside the results tree."""
+    check_writer(path)
     while True:
         try:
             fd, created = os.open(path, os.O_RDWR | os.O_NOFOLLOW), False

@@ -22,6 +22,7 @@ import jax
 
 from antjax.config import RunConfig
 from antjax.evolve import folder as run_folder
+from antjax.evolve import processes
 from antjax.evolve.checkpoint import CheckpointError, GracefulExit
 
 
@@ -64,6 +65,10 @@ class Run:
         return {} if self.config is None else {"config_hash": run_folder.config_hash(self.config)}
 
     def save(self, state) -> None:
+        """Checkpoint ``state`` (every process gathers it; the writer saves it)."""
+        state = processes.host(state)
+        if not processes.is_writer():
+            return
         gen = int(state.generation)
         self.store.save(gen, state, {"generation": gen, **self._config_hash(),
                                      "saved_at": time.time(),
@@ -106,7 +111,8 @@ class Run:
             return
 
     def log(self, metrics: dict, seconds: float) -> None:
-        run_folder.append_metrics(self.metrics_path, metrics, seconds)
+        if processes.is_writer():
+            run_folder.append_metrics(self.metrics_path, metrics, seconds)
 
     def generation(self, asked):
         """(scored state, metrics) of an asked ``(population, pending state)``."""
@@ -116,7 +122,8 @@ class Run:
 
     def start(self, generations: int, progress=sys.stderr, on_stop=None):
         """Score the initial population, checkpoint it as generation 0, then evolve."""
-        run_folder.clear_metrics(self.metrics_path)
+        if processes.is_writer():
+            run_folder.clear_metrics(self.metrics_path)
         with GracefulExit(progress) as stop:
             t0 = time.perf_counter()
             state, metrics = self.generation(self.calls.ask_init(jax.random.key(self.seed)))
@@ -155,7 +162,8 @@ class Run:
                 print(f"{self.folder} has no checkpoint yet: starting it from generation 0",
                       file=progress)
             return self.start(generations, progress, on_stop)
-        run_folder.truncate_metrics(self.metrics_path, int(state.generation))
+        if processes.is_writer():
+            run_folder.truncate_metrics(self.metrics_path, int(state.generation))
         return self.evolve(state, generations, progress, on_stop)
 
     def resume(self, generations: int, progress=sys.stderr, on_stop=None):

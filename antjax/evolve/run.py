@@ -12,6 +12,7 @@ is stopped before its generation-0 checkpoint is removed again.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import shutil
 import sys
@@ -21,6 +22,7 @@ import jax
 
 from antjax.config import RunConfig
 from antjax.engine import memory
+from antjax.evolve import processes
 from antjax.evolve.checkpoint import check_directory
 from antjax.evolve.folder import (
     CHECKPOINTS,
@@ -84,6 +86,9 @@ def start(run: RunConfig, folder: str | Path, generations: int | None = None,
     after a SIGINT / SIGTERM stopped and saved the run."""
     folder = Path(folder)
     run = _with_generations(run, generations)
+    if not processes.is_writer():  # process 0 checks, locks and writes the folder
+        return _run_of(folder, run, _checked_algorithm(run)).start(run.ga.generations,
+                                                                     None, on_stop)
     _check_new_folder(folder)
     algorithm = _checked_algorithm(run)
     with locked(folder, wait=False) as lock:
@@ -148,14 +153,16 @@ def resume(folder: str | Path, generations: int | None = None, overrides: list[s
     algorithm = _checked_algorithm(run)
     if run != _with_generations(saved, run.ga.generations):  # forced overrides
         _check_same_state(make_algorithm(saved), algorithm)
-    with locked(folder, wait=False):
+    writer = processes.is_writer()  # the other processes of a run only read the folder
+    with locked(folder, wait=False) if writer else contextlib.nullcontext():
         r = _run_of(folder, run, algorithm)
-        r.store.clean_temporaries()  # steps a killed writer left unfinished
+        if writer:
+            r.store.clean_temporaries()  # steps a killed writer left unfinished
         state = r.restore()
         done = -1 if state is None else int(state.generation)
         if run.ga.generations < done:
             raise ValueError(f"--generations {run.ga.generations} is below the {done} "
                              f"generations {folder} has done: give at least {done}")
-        if run != saved:
+        if run != saved and writer:
             write_config(folder, run)
         return r.continue_from(state, run.ga.generations, progress, on_stop)

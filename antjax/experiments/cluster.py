@@ -17,9 +17,12 @@ it is imported only when a cluster is asked for.
 from __future__ import annotations
 
 import contextlib
+import os
 import socket
 import time
 from pathlib import Path
+
+from antjax.engine.placement import ClusterFailure
 
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}  # one core per worker process
 CONNECT_TIMEOUT_S = 30  # an existing scheduler that does not answer in this time: one error
@@ -31,6 +34,9 @@ def connect(workers: int | None = None, scheduler: str | None = None):
     (``tcp://host:port``). The caller closes it (``client.close()``, and its ``cluster``)."""
     if (workers is None) == (scheduler is None):
         raise ValueError("give either --workers N or --scheduler ADDRESS")
+    # Dask's own progress lines (cluster start, every connection) at WARNING, not INFO: the
+    # study prints its own; set before distributed is imported, and inherited by workers.
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "warning")
     try:
         from distributed import Client, LocalCluster
     except ImportError:  # the optional extra is missing
@@ -45,7 +51,8 @@ def connect(workers: int | None = None, scheduler: str | None = None):
     if workers < 1:
         raise ValueError(f"--workers = {workers} is not allowed: must be >= 1")
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, env=WORKER_ENV)
+                           dashboard_address=":0",  # a free port (None: 8787, warning if taken)
+                           env=WORKER_ENV)
     return Client(cluster)
 
 
@@ -93,12 +100,20 @@ def evolve_on(client, jobs: list[tuple[str | None, list[str], Path, int]], progr
     whose worker died)."""
     from distributed import as_completed
 
+    from antjax.experiments.common import Interrupted
+
     futures = [client.submit(evolve_run, config, list(overrides), str(folder), generations,
                              key=f"evolve-{folder}", pure=False)
                for config, overrides, folder, generations in jobs]
     t0, done, evolved = time.perf_counter(), 0, 0
     for future in as_completed(futures):
-        result = future.result()
+        try:
+            result = future.result()
+        except (Interrupted, ValueError):  # a stopped run, a refused config: as serially
+            raise
+        except Exception as err:  # the worker's own failure, e.g. it cannot import antjax
+            raise ClusterFailure(f"a worker failed to evolve a run ({future.key}): "
+                                 f"{type(err).__name__}: {err}") from None
         check_visible(Path(result["folder"]), result["generations"], result["host"])
         done += 1
         evolved += result["evolved"]

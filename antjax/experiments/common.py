@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from antjax.config import load_run
+from antjax.engine.placement import ClusterFailure
 from antjax.evolve import champion as champions
 from antjax.evolve import folder as run_folder
 from antjax.evolve import run as runs
@@ -57,7 +58,8 @@ def write_json(path: Path, data: dict) -> None:
 
 def script_exit_code(job) -> int:
     """Run an experiment script's ``job()``; its exit code, with one-line messages for bad
-    input (2) and for an interrupted run (130; the same command resumes it)."""
+    input (2), a cluster's failure (69) and an interrupted run (130; the same command
+    resumes it)."""
     try:
         job()
     except Interrupted as err:
@@ -66,4 +68,7 @@ def script_exit_code(job) -> int:
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except ClusterFailure as err:  # a worker's own failure: the finished runs are kept
+        print(f"error: {err}; run the same command again to go on", file=sys.stderr)
+        return 69
     return 0
