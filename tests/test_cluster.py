@@ -278,3 +278,28 @@ def test_a_worker_that_cannot_evolve_a_run_stops_the_study_with_one_line(tmp_pat
     assert capsys.readouterr().err.strip() == (
         f"error: a worker failed to evolve a run (evolve-{folder}): ModuleNotFoundError: No "
         "module named 'antjax'; run the same command again to go on")
+
+
+_RELEASE = threading.Event()  # lets the stuck task below finish
+
+
+def _stuck() -> bool:
+    return _RELEASE.wait(60)
+
+
+def test_waiting_on_a_cluster_always_ends():
+    """``placement.as_done`` yields tasks as they finish, and stops with one clear error when
+    they are not done in time or the cluster has had no workers for too long."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=":0") as local, \
+            Client(local) as threads:
+        quick = threads.submit(lambda: 1, pure=False)
+        stuck = threads.submit(_stuck, pure=False)
+        with pytest.raises(placement.ClusterFailure,
+                           match="did not finish its tasks within 0.5 s"):
+            assert [f.result() for f in placement.as_done(threads, [quick, stuck], 0.5)] == [1]
+        with pytest.raises(placement.ClusterFailure, match="has had no workers for 0.5 s"):
+            list(placement.as_done(_Threads(), [stuck], workerless_s=0.5))
+        _RELEASE.set()
+        assert [f.result() for f in placement.as_done(threads, [stuck, quick])] == [True, 1]

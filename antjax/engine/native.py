@@ -364,17 +364,12 @@ def host_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, o
                 neat_nets[-1]), wc, lp_ld, *worlds, start, orders, behaviour_orders[lo:hi],
                 given)
 
-    from distributed import wait  # only with a spread: Dask is an optional dependency
-
     futures = [spread.client.submit(chunk_counts, *chunk(lo, hi), pure=False)
                for lo, hi in spread.chunks(p)]
+    for _ in placement.as_done(spread.client, futures, spread.timeout_s):
+        pass
     try:
-        wait(futures, timeout=spread.timeout_s)
-    except TimeoutError:
-        raise placement.ClusterFailure(f"the cluster's workers did not score a generation's "
-                                       f"chunks within {spread.timeout_s:g} s") from None
-    try:
-        return np.concatenate(spread.client.gather(futures), axis=0)
+        return np.concatenate([f.result() for f in futures], axis=0)
     except Exception as err:  # a worker's own error (e.g. it cannot import antjax)
         raise placement.ClusterFailure(f"a worker failed to score a chunk of the population: "
                                        f"{type(err).__name__}: {err}") from None

@@ -16,9 +16,12 @@ from __future__ import annotations
 
 import contextlib
 import math
+import time
 from dataclasses import dataclass
 
 CHUNK_TIMEOUT_S = 3600.0  # one generation's chunks not scored in this time: one clear error
+WORKERLESS_TIMEOUT_S = 120.0  # a cluster without a single worker for this long: one error
+POLL_S = 1.0  # how often a wait looks at the cluster's workers
 
 
 @dataclass(frozen=True)
@@ -53,6 +56,33 @@ def failure_in(err: BaseException) -> str | None:
     tag = f"{ClusterFailure.__name__}: "
     lines = [line for line in str(err).splitlines() if tag in line]
     return lines[-1].split(tag, 1)[1].strip() if lines else None
+
+
+def as_done(client, futures: list, timeout_s: float | None = None,
+            workerless_s: float = WORKERLESS_TIMEOUT_S):
+    """``futures`` as they finish (Dask's), never a wait without end: a
+    :class:`ClusterFailure` when they are not all done within ``timeout_s`` (None: no limit)
+    or the cluster has had no worker for ``workerless_s`` (all lost, none coming back)."""
+    from distributed import wait  # Dask is an optional dependency: imported when used
+
+    pending, t0 = set(futures), time.monotonic()
+    no_workers_since = None
+    while pending:
+        try:
+            done = wait(pending, timeout=POLL_S, return_when="FIRST_COMPLETED").done
+        except TimeoutError:  # none finished in this poll
+            done = set()
+        pending -= done
+        yield from (f for f in futures if f in done)
+        now = time.monotonic()
+        if timeout_s is not None and pending and now - t0 > timeout_s:
+            raise ClusterFailure(f"the cluster did not finish its tasks within {timeout_s:g} s")
+        if sum(client.nthreads().values()):
+            no_workers_since = None
+        elif no_workers_since is None:
+            no_workers_since = now
+        elif pending and now - no_workers_since > workerless_s:
+            raise ClusterFailure(f"the cluster has had no workers for {workerless_s:g} s")
 
 
 _CURRENT: list[Spread] = []  # innermost last; module-wide: XLA may call back on any thread

@@ -22,7 +22,7 @@ import socket
 import time
 from pathlib import Path
 
-from antjax.engine.placement import ClusterFailure
+from antjax.engine.placement import ClusterFailure, as_done
 
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}  # one core per worker process
 CONNECT_TIMEOUT_S = 30  # an existing scheduler that does not answer in this time: one error
@@ -97,16 +97,15 @@ def evolve_on(client, jobs: list[tuple[str | None, list[str], Path, int]], progr
     """Run every job (config, overrides, folder, generations) as one Dask task and wait for
     all; one line per finished run to ``progress`` (runs done / total, generations per second
     over the cluster, ETA). A task's error is raised here (after Dask's own retries of a task
-    whose worker died)."""
-    from distributed import as_completed
-
+    whose worker died), and a cluster left without workers stops the study
+    (``placement.as_done``)."""
     from antjax.experiments.common import Interrupted
 
     futures = [client.submit(evolve_run, config, list(overrides), str(folder), generations,
                              key=f"evolve-{folder}", pure=False)
                for config, overrides, folder, generations in jobs]
     t0, done, evolved = time.perf_counter(), 0, 0
-    for future in as_completed(futures):
+    for future in as_done(client, futures):
         try:
             result = future.result()
         except (Interrupted, ValueError):  # a stopped run, a refused config: as serially
