@@ -14,6 +14,7 @@
     python scripts/experiment.py fig8 --set world.behaviours=primitives   # as in the paper
     python scripts/experiment.py all --workers 2      # runs as Dask tasks, 2 local workers
     python scripts/experiment.py all --scheduler tcp://head:8786   # on an existing cluster
+    python scripts/experiment.py all --slurm 20       # on 20 SLURM jobs (dask-jobqueue)
 
 Every experiment is made of ordinary run folders under OUT/runs/<condition>/seed-<k>, shared
 between experiments (Fig. 5, 8 and 9 use the same robot-count runs). Interrupt it at any time
@@ -56,11 +57,15 @@ def main(argv: list[str] | None = None) -> int:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run them on the existing Dask cluster at ADDRESS (tcp://host:port); "
                             "its workers must see --out")
+    where.add_argument("--slurm", type=int, metavar="JOBS",
+                       help="run them on JOBS SLURM jobs of one worker each (dask-jobqueue; "
+                            "queue, account, memory, walltime from ~/.config/dask/"
+                            "jobqueue.yaml); the jobs' nodes must see --out")
     args = ap.parse_args(argv)
 
     def job():
-        on_cluster = args.workers is not None or args.scheduler is not None
-        with (cluster.session(args.workers, args.scheduler) if on_cluster
+        on_cluster = any(x is not None for x in (args.workers, args.scheduler, args.slurm))
+        with (cluster.session(args.workers, args.scheduler, args.slurm) if on_cluster
               else contextlib.nullcontext()) as client:
             study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
                           progress=None if args.quiet else sys.stderr, client=client)

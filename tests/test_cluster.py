@@ -303,3 +303,31 @@ def test_waiting_on_a_cluster_always_ends():
             list(placement.as_done(_Threads(), [stuck], workerless_s=0.5))
         _RELEASE.set()
         assert [f.result() for f in placement.as_done(threads, [stuck, quick])] == [True, 1]
+
+
+def test_slurm_jobs_are_one_single_threaded_worker_each(monkeypatch):
+    """``--slurm JOBS``: dask-jobqueue's job script asks for one core and exports the
+    one-thread settings, and JOBS jobs are asked for (nothing is submitted here: no SLURM)."""
+    pytest.importorskip("dask_jobqueue")
+    import dask
+    from dask_jobqueue import SLURMCluster
+
+    asked = []
+    monkeypatch.setattr(SLURMCluster, "scale", lambda self, jobs: asked.append(jobs))
+    with dask.config.set({"jobqueue.slurm.memory": "4GB", "jobqueue.slurm.walltime": "02:00:00",
+                          "jobqueue.slurm.queue": "cpu"}):
+        slurm = cluster.slurm_cluster(3)
+        try:
+            script = slurm.job_script()  # made from the settings when it is asked for
+        finally:
+            slurm.close()
+    assert asked[0] == 3  # (closing scales to 0)
+    for line in ("#SBATCH --cpus-per-task=1", "#SBATCH -p cpu", "#SBATCH -t 02:00:00",
+                 "export NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1"):
+        assert line in script.splitlines(), line
+    assert "--nthreads 1" in script
+    with pytest.raises(ValueError, match="--slurm = 0 is not allowed: must be >= 1"):
+        cluster.slurm_cluster(0)
+    with pytest.raises(ValueError, match="give one of --workers N, --scheduler ADDRESS or "
+                                         "--slurm JOBS"):
+        cluster.connect(workers=2, slurm=3)

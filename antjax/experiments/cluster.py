@@ -28,12 +28,16 @@ WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}  # one core per 
 CONNECT_TIMEOUT_S = 30  # an existing scheduler that does not answer in this time: one error
 
 
-def connect(workers: int | None = None, scheduler: str | None = None):
+def connect(workers: int | None = None, scheduler: str | None = None,
+            slurm: int | None = None):
     """A Dask client: on a new local cluster of ``workers`` single-threaded worker processes
-    (their numba and BLAS on one core each), or on the existing cluster at ``scheduler``
-    (``tcp://host:port``). The caller closes it (``client.close()``, and its ``cluster``)."""
-    if (workers is None) == (scheduler is None):
-        raise ValueError("give either --workers N or --scheduler ADDRESS")
+    (their numba and BLAS on one core each), on the existing cluster at ``scheduler``
+    (``tcp://host:port``), or on ``slurm`` SLURM jobs of one such worker each (dask-jobqueue;
+    the queue, account, memory and walltime come from Dask's ``jobqueue.slurm`` settings,
+    e.g. ``~/.config/dask/jobqueue.yaml``). The caller closes it (``client.close()``, and its
+    ``cluster``)."""
+    if sum(x is not None for x in (workers, scheduler, slurm)) != 1:
+        raise ValueError("give one of --workers N, --scheduler ADDRESS or --slurm JOBS")
     # Dask's own progress lines (cluster start, every connection) at WARNING, not INFO: the
     # study prints its own; set before distributed is imported, and inherited by workers.
     os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "warning")
@@ -48,6 +52,8 @@ def connect(workers: int | None = None, scheduler: str | None = None):
         except (OSError, TimeoutError) as err:
             raise ValueError(f"scheduler {scheduler} did not answer within "
                              f"{CONNECT_TIMEOUT_S} s ({err})") from None
+    if slurm is not None:
+        return Client(slurm_cluster(slurm))
     if workers < 1:
         raise ValueError(f"--workers = {workers} is not allowed: must be >= 1")
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -56,10 +62,28 @@ def connect(workers: int | None = None, scheduler: str | None = None):
     return Client(cluster)
 
 
+def slurm_cluster(jobs: int):
+    """A dask-jobqueue ``SLURMCluster`` asking for ``jobs`` jobs of one core and one
+    single-threaded worker each (``WORKER_ENV`` exported in the job script); everything else
+    from Dask's ``jobqueue.slurm`` settings."""
+    if jobs < 1:
+        raise ValueError(f"--slurm = {jobs} is not allowed: must be >= 1")
+    try:
+        from dask_jobqueue import SLURMCluster
+    except ImportError:
+        raise ValueError("--slurm needs dask-jobqueue: pip install 'antjax[cluster]'") from None
+    exports = " ".join(f"{k}={v}" for k, v in WORKER_ENV.items())
+    cluster = SLURMCluster(cores=1, processes=1, job_script_prologue=[f"export {exports}"],
+                           scheduler_options={"dashboard_address": ":0"})
+    cluster.scale(jobs=jobs)
+    return cluster
+
+
 @contextlib.contextmanager
-def session(workers: int | None = None, scheduler: str | None = None):
-    """:func:`connect`'s client for the block; closed after it (with its local cluster)."""
-    client = connect(workers, scheduler)
+def session(workers: int | None = None, scheduler: str | None = None,
+            slurm: int | None = None):
+    """:func:`connect`'s client for the block; closed after it (with its cluster)."""
+    client = connect(workers, scheduler, slurm)
     try:
         yield client
     finally:
