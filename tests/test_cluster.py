@@ -245,7 +245,7 @@ def test_a_worker_that_cannot_score_is_one_line_and_leaves_no_half_run(tmp_path,
 
     monkeypatch.setattr(native, "chunk_counts", cannot_import)  # threads of this process below
     with LocalCluster(n_workers=2, processes=False, dashboard_address=None) as local:
-        monkeypatch.setattr(cluster, "connect", lambda workers, scheduler: Client(local))
+        monkeypatch.setattr(cluster, "connect", lambda *where: Client(local))
         rc = cli.main(["evolve", str(QUICK), "--out", str(tmp_path / "run"), "--generations", "2",
                        "--no-render", "--workers", "2", "--set", 'controller="fc"',
                        "--set", 'evaluation.engine="native"', "--set", "ga.population=4",
