@@ -50,19 +50,31 @@ def _two_processes(folder: Path, generations: int, resume: bool = False) -> list
     return results
 
 
+def _single(folder: Path, generations: int) -> Path:
+    runs.start(tiny("controller=\"fc\"", "evaluation.engine=\"auto\""), folder, generations,
+               progress=None)
+    return folder
+
+
 def test_a_run_over_two_processes_is_the_single_process_run(tmp_path):
-    """Started for 2 generations and resumed to 4 by two processes (a checkpoint every 2):
-    metrics, checkpoint steps and the newest state's bytes equal one process's 4-generation
-    run; process 1 reports only which process it was."""
-    single = tmp_path / "single"
-    runs.start(tiny("controller=\"fc\"", "evaluation.engine=\"auto\""), single, 4, progress=None)
+    """Two processes, 2 generations (a checkpoint every 2): metrics, checkpoint steps and the
+    newest state's bytes equal one process's run; process 1 reports only which it was."""
     both = tmp_path / "both"
-    first = _two_processes(both, 2)
-    assert first[1] == {"run": str(both), "process": 1}
-    assert first[0]["generation"] == 2
-    _two_processes(both, 4, resume=True)
-    assert crashtest.fingerprint(both) == crashtest.fingerprint(single)
+    results = _two_processes(both, 2)
+    assert results[1] == {"run": str(both), "process": 1}
+    assert results[0]["generation"] == 2
+    assert crashtest.fingerprint(both) == crashtest.fingerprint(_single(tmp_path / "one", 2))
     assert not run_folder.lock_path(both).exists()
+
+
+@pytest.mark.slow
+def test_a_run_over_two_processes_resumes_as_the_single_process_run(tmp_path):
+    """Started for 2 generations and resumed to 4 by two processes: the single-process
+    4-generation run, byte for byte."""
+    both = tmp_path / "both"
+    _two_processes(both, 2)
+    _two_processes(both, 4, resume=True)
+    assert crashtest.fingerprint(both) == crashtest.fingerprint(_single(tmp_path / "one", 4))
 
 
 @pytest.fixture
