@@ -11,6 +11,7 @@
     python scripts/experiment.py all --out results           # every one of them
     python scripts/experiment.py fig5 fig9 --out results     # several, in this order
     python scripts/experiment.py fig5 --scale paper          # the paper's budget (a GPU job)
+    python scripts/experiment.py all --seeds 20 --status     # runs finished so far, per condition
     python scripts/experiment.py fig8 --set world.behaviours=primitives   # as in the paper
     python scripts/experiment.py all --workers 2      # runs as Dask tasks, 2 local workers
     python scripts/experiment.py all --scheduler tcp://head:8786   # on an existing cluster
@@ -50,6 +51,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="config override for every run of the study (repeatable), e.g. "
                          "world.behaviours=primitives; its runs get their own folders")
     ap.add_argument("--quiet", action="store_true", help="no per-generation progress lines")
+    ap.add_argument("--status", action="store_true",
+                    help="print how many runs of each condition are finished, evolve nothing")
     where = ap.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N",
                        help="run the study's runs as Dask tasks on a local cluster of N worker "
@@ -64,6 +67,17 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     def job():
+        if args.status:
+            study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
+                          progress=None)
+            names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
+            status = study.status([c for name in names for c in CONDITIONS[name](study)])
+            for name, s in status.items():
+                print(f"{s['finished']:3d} / {s['seeds']} finished, {s['started']} started  "
+                      f"{name}")
+            done = sum(s["finished"] for s in status.values())
+            print(f"{done} / {sum(s['seeds'] for s in status.values())} runs finished")
+            return
         on_cluster = any(x is not None for x in (args.workers, args.scheduler, args.slurm))
         with (cluster.session(args.workers, args.scheduler, args.slurm) if on_cluster
               else contextlib.nullcontext()) as client:

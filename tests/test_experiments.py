@@ -903,3 +903,15 @@ def test_a_study_refuses_a_folder_of_code_with_other_bits(tmp_path, monkeypatch)
     monkeypatch.setattr(study_module, "recorded_bits", lambda: theirs)
     with pytest.raises(ValueError, match="must not mix code versions"):
         Study(out, TINY, config=None, progress=None)
+
+
+def test_status_counts_finished_and_started_runs_without_evolving(study, tmp_path, monkeypatch):
+    s, _ = study
+    clone = _committed_copy(s.out, tmp_path / "clone")
+    (clone / "runs" / "world.n_robots=2" / "seed-1" / "champion.npz").unlink()  # not finished
+    monkeypatch.setattr(run_module, "start", None)  # evolving anything would fail
+    again = Study(clone, TINY, config=None, progress=None)
+    conditions = paper.CONDITIONS["fig5"](again)
+    assert again.status(conditions + conditions[:1]) == {  # each folder once
+        "world.n_robots=1": {"finished": 2, "started": 0, "seeds": 2},
+        "world.n_robots=2": {"finished": 1, "started": 1, "seeds": 2}}

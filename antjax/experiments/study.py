@@ -196,6 +196,23 @@ class Study:
                                          folder, self.scale.generations))
         cluster.evolve_on(self.client, list(jobs.values()), self.progress)
 
+    def status(self, conditions: list[list[str]]) -> dict[str, dict[str, int]]:
+        """How far the study's runs are, read from their folders (nothing is evolved or
+        written): per condition folder (each once), its finished runs (all generations and an
+        exported champion), the runs started but not finished, and the seeds asked for."""
+        out: dict[str, dict[str, int]] = {}
+        for overrides in conditions:
+            folders = [self.folder(overrides, seed) for seed in range(self.seeds)]
+            name = folders[0].parent.name
+            if name in out:
+                continue
+            done = sum(run_folder.is_run(f)
+                       and run_folder.last_generation(f) >= self.scale.generations
+                       and champions.exported_generation(f) is not None for f in folders)
+            started = sum(run_folder.is_run(f) for f in folders) - done
+            out[name] = {"finished": done, "started": started, "seeds": self.seeds}
+        return out
+
     def _free_seeds_evolved(self, overrides: list[str]) -> list[int]:
         """Evolve the seeds of a condition that no other process holds; the busy ones."""
         busy = []
