@@ -71,7 +71,12 @@ def main(argv: list[str] | None = None) -> int:
             study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
                           progress=None)
             names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
-            status = study.status([c for name in names for c in CONDITIONS[name](study)])
+            status = {}
+            for name in names:
+                view = study.for_experiment(name)
+                for folder, s in view.status(CONDITIONS[name](view)).items():
+                    if s["seeds"] >= status.get(folder, s)["seeds"]:
+                        status[folder] = s  # a folder shared by experiments: the most seeds
             for name, s in status.items():
                 print(f"{s['finished']:3d} / {s['seeds']} finished, {s['started']} started  "
                       f"{name}")
@@ -84,7 +89,9 @@ def main(argv: list[str] | None = None) -> int:
             study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
                           progress=None if args.quiet else sys.stderr, client=client)
             names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
-            study.evolve([c for name in names for c in CONDITIONS[name](study)])
+            for name in names:  # every free run of every experiment before any summary
+                view = study.for_experiment(name)
+                view.evolve(CONDITIONS[name](view))
             for name in names:
                 run_experiment(name, study)
                 print(f"{name}: wrote {study.out / name}.json", flush=True)

@@ -29,15 +29,15 @@ from antjax.experiments.report import render
 from antjax.experiments.study import SCALES
 
 
-def made_at(result: dict, scale: str) -> bool:
-    """Whether ``result`` was made at ``scale`` as the scale is defined now (a study's own
-    scale, not in ``SCALES``, by its name only)."""
+def made_at(result: dict, scale: str, name: str) -> bool:
+    """Whether ``result`` of experiment ``name`` was made at ``scale`` as the scale is
+    defined now (a study's own scale, not in ``SCALES``, by its name only)."""
     want = SCALES.get(scale)
     if want is None:
         return result.get("scale") == scale
     return (result.get("scale") == scale and "budget" in result
             and (result.get("seeds"), result.get("generations"), result.get("held_out"))
-            == (want.seeds, want.generations, want.held_out))
+            == (want.seeds_for(name), want.generations, want.held_out))
 
 
 def _folders(tree) -> list[str]:
@@ -76,14 +76,14 @@ def main(argv: list[str] | None = None) -> int:
         copied = figures / f"{name}_{args.scale}.json"
         png = figures / f"{name}_{args.scale}.png"
         fresh = json.loads(path.read_text()) if path.exists() else None
-        if fresh is not None and made_at(fresh, args.scale):
+        if fresh is not None and made_at(fresh, args.scale, name):
             write_json(copied, fresh | {"evolution": evolution_time(fresh)})
             if (src / f"{name}.png").exists():
                 shutil.copyfile(src / f"{name}.png", png)
         if not copied.exists():
             continue
         result = json.loads(copied.read_text())
-        if made_at(result, args.scale):
+        if made_at(result, args.scale, name):
             results[name] = result | ({"png_name": png.name} if png.exists() else {})
         else:
             print(f"left out {copied} (made at an older definition of --scale {args.scale}); "

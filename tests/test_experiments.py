@@ -480,7 +480,8 @@ def test_report_renders_the_experiments_json(study, tmp_path):
     from antjax.experiments import report
 
     s, _ = study
-    results = {p.stem: json.loads(p.read_text()) for p in s.out.glob("*.json")}
+    results = {p.stem: json.loads(p.read_text()) for p in s.out.glob("*.json")
+               if p.stem in report.SECTIONS}  # not the study's bits.json
     assert "fig5" in results  # the fixture ran it; others when their tests ran first
     text = report.render(results)
     fig5 = results["fig5"]
@@ -915,3 +916,30 @@ def test_status_counts_finished_and_started_runs_without_evolving(study, tmp_pat
     assert again.status(conditions + conditions[:1]) == {  # each folder once
         "world.n_robots=1": {"finished": 2, "started": 0, "seeds": 2},
         "world.n_robots=2": {"finished": 1, "started": 1, "seeds": 2}}
+
+
+def test_a_scale_gives_each_experiment_its_seeds(tmp_path):
+    from antjax.experiments import report
+
+    scale = Scale(seeds=3, generations=1, held_out=4, overrides=TINY.overrides,
+                  experiment_seeds=(("fig5", 5),))
+    s = Study(tmp_path, scale, config=None, progress=None)
+    assert (s.seeds, s.for_experiment("fig5").seeds, s.for_experiment("fig9").seeds) == (3, 5, 3)
+    assert s.seeds == 3  # a view does not change the study
+    asked = Study(tmp_path, scale, config=None, seeds=2, progress=None)
+    assert asked.for_experiment("fig5").seeds == 2  # --seeds is every experiment's
+    cpu20 = study_module.SCALES["cpu20"]
+    assert [cpu20.seeds_for(n) for n in ("fig5", "fig7", "fig10", "table3", "cues")] == [20] * 5
+    assert [cpu20.seeds_for(n) for n in ("fig6", "fig8", "fig9")] == [10] * 3
+    common = {"scale": "cpu20", "generations": 200, "held_out": 1000, "device": "cpu"}
+    header = report._budget({"fig5": common | {"seeds": 20}, "fig8": common | {"seeds": 10},
+                             "cues": common | {"seeds": 20}})[0]
+    assert header == ("Scale `cpu20`: 20 seeds (fig5, cues), 10 seeds (fig8) per condition × "
+                      "200 generations, champions scored on 1000 held-out scenarios, device "
+                      "`cpu`.")
+    spec = importlib.util.spec_from_file_location(
+        "results_report", Path(__file__).parents[1] / "scripts" / "results_report.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    made = common | {"seeds": 20, "budget": {}}
+    assert script.made_at(made, "cpu20", "fig5") and not script.made_at(made, "cpu20", "fig8")

@@ -72,20 +72,26 @@ def test_startup_probe_runs_against_the_kernels():
 def test_experiment_script_evolves_all_named_experiments_before_summarising(tmp_path,
                                                                              monkeypatch):
     """``experiment.py fig9 fig5``: one pass over the free runs of both experiments' conditions
-    comes first, then each experiment in the order named."""
+    (each with its own seeds) comes first, then each experiment in the order named."""
     script = _script("experiment")
     calls = []
 
     class Recording:
         def __init__(self, out, *args, **kwargs):
-            self.out = Path(out)
+            self.out, self.name = Path(out), None
+
+        def for_experiment(self, name):
+            view = Recording(self.out)
+            view.name = name
+            return view
 
         def evolve(self, conditions):
-            calls.append(("evolve", conditions))
+            calls.append(("evolve", self.name, conditions))
 
     monkeypatch.setattr(script, "Study", Recording)
     monkeypatch.setattr(script, "run_experiment", lambda name, study: calls.append(("run", name)))
     assert script.main(["fig9", "fig5", "--out", str(tmp_path), "--quiet"]) == 0
     conditions = script.CONDITIONS
-    assert calls == [("evolve", conditions["fig9"](None) + conditions["fig5"](None)),
+    assert calls == [("evolve", "fig9", conditions["fig9"](None)),
+                     ("evolve", "fig5", conditions["fig5"](None)),
                      ("run", "fig9"), ("run", "fig5")]

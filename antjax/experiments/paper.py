@@ -491,6 +491,7 @@ def run_experiment(name: str, study: Study) -> dict:
     """Run one experiment; writes OUT/NAME.json and OUT/NAME.png (Fig. 6 writes its own)."""
     if name not in EXPERIMENTS:
         raise ValueError(f"experiment {name!r} is not known: choose from {sorted(EXPERIMENTS)}")
+    study = study.for_experiment(name)
     base = study.base
     study.evolve(CONDITIONS[name](study))  # every free run first: processes meet at the end
     result = EXPERIMENTS[name](study) | {"scale": study.scale_name, "seeds": study.seeds,

@@ -646,7 +646,12 @@ SECTIONS = {  # name: (title, body)
 def _budget(results: dict) -> list[str]:
     any_r = next(iter(results.values()))
     b = any_r.get("budget", {})
-    lines = [f"Scale `{any_r['scale']}`: {any_r['seeds']} seeds per condition × "
+    by_seeds: dict[int, list[str]] = {}
+    for name, r in results.items():
+        by_seeds.setdefault(r["seeds"], []).append(name)
+    seeds = (f"{any_r['seeds']} seeds" if len(by_seeds) == 1 else ", ".join(
+        f"{k} seeds ({', '.join(names)})" for k, names in sorted(by_seeds.items(), reverse=True)))
+    lines = [f"Scale `{any_r['scale']}`: {seeds} per condition × "
              f"{any_r['generations']} generations, champions scored on {any_r['held_out']} "
              f"held-out scenarios, device `{any_r['device']}`."]
     if b:

@@ -14,6 +14,7 @@ evaluation settings and the champion's generation.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import json
@@ -41,6 +42,11 @@ class Scale:
     generations: int
     overrides: tuple[str, ...]
     held_out: int
+    experiment_seeds: tuple[tuple[str, int], ...] = ()  # (experiment, seeds): not ``seeds``
+
+    def seeds_for(self, experiment: str) -> int:
+        """Independent runs per condition of ``experiment`` at this scale."""
+        return dict(self.experiment_seeds).get(experiment, self.seeds)
 
 
 SCALES = {
@@ -52,6 +58,12 @@ SCALES = {
     "cpu": Scale(seeds=5, generations=200, held_out=1000, overrides=()),
     # The paper's budget (configs/paper.toml: P 100, 100 scenarios, 300 steps); a GPU job.
     "paper": Scale(seeds=10, generations=200, held_out=1000, overrides=()),
+    # Issue 25's seeds at the cpu scale's generation: 10 per condition, 20 for the cheap
+    # experiments; the same folders, so it reuses the cpu scale's runs as its first seeds
+    # (committed as they finish in the repository's results/, docs/decisions.md).
+    "cpu20": Scale(seeds=10, generations=200, held_out=1000, overrides=(),
+                   experiment_seeds=(("fig5", 20), ("fig7", 20), ("fig10", 20),
+                                     ("table3", 20), ("cues", 20))),
 }
 
 
@@ -144,6 +156,7 @@ class Study:
         self.scale = SCALES[scale] if isinstance(scale, str) else scale
         self.config_path, self.progress = config, progress
         self.client = client  # a Dask client (``cluster.connect``): runs become its tasks
+        self._asked_seeds = seeds  # --seeds: every experiment's, over the scale's own
         self.seeds = seeds or self.scale.seeds
         # Folder names are relative to the scale's base config, not to the study's overrides,
         # so a study with e.g. world.behaviours=primitives never collides with the default one.
@@ -153,6 +166,13 @@ class Study:
         self._champions: dict[tuple[Path, int], champions.Champion] = {}
         self.bits = recorded_bits()
         check_bits(self.out, self.bits, write=False)
+
+    def for_experiment(self, name: str) -> Study:
+        """This study with experiment ``name``'s seeds (``seeds`` when the study was given
+        them, else the scale's for ``name``), sharing the champions loaded so far."""
+        view = copy.copy(self)
+        view.seeds = self._asked_seeds or self.scale.seeds_for(name)
+        return view
 
     def config(self, overrides: list[str], seed: int = 0) -> RunConfig:
         """The resolved config of a condition (scale and study overrides, then the
