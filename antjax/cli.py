@@ -3,6 +3,8 @@
     antjax evolve CONFIG [--set section.key=value ...] [--out DIR] [--generations N]
     antjax evolve --resume DIR [--generations N] [--force --set ...]
     antjax evolve (CONFIG | --resume DIR) --dry-run      (shapes, memory, chunking, engine)
+    antjax evolve … --workers N | --scheduler ADDRESS    (the population on a Dask cluster)
+    antjax evolve … --coordinator HOST:PORT --num-processes N --process-id I   (JAX processes)
     antjax evaluate DIR [--scenarios N] [--robots N] [--beacon on|off] [--timesteps T]
     antjax render DIR [--out FILE.gif] [--scenario K]
     antjax plot DIR
@@ -11,7 +13,8 @@
 
 Bad input (config values, folders, checkpoints) ends with one clear ``antjax: error:`` line and
 exit status 2, never a traceback; a run folder another process is writing, with one line
-naming it and exit status 75. SIGINT / SIGTERM stop ``evolve`` after the current generation,
+naming it and exit status 75; a Dask cluster that did not score a generation, with one line
+and exit status 69. SIGINT / SIGTERM stop ``evolve`` after the current generation,
 saved, with exit status 130 / 143 (a second one stops at once, also 130 / 143).
 """
 
