@@ -38,6 +38,20 @@ from antjax.experiments.paper import CONDITIONS, EXPERIMENTS, run_experiment
 from antjax.experiments.study import SCALES, Study
 
 
+def print_status(views: dict) -> None:
+    """Finished runs per condition folder of the experiments (name: its study view); a
+    folder shared by experiments counts with the most seeds any of them asks for."""
+    status = {}
+    for name, view in views.items():
+        for folder, s in view.status(CONDITIONS[name](view)).items():
+            if s["seeds"] >= status.get(folder, s)["seeds"]:
+                status[folder] = s
+    for folder, s in status.items():
+        print(f"{s['finished']:3d} / {s['seeds']} finished, {s['started']} started  {folder}")
+    done = sum(s["finished"] for s in status.values())
+    print(f"{done} / {sum(s['seeds'] for s in status.values())} runs finished")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("experiments", nargs="+", choices=[*EXPERIMENTS, "all"], metavar="NAME",
@@ -66,31 +80,20 @@ def main(argv: list[str] | None = None) -> int:
                             "jobqueue.yaml); the jobs' nodes must see --out")
     args = ap.parse_args(argv)
 
+    names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
+
     def job():
-        if args.status:
-            study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
-                          progress=None)
-            names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
-            status = {}
-            for name in names:
-                view = study.for_experiment(name)
-                for folder, s in view.status(CONDITIONS[name](view)).items():
-                    if s["seeds"] >= status.get(folder, s)["seeds"]:
-                        status[folder] = s  # a folder shared by experiments: the most seeds
-            for name, s in status.items():
-                print(f"{s['finished']:3d} / {s['seeds']} finished, {s['started']} started  "
-                      f"{name}")
-            done = sum(s["finished"] for s in status.values())
-            print(f"{done} / {sum(s['seeds'] for s in status.values())} runs finished")
-            return
         on_cluster = any(x is not None for x in (args.workers, args.scheduler, args.slurm))
-        with (cluster.session(args.workers, args.scheduler, args.slurm) if on_cluster
-              else contextlib.nullcontext()) as client:
+        with (cluster.session(args.workers, args.scheduler, args.slurm)
+              if on_cluster and not args.status else contextlib.nullcontext()) as client:
             study = Study(args.out, args.scale, args.config, args.seeds, tuple(args.set),
-                          progress=None if args.quiet else sys.stderr, client=client)
-            names = list(EXPERIMENTS) if "all" in args.experiments else args.experiments
-            for name in names:  # every free run of every experiment before any summary
-                view = study.for_experiment(name)
+                          progress=None if args.quiet or args.status else sys.stderr,
+                          client=client)
+            views = {name: study.for_experiment(name) for name in names}
+            if args.status:
+                print_status(views)
+                return
+            for name, view in views.items():  # every free run of every experiment first
                 view.evolve(CONDITIONS[name](view))
             for name in names:
                 run_experiment(name, study)

@@ -353,8 +353,8 @@ def host_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, o
     spread = placement.current()
     p = behaviour_orders.shape[0]
     if spread is None or p < 2:
-        return run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
-                        behaviour_orders, given=given).counts
+        return chunk_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start,
+                            orders, behaviour_orders, given)
     per_individual = colour.shape[0] == p  # co-evolved cues: a world per individual
 
     def chunk(lo: int, hi: int) -> tuple:
@@ -377,7 +377,8 @@ def host_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, o
 
 def chunk_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
                  behaviour_orders, given) -> np.ndarray:
-    """A chunk of ``host_counts``, on a worker: ``run_host``'s counts in that process."""
+    """``run_host``'s counts in this process: all of ``host_counts`` without a spread, one
+    chunk of it on a worker with one."""
     return run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
                     behaviour_orders, given=given).counts
 

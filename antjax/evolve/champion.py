@@ -112,8 +112,8 @@ def export_champion(folder: str | Path) -> Path:
     path = Path(folder) / CHAMPION_FILE
     with replaced(path) as tmp:
         np.savez_compressed(tmp, **arrays, generation=np.int64(champ.generation),
-                 training_fitness=np.float64(champ.training_fitness),
-                 config_hash=np.str_(config_hash(champ.run)))
+                            training_fitness=np.float64(champ.training_fitness),
+                            config_hash=np.str_(config_hash(champ.run)))
     return path
 
 

@@ -56,6 +56,7 @@ class Run:
         self.store = algorithm.checkpoints(self.folder / run_folder.CHECKPOINTS,
                                            keep_checkpoints)
         self.calls = algorithm.compiled()
+        self.writes = processes.is_writer()  # one of several processes: only process 0 writes
 
     @property
     def metrics_path(self) -> Path:
@@ -67,7 +68,7 @@ class Run:
     def save(self, state) -> None:
         """Checkpoint ``state`` (every process gathers it; the writer saves it)."""
         state = processes.host(state)
-        if not processes.is_writer():
+        if not self.writes:
             return
         gen = int(state.generation)
         self.store.save(gen, state, {"generation": gen, **self._config_hash(),
@@ -111,7 +112,7 @@ class Run:
             return
 
     def log(self, metrics: dict, seconds: float) -> None:
-        if processes.is_writer():
+        if self.writes:
             run_folder.append_metrics(self.metrics_path, metrics, seconds)
 
     def generation(self, asked):
@@ -122,7 +123,7 @@ class Run:
 
     def start(self, generations: int, progress=sys.stderr, on_stop=None):
         """Score the initial population, checkpoint it as generation 0, then evolve."""
-        if processes.is_writer():
+        if self.writes:
             run_folder.clear_metrics(self.metrics_path)
         with GracefulExit(progress) as stop:
             t0 = time.perf_counter()
@@ -162,7 +163,7 @@ class Run:
                 print(f"{self.folder} has no checkpoint yet: starting it from generation 0",
                       file=progress)
             return self.start(generations, progress, on_stop)
-        if processes.is_writer():
+        if self.writes:
             run_folder.truncate_metrics(self.metrics_path, int(state.generation))
         return self.evolve(state, generations, progress, on_stop)
 
