@@ -23,7 +23,8 @@ import jax
 
 from antjax.benchmarking import emit, machine
 from antjax.config import load_run
-from antjax.engine import kernels, native
+from antjax.engine import native
+from antjax.engine.kernels import driver
 from antjax.evolve.registry import make_algorithm
 from antjax.world.sim import scenario_streams
 
@@ -40,11 +41,11 @@ ROWS = {  # label: overrides of the paper config
 
 
 class KernelClock:
-    """Seconds spent in ``kernels.episodes`` (wrapped for the benchmark's lifetime)."""
+    """Seconds spent in ``kernels.driver.episodes`` (wrapped for the benchmark's lifetime)."""
 
     def __init__(self):
-        self.seconds, self._episodes = 0.0, kernels.episodes
-        kernels.episodes = self._timed
+        self.seconds, self._episodes = 0.0, driver.episodes
+        driver.episodes = self._timed
 
     def _timed(self, *args):
         t0 = time.perf_counter()
@@ -56,9 +57,8 @@ def memo(algorithm, population, scenarios) -> dict:
     """The memo tables' use when ``population`` is scored on ``scenarios`` (shared world)."""
     c, params = algorithm.controller, algorithm.params
     start, _, order_keys = scenario_streams(params, scenarios)
-    run = native.host_run(params, params, jax.vmap(c.develop)(population),
-                          jax.vmap(c.behaviour_order)(population), start, order_keys,
-                          c.n_behaviours)
+    run = native.host_run(params, params, c, jax.vmap(c.develop)(population),
+                          jax.vmap(c.behaviour_order)(population), start, order_keys)
     return native.memo_use(run)
 
 

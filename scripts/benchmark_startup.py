@@ -26,7 +26,8 @@ t0 = time.perf_counter()
 import jax
 import numpy as np
 from antjax.config import WorldConfig
-from antjax.engine import kernels, native
+from antjax.engine import native
+from antjax.engine.kernels import driver
 from antjax.world.sim import reset
 from antjax.world.state import WorldParams
 params = WorldParams.from_config(WorldConfig(timesteps=2))
@@ -34,9 +35,8 @@ start = reset(params, jax.random.key(0))
 buffers = np.asarray(native.world_buffer(params, start))[None]
 arrays = native._world_arrays(params)
 t1 = time.perf_counter()
-native.run_host(kernels.GIVEN, native._EMPTY_ANT, native._EMPTY_FIXED, native._EMPTY_NEAT,
-                *arrays, buffers, np.zeros((1, 2, 4), np.int32), np.arange(12)[None],
-                given=np.zeros((1, 2, 4), np.uint32))
+native.run_host(driver.GIVEN, native.EMPTY, *arrays, buffers, np.zeros((1, 2, 4), np.int32),
+                np.arange(12)[None], given=np.zeros((1, 2, 4), np.uint32))
 t2 = time.perf_counter()
 print(json.dumps({"imports_and_jax_s": t1 - t0, "first_native_call_s": t2 - t1}))
 """

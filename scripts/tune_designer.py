@@ -7,7 +7,7 @@ Each candidate (``toward_eighths``, ``walk_turn_eighths``) is scored, on the JAX
 mean fitness over the training scenarios of seeds 0..4 (``evaluation.scenarios`` of
 configs/paper.toml, the scenarios evolution trains on, never the held-out ones) with 1 and 4
 robots; the score is the mean of the two counts (the counts of the designer's floor). The
-candidate with the highest score is the default in scripted.py and kernels.py (by hand, once:
+candidate with the highest score is the default in scripted.py, which the native kernel reads (once:
 docs/decisions.md, "the designer").
 """
 

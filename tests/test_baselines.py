@@ -14,12 +14,12 @@ import pytest
 from antjax import cli
 from antjax.config import WorldConfig, load_run
 from antjax.evolve.baseline import baseline_table, evaluate_baseline
-from antjax.evolve.champion import summarise
+from antjax.evolve.champion import held_out_keys, summarise
 from antjax.world.behaviours import NAMES
 from antjax.world.layout import BLUE, FLOOR, RED
 from antjax.world.scripted import baseline_policy, designer_policy, greedy_policy
 from antjax.world.sensors import INPUT, LP_CENTER, LP_LEFT
-from antjax.world.sim import rollout_from
+from antjax.world.sim import rollout, rollout_from
 from antjax.world.state import WorldParams, state_from_arrays
 
 K = 12
@@ -134,8 +134,9 @@ def _structured_readings(rng, n: int) -> np.ndarray:
 
 
 def _native_agrees(policy, kernel, n: int, seed: int) -> np.ndarray:
-    """``kernel`` (a ``kernels`` step: sensor mask, random word → behaviour mask) against the
-    JAX ``policy`` on ``n`` structured readings and the same random words; the policy's bits."""
+    """``kernel`` (a ``kernels.designer`` step: sensor mask, random word → behaviour mask)
+    against the JAX ``policy`` on ``n`` structured readings and the same random words; the
+    policy's bits."""
     from antjax.world.sim import policy_words
 
     obs = _structured_readings(np.random.default_rng(seed), n)
@@ -149,11 +150,11 @@ def _native_agrees(policy, kernel, n: int, seed: int) -> np.ndarray:
 
 
 def test_native_greedy_decides_like_the_jax_greedy():
-    """The native engine's greedy step (``kernels.greedy_bits``) against ``greedy_policy`` on
-    4,096 structured readings and the same random words."""
-    from antjax.engine import kernels
+    """The native engine's greedy step (``kernels.designer.greedy_bits``) against
+    ``greedy_policy`` on 4,096 structured readings and the same random words."""
+    from antjax.engine.kernels import designer
 
-    fired = _native_agrees(GREEDY, kernels.greedy_bits, 4096, 5).mean(0)
+    fired = _native_agrees(GREEDY, designer.greedy_bits, 4096, 5).mean(0)
     assert all(fired[B[name]] > 0.01 for name in (*MOTIONS, "set_bit_1", "set_bit_2"))
 
 
@@ -169,9 +170,25 @@ def test_baselines_score_the_same_on_both_engines(name, overrides, robots):
     assert tables["jax"]["attempted"].mean() > 100  # the robots act
 
 
+@pytest.mark.parametrize("name", ["random", "greedy", "designer"])
+def test_a_baseline_is_scored_as_its_rollout_replays_it(name):
+    """The evaluator's path for a gene-less controller (``controllers.baselines``, policy key
+    per step) gives, scenario by scenario, the metrics of ``sim.rollout`` of the policy on the
+    same held-out keys — the replay every baseline episode and GIF comes from."""
+    run = load_run(None, ["world.timesteps=60", 'evaluation.engine="jax"'])
+    table = baseline_table(name, run, 6)
+    params, policy = WorldParams.from_config(run.world), baseline_policy(name, K)
+    replayed = jax.jit(jax.vmap(lambda k: rollout(params, policy, k)[1]))(held_out_keys(run, 6))
+    for metric, want in replayed.items():
+        np.testing.assert_array_equal(table[metric], np.asarray(want), err_msg=metric)
+    assert table["attempted"].sum() > 0
+
+
 def test_unknown_baseline_and_too_few_behaviours_are_refused():
     with pytest.raises(ValueError, match="baseline = 'smart'.*random"):
         baseline_policy("smart", K)
+    with pytest.raises(ValueError, match="baseline = 'smart'.*random"):
+        baseline_table("smart", load_run(None))
     with pytest.raises(ValueError, match="greedy needs the 8 basis behaviours"):
         greedy_policy(4)
     with pytest.raises(ValueError, match="designer needs the 12 basis behaviours"):
@@ -275,11 +292,11 @@ def test_designer_uses_units_at_the_sides_and_keeps_out_of_the_dump_unloaded():
 
 
 def test_designer_bits_are_the_native_designers_on_structured_readings():
-    """``kernels.designer_bits`` against ``designer_policy`` on 8,192 structured readings and
-    the same random words; every motion and memory write fires somewhere."""
-    from antjax.engine import kernels
+    """``kernels.designer.designer_bits`` against ``designer_policy`` on 8,192 structured
+    readings and the same random words; every motion and memory write fires somewhere."""
+    from antjax.engine.kernels import designer
 
-    want = _native_agrees(DESIGNER, kernels.designer_bits, 8192, 7)
+    want = _native_agrees(DESIGNER, designer.designer_bits, 8192, 7)
     assert (want.mean(0) > 0.005).all()  # all 12 behaviours, set and clear of each bit
 
 

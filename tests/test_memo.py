@@ -13,12 +13,13 @@ from test_neat import grown_genomes
 
 from antjax.config import load_run
 from antjax.controllers import neat as nj
-from antjax.engine import kernels, native
+from antjax.encoding import ATTEMPTED as ATTEMPTED_COUNTER
+from antjax.engine import native
 from antjax.evolve.registry import make_controller
 from antjax.world.sim import scenario_streams
 from antjax.world.state import WorldParams
 
-ATTEMPTED = 1 + kernels.ATTEMPTED  # its column in the counts (after the units inside)
+ATTEMPTED = 1 + ATTEMPTED_COUNTER  # its column in the counts (after the units inside)
 SHORT = ["world.timesteps=40", "world.n_resources=40"]
 CASES = {
     "ant-basis": ["world.n_robots=4"],
@@ -46,9 +47,8 @@ def _inputs(case, population=6, scenarios=5):
               if controller.has_own_world else params)
     start, _, order_keys = scenario_streams(params, jax.random.split(jax.random.key(4),
                                                                      scenarios))
-    return (params, worlds, jax.vmap(controller.develop)(genomes),
-            jax.vmap(controller.behaviour_order)(genomes), start, order_keys,
-            controller.n_behaviours)
+    return (params, worlds, controller, jax.vmap(controller.develop)(genomes),
+            jax.vmap(controller.behaviour_order)(genomes), start, order_keys)
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -70,9 +70,9 @@ def test_counts_are_the_same_with_the_table_on_off_and_overflowing(case):
 def test_a_team_that_stands_still_repeats_its_inputs():
     """A controller that never triggers a behaviour sees the same inputs every step: per
     individual the kernels compute each distinct input once, and the rest are hits."""
-    params, worlds, ph, orders, start, keys, k = _inputs("fc")
+    params, worlds, controller, ph, orders, start, keys = _inputs("fc")
     still = dataclasses.replace(ph, th_out=ph.th_out + 1000.0)  # no output ever fires
-    run = native.host_run(params, worlds, still, orders, start, keys, k)
+    run = native.host_run(params, worlds, controller, still, orders, start, keys)
     use = native.memo_use(run)
     p, s = run.counts.shape[:2]
     assert np.all(run.counts[..., ATTEMPTED] == 0)  # nobody moved

@@ -146,7 +146,7 @@ def test_native_control_step_matches_jax(name):
     masks = np.stack([_random_masks(rng, 64) for _ in range(24)])  # [P, M]
     phenotypes = jax.jit(jax.vmap(controller.develop))(population)
     want = jax.jit(jax.vmap(controller.act))(phenotypes, jnp.asarray(_bits_of(masks)))
-    got = native.control_bits_host(phenotypes, controller.n_behaviours, masks)
+    got = native.control_bits_host(controller, phenotypes, masks)
     np.testing.assert_array_equal(_bits_of(got)[..., :controller.n_behaviours],
                                   np.asarray(want))
     assert 0.05 < np.asarray(want).mean() < 0.95  # neither silent nor saturated
@@ -157,7 +157,7 @@ def _native_bits(genome, inputs) -> int:
     controller = ANTController(TissueConfig(), 12)
     ph = jax.tree_util.tree_map(lambda a: a[None], controller.develop(genome))
     mask = np.bitwise_or.reduce(np.uint64(1) << np.flatnonzero(inputs).astype(np.uint64))
-    return int(native.control_bits_host(ph, 12, np.array([[mask]], np.uint64))[0, 0])
+    return int(native.control_bits_host(controller, ph, np.array([[mask]], np.uint64))[0, 0])
 
 
 @pytest.mark.parametrize("n", COUNTS)

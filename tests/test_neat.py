@@ -139,7 +139,7 @@ def test_native_control_step_equals_the_jax_evaluator():
     ctl = nj.NEATController(12)
     phen = jax.jit(jax.vmap(ctl.develop))(packed)
     want = np.asarray(jax.jit(jax.vmap(ctl.act))(phen, x))
-    got = native.control_bits_host(phen, 12, masks)
+    got = native.control_bits_host(ctl, phen, masks)
     bits = (got[..., None] >> np.arange(12, dtype=np.uint32)) & 1 == 1
     np.testing.assert_array_equal(bits, want)
     z = np.asarray(jax.vmap(lambda p, xs: xs.astype(np.float32) @ p.w_in + p.bias)(phen, x))

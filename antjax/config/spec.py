@@ -4,7 +4,8 @@ vector, the tissue's gene grid, the behaviour sets, fan-in and seed limits.
 
 from __future__ import annotations
 
-N_INPUTS = 41  # SPEC §1.4: the controller input vector, bias included
+from antjax.encoding import N_INPUTS  # noqa: F401  (SPEC §1.4: the input vector, bias included)
+
 # SPEC §6.8: every float gene of the tissue is k / GENE_GRID for an integer k in its range.
 GENE_GRID = 128
 WEIGHT_UNITS = (-128, 128)  # u, w, θ1, θ2: k = −128..128

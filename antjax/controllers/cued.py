@@ -45,6 +45,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import CueConfig, WorldConfig
+from antjax.controllers.packing import Packed
 from antjax.controllers.protocol import Controller, Phenotype
 from antjax.draws import randint_u, uniforms
 from antjax.world import layout
@@ -188,6 +189,13 @@ class CuedController(Controller):
 
     def behaviour_order(self, genome: CuedGenome) -> jax.Array:
         return self.inner.behaviour_order(genome.controller)
+
+    @property
+    def native_kind(self) -> str | None:
+        return self.inner.native_kind
+
+    def native_pack(self, phenotypes: Phenotype) -> Packed:
+        return self.inner.native_pack(phenotypes)
 
     def mutate(self, key: jax.Array, genome: CuedGenome) -> CuedGenome:
         shapes = self._shapes()

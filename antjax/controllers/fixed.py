@@ -54,12 +54,16 @@ import jax
 import jax.numpy as jnp
 
 from antjax.config import FIXED_MAX_FAN_IN, N_INPUTS, FixedConfig
+from antjax.controllers.packing import Packed, pack, scaled
 from antjax.controllers.protocol import Controller, over_population
 from antjax.draws import normal_u, randint_u, uniforms
 
 QUANTUM_BITS = 14
 QUANTUM = 2.0 ** -QUANTUM_BITS  # resolution at which weights and thresholds are read
 MAX_FAN_IN = 2 ** (24 - QUANTUM_BITS) - 1  # largest fan-in with exact float32 net inputs
+# The native engine's view (``FCController.native_pack``): the header's positions of the fields
+# w_in [41, H], th_hidden [H], w_out [H, K], th_out [K] and of the sizes H, K.
+FIXED_W_IN, FIXED_TH_HIDDEN, FIXED_W_OUT, FIXED_TH_OUT, FIXED_H, FIXED_K = range(6)
 assert MAX_FAN_IN == FIXED_MAX_FAN_IN
 W_MIN, W_MAX = -1.0, 1.0
 _HIGHEST = jax.lax.Precision.HIGHEST
@@ -250,6 +254,18 @@ class FCController(Controller):
             m_out=m_out,
             th_out=rows(out_b, a.th_out, b.th_out),
         )
+
+    native_kind = "fixed"
+
+    def native_pack(self, phenotypes: FixedPhenotype) -> Packed:
+        """FC / PC phenotypes [P] in the native engine's slot, in units of 2**-14 (dead hidden
+        slots' threshold ``packing.BIG``)."""
+        scale = float(2 ** QUANTUM_BITS)
+        ph = phenotypes
+        fields = {FIXED_W_IN: scaled(ph.w_in, scale), FIXED_TH_HIDDEN: scaled(ph.th_hidden, scale),
+                  FIXED_W_OUT: scaled(ph.w_out, scale), FIXED_TH_OUT: scaled(ph.th_out, scale)}
+        return pack([fields[k] for k in range(len(fields))],
+                    (ph.th_hidden.shape[-1], ph.th_out.shape[-1]))
 
     def describe(self, genome: FixedGenome) -> dict[str, jax.Array]:
         size = genome.size.astype(jnp.int32)

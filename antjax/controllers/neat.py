@@ -76,10 +76,16 @@ import neat
 import numpy as np
 
 from antjax.config import N_INPUTS
+from antjax.controllers import packing
+from antjax.controllers.packing import Packed, scaled
 from antjax.controllers.protocol import Policy
 
 ACTIVATIONS = ("step",)  # the activations the evaluator implements
 QUANTUM_BITS = 10
+# The native engine's view (``NEATController.native_pack``): the header's positions of the
+# fields w_in [41, M], w_hid [M, M] (source slot → node slot), bias [M], order [M] (node slots
+# in evaluation order), n_nodes, and of the sizes M (node slots) and K (outputs: slots 0..K−1).
+NEAT_W_IN, NEAT_W_HID, NEAT_BIAS, NEAT_ORDER, NEAT_N_NODES, NEAT_M, NEAT_K = range(7)
 QUANTUM = 2.0 ** -QUANTUM_BITS  # resolution at which weights and biases are read
 EXACT_LIMIT = 2.0 ** (24 - QUANTUM_BITS)  # bound on Σ |terms| of one exact float32 net input
 AGGREGATIONS = ("sum",)
@@ -411,6 +417,20 @@ class NEATController(Policy):
 
     def behaviour_order(self, genome) -> jax.Array:
         return jnp.arange(self.n_behaviours, dtype=jnp.int32)
+
+    native_kind = "neat"
+
+    def native_pack(self, phenotypes: NEATPhenotype) -> Packed:
+        """NEAT phenotypes [P] in the native engine's slot: weights and biases in units of
+        2**-10, and each network's node slots in evaluation order (by layer, then slot; empty
+        slots last)."""
+        scale, ph = float(2 ** QUANTUM_BITS), phenotypes
+        m = ph.layer.shape[-1]
+        rank = jnp.where(ph.layer >= 0, ph.layer, m) * m + jnp.arange(m)
+        fields = {NEAT_W_IN: scaled(ph.w_in, scale), NEAT_W_HID: scaled(ph.w_hid, scale),
+                  NEAT_BIAS: scaled(ph.bias, scale), NEAT_ORDER: jnp.argsort(rank, axis=-1),
+                  NEAT_N_NODES: jnp.sum(ph.layer >= 0, -1)}
+        return packing.pack([fields[k] for k in range(len(fields))], (m, self.n_behaviours))
 
     def describe(self, genome: PackedPopulation) -> dict[str, jax.Array]:
         return {"neurons": jnp.sum(genome.node_mask).astype(jnp.int32),

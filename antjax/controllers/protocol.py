@@ -26,6 +26,10 @@ Every member a controller may have is declared here, with its default where it h
 ``world(params, genome)``, the world a genome is scored in (co-evolved task cues,
 ``antjax/controllers/cued.py``; default: every genome is scored in ``params``);
 ``cue_layout(genome)``, the cue layout a genome carries in plain Python (default None);
+``native_kind`` / ``native_pack(phenotypes)``, the kind's control step in the native engine and
+its phenotypes packed for it (default: none, the JAX engine scores the kind); ``keyed``, whether
+``act`` also takes the step's policy key (the gene-less baselines, ``controllers/baselines.py``;
+their ``native_words(words)`` is what the native kernel is given);
 ``grid_genes``, whether the float genes live on SPEC §6.8's 1/128 grid.
 """
 
@@ -36,6 +40,7 @@ from typing import Any
 
 import jax
 
+from antjax.controllers.packing import Packed
 from antjax.world.state import WorldParams
 
 Genome = Any  # a pytree of fixed-shape arrays
@@ -104,6 +109,16 @@ class Policy(abc.ABC):
     def cue_layout(self, genome: Genome) -> dict[str, Any] | None:
         """The cue layout ``genome`` carries, in plain Python (None: it carries none)."""
         return None
+
+    native_kind: str | None = None  # its control step in the native engine's kernels, if any
+    # Whether ``act`` draws random numbers: ``act(phenotype, inputs, key)`` with the step's
+    # policy key, one scenario's robots at a time (the hand-designed baselines).
+    keyed: bool = False
+
+    def native_pack(self, phenotypes: Phenotype) -> Packed:
+        """Phenotypes [P] as the native engine's one generic slot (``antjax.controllers.packing``)
+        for the kernel ``native_kind`` names; kinds without one are scored by JAX."""
+        raise NotImplementedError(f"{type(self).__name__} has no native control step")
 
     @property
     def grid_genes(self) -> bool:

@@ -57,7 +57,7 @@ def resolve(engine: str, supported: bool) -> str:
             raise ValueError(f"evaluation.engine = 'native' is not available here: {missing}")
         if not supported:
             raise ValueError("evaluation.engine = 'native' does not cover this controller "
-                             "(ANT, FC, PC and NEAT only); use 'auto' or 'jax'")
+                             "(ANT, FC, PC, NEAT and the baselines only); use 'auto' or 'jax'")
         return "native"
     if jax.default_backend() != "cpu" or jax.device_count() > 1 or not supported:
         return "jax"
@@ -67,11 +67,7 @@ def resolve(engine: str, supported: bool) -> str:
     return "native"
 
 
-def native_supports(phenotypes) -> bool:
-    """Whether the native engine has the control step of these phenotypes (ANT, FC, PC,
-    NEAT)."""
-    from antjax.controllers.fixed import FixedPhenotype
-    from antjax.controllers.neat import NEATPhenotype
-    from antjax.tissue.develop import Phenotype
-
-    return isinstance(phenotypes, Phenotype | FixedPhenotype | NEATPhenotype)
+def native_supports(controller) -> bool:
+    """Whether the native engine has ``controller``'s control step: its kind names one
+    (``Policy.native_kind``: ANT, FC, PC and NEAT, with or without co-evolved cues)."""
+    return controller.native_kind is not None

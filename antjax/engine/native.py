@@ -1,18 +1,19 @@
 """The native CPU engine behind a JAX interface: whole episodes in numba (``kernels``).
 
-``episode_counts(params, worlds, phenotypes, behaviour_orders, start, order_keys)`` has the
-contract of the JAX engine's time loop: the same start states [S] (from ``reset``), the same
-per-step robot orders (from the scenario keys, derived here in JAX exactly as ``step`` derives
-them), the same developed phenotypes [P], and it returns the same integer episode totals
+``episode_counts(params, worlds, controller, phenotypes, behaviour_orders, start, order_keys)``
+has the contract of the JAX engine's time loop: the same start states [S] (from ``reset``), the
+same per-step robot orders (from the scenario keys, derived here in JAX exactly as ``step``
+derives them), the same developed phenotypes [P], and it returns the same integer episode totals
 (``antjax.world.metrics.COUNTS``) as arrays [P, S]. The kernels run inside
 ``jax.pure_callback``, so the call jits, and everything above it (the GA, ES, champions,
 studies) is unchanged.
 
-The JAX side packs what the kernels need into integer arrays (``pack_*``): ANT genes on the
-1/128 grid of SPEC §6.8 as integers, FC / PC weights in their 2**-14 units, NEAT's in its
-2**-10 units (``antjax.controllers.neat``), the light sensor as
-a table of (LP, LD) readings over every beacon offset and heading computed by the world's own
-``light_of``, so both engines read the same sensor bits by construction.
+Every controller kind meets the kernels through one face: its ``native_kind`` and
+``native_pack(phenotypes)`` (``antjax.controllers.packing``: the phenotypes as int32 words in
+the kind's exact units); the policies without genes (the baselines) take an empty slot. The
+JAX side packs the world into integer tables too, the light sensor as a table of (LP, LD)
+readings over every beacon offset and heading computed by the world's own ``light_of``, so
+both engines read the same sensor bits by construction.
 """
 
 from __future__ import annotations
@@ -24,103 +25,22 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from antjax.controllers import neat
-from antjax.controllers.fixed import QUANTUM_BITS, FixedPhenotype
-from antjax.engine import kernels, placement
-from antjax.tissue.develop import Phenotype
-from antjax.world import behaviours, geometry, layout, scripted
-from antjax.world.sensors import INPUT, LD_LEVELS, LP_CENTER, LP_LEFT, LP_RIGHT, N_COLOURS, light_of
-from antjax.world.state import MAX_ROBOTS, NO_LOAD, OFFERED, UNIT_SHIFT, WorldParams, WorldState
-from antjax.world.step import RELAY_MIN, robot_order_from
+from antjax.controllers.packing import Packed
+from antjax.controllers.protocol import Policy
+from antjax.encoding import COUNTERS, INPUT, N_INPUTS
+from antjax.engine import placement
+from antjax.engine.kernels import control, driver
+from antjax.engine.kernels import world as kworld
+from antjax.world import behaviours, geometry
+from antjax.world.sensors import light_of
+from antjax.world.sim import policy_words
+from antjax.world.state import WorldParams, WorldState
+from antjax.world.step import robot_order_from
 
-ANT_SCALE = 128  # SPEC §6.8: tissue genes are multiples of 1/128
 TABLE_BITS = 12  # memo table of 4096 inputs per work unit
 MAX_TABLE_BITS = 24
 UNITS_PER_THREAD = 4  # work units per thread when individuals are few (load balance)
-COUNTER_NAMES = ("handoffs", "delivered", "removed", "attempted", "blocked",
-                 "relayed")  # kernels' order
-if (kernels.N_INPUTS, kernels.BIAS_BIT, kernels.MEMORY_BIT, kernels.SONAR_BIT,
-        kernels.COLOUR_BIT) != (INPUT.size, INPUT.BIAS, INPUT.M.start, INPUT.S.start,
-                                INPUT.C.start):
-    raise ImportError("antjax.engine.kernels' input bits disagree with sensors.INPUT")
-if ((kernels.LP_BIT, kernels.LD_BIT, kernels.LD_LEVELS, kernels.N_COLOURS, kernels.LP_LEFT,
-     kernels.LP_CENTER, kernels.LP_RIGHT) != (INPUT.LP.start, INPUT.LD.start, LD_LEVELS,
-                                              N_COLOURS, LP_LEFT, LP_CENTER, LP_RIGHT)
-        or (kernels.BLUE, kernels.RED, kernels.ORANGE) != (layout.BLUE, layout.RED, layout.ORANGE)
-        or kernels.NEAR_BEACON != scripted.NEAR_BEACON
-        or (kernels.B_DUMP, kernels.B_FORWARD, kernels.B_TURN_RIGHT, kernels.B_TURN_LEFT,
-            kernels.B_SET_LOADED, kernels.B_CLEAR_LOADED, kernels.B_SET_ON_RED,
-            kernels.B_CLEAR_ON_RED) != (scripted.DUMP, scripted.FORWARD, scripted.TURN_RIGHT,
-                                        scripted.TURN_LEFT, scripted.SET_LOADED,
-                                        scripted.CLEAR_LOADED, scripted.SET_ON_RED,
-                                        scripted.CLEAR_ON_RED)):
-    raise ImportError("antjax.engine.kernels' greedy controller disagrees with "
-                      "antjax.world.scripted / sensors / layout")
-if (kernels.UNIT_SHIFT, kernels.OFFERED, kernels.MAX_ROBOTS, kernels.NO_LOAD,
-        kernels.RELAY_MIN) != (UNIT_SHIFT, OFFERED, MAX_ROBOTS, NO_LOAD, RELAY_MIN):
-    raise ImportError("antjax.engine.kernels' cell packing or relay rule disagrees with the "
-                      "JAX world's")
-
-
-def _scaled(x, scale: float):
-    """int32 ``x · scale`` (exact for grid values), with ±∞ as ±``kernels.BIG``."""
-    x = jnp.where(jnp.isposinf(x), kernels.BIG, jnp.where(jnp.isneginf(x), -kernels.BIG,
-                                                          jnp.round(x * scale)))
-    return x.astype(jnp.int32)
-
-
-def _comparisons(act, inv, scale: float):
-    """int32[..., 4]: (sign, lo, hi, invert) of an encoded activation (``develop.activation``
-    form: ``act`` float32[3, ...], ``inv`` bool[...]) with thresholds in units of 1/scale."""
-    return jnp.stack([act[0].astype(jnp.int32), _scaled(act[1], scale), _scaled(act[2], scale),
-                      inv.astype(jnp.int32)], axis=-1)
-
-
-def pack_ant(ph: Phenotype, n_behaviours: int) -> tuple:
-    """The ``kernels.ant_bits`` tuple for ANT phenotypes with a leading axis P."""
-    p, n_sites = ph.motor.shape
-    nx, ny, nz = ph.lattice
-    mot_site = jax.vmap(lambda m: jnp.nonzero(m, size=n_sites, fill_value=0)[0])(ph.motor)
-    field = jnp.take_along_axis(ph.field, mot_site[:, :, None], axis=1)  # [P, S, D] by list
-    w = ph.w.transpose(0, 1, 3, 4, 2).reshape(p, n_sites, 9)  # [P, Z, 9, Y, X] -> [P, S, 9]
-    return (jnp.sum(ph.dec_valid, -1, dtype=jnp.int32), _scaled(ph.dec_u, ANT_SCALE),
-            _comparisons(jnp.moveaxis(ph.dec_act, 1, 0), ph.dec_inv, ANT_SCALE),
-            jnp.sum(ph.motor, -1, dtype=jnp.int32), mot_site.astype(jnp.int32),
-            _scaled(field, ANT_SCALE),
-            _comparisons(jnp.moveaxis(ph.mot_act, 1, 0), ph.mot_inv, ANT_SCALE),
-            _scaled(w, ANT_SCALE), ph.tag.astype(jnp.int32),
-            jnp.asarray([nx, ny, nz, n_behaviours], jnp.int32))
-
-
-def pack_fixed(ph: FixedPhenotype) -> tuple:
-    """The ``kernels.fixed_bits`` tuple for FC / PC phenotypes with a leading axis P."""
-    scale = float(2 ** QUANTUM_BITS)
-    return (_scaled(ph.w_in, scale), _scaled(ph.th_hidden, scale), _scaled(ph.w_out, scale),
-            _scaled(ph.th_out, scale))
-
-
-_EMPTY_ANT = (np.zeros(0, np.int32), np.zeros((0, 0, 0), np.int32),
-              np.zeros((0, 0, 4), np.int32), np.zeros(0, np.int32), np.zeros((0, 0), np.int32),
-              np.zeros((0, 0, 0), np.int32), np.zeros((0, 0, 4), np.int32),
-              np.zeros((0, 0, 9), np.int32), np.zeros((0, 0), np.int32), np.zeros(4, np.int32))
-_EMPTY_FIXED = (np.zeros((0, 0, 0), np.int32), np.zeros((0, 0), np.int32),
-                np.zeros((0, 0, 0), np.int32), np.zeros((0, 0), np.int32))
-_EMPTY_NEAT = (np.zeros((0, 0, 0), np.int32), np.zeros((0, 0, 0), np.int32),
-               np.zeros((0, 0), np.int32), np.zeros((0, 0), np.int32), np.zeros(0, np.int32),
-               np.zeros(1, np.int32))
-
-
-def pack_neat(ph: neat.NEATPhenotype, n_behaviours: int) -> tuple:
-    """The ``kernels.neat_bits`` tuple for NEAT phenotypes with a leading axis P: weights and
-    biases in units of 2**-10, and each network's node slots in evaluation order (by layer,
-    then slot; empty slots last)."""
-    scale = float(2 ** neat.QUANTUM_BITS)
-    m = ph.layer.shape[-1]
-    rank = jnp.where(ph.layer >= 0, ph.layer, m) * m + jnp.arange(m)
-    return (_scaled(ph.w_in, scale), _scaled(ph.w_hid, scale), _scaled(ph.bias, scale),
-            jnp.argsort(rank, axis=-1).astype(jnp.int32),
-            jnp.sum(ph.layer >= 0, -1, dtype=jnp.int32),
-            jnp.asarray([n_behaviours], jnp.int32))
+EMPTY = Packed(np.zeros((1, 0), np.int32), np.zeros(0, np.int32))  # the slot of a gene-less kind
 
 
 def light_table(params: WorldParams):
@@ -134,7 +54,7 @@ def light_table(params: WorldParams):
 
 
 def geometry_table(sonar_range: int) -> np.ndarray:
-    """int32[4, 16 + 4·range]: per heading the (dx, dy) columns of ``kernels.G_*``."""
+    """int32[4, 16 + 4·range]: per heading the (dx, dy) columns of ``kernels.world.G_*``."""
     sonar = geometry.local_cell_offsets(geometry.sonar_cells(sonar_range))
     parts = [geometry.FORWARD[:, None], geometry.RIGHT[:, None], geometry.ROW_AHEAD_OFFSETS,
              geometry.FRONT_ROW_OFFSETS, sonar]
@@ -151,7 +71,7 @@ def world_buffer(params: WorldParams, state: WorldState):
             occ = occ.at[state.pos[:, 1] + dy, state.pos[:, 0] + dx].set(
                 jnp.arange(1, state.n_robots + 1, dtype=jnp.int32))
     memory = jnp.sum(state.memory.astype(jnp.int32) << jnp.arange(4), axis=-1)
-    counters = jnp.stack([getattr(state, name) for name in COUNTER_NAMES]).astype(jnp.int32)
+    counters = jnp.stack([getattr(state, name) for name in COUNTERS]).astype(jnp.int32)
     return jnp.concatenate([cells, occ.reshape(-1), state.pos[:, 0], state.pos[:, 1],
                             state.heading, state.carried, memory, state.load_from,
                             state.relay_load, counters]).astype(jnp.int32)
@@ -161,10 +81,10 @@ def state_from_buffers(params: WorldParams, buffers: np.ndarray, t, total_units)
     """The ``WorldState`` [B] of kernel buffers int32[B, L] after ``t`` steps (NumPy leaves)."""
     h, w = params.height, params.width
     b = np.asarray(buffers)
-    fields = kernels.N_ROBOT_FIELDS
-    hw, n = h * w, (b.shape[-1] - 2 * h * w - kernels.N_COUNTERS) // fields
+    fields = kworld.N_ROBOT_FIELDS
+    hw, n = h * w, (b.shape[-1] - 2 * h * w - kworld.N_COUNTERS) // fields
     robots = b[:, 2 * hw:2 * hw + fields * n].reshape(-1, fields, n)
-    c = {name: b[:, 2 * hw + fields * n + k] for k, name in enumerate(COUNTER_NAMES)}
+    c = {name: b[:, 2 * hw + fields * n + k] for k, name in enumerate(COUNTERS)}
     return WorldState(
         cells=b[:, :hw].reshape(-1, h, w), pos=robots[:, :2].transpose(0, 2, 1),
         heading=robots[:, 2], carried=robots[:, 3],
@@ -215,15 +135,8 @@ def _host(arrays, dtype=np.int32) -> tuple:
     return tuple(np.require(np.asarray(a), dtype, ("C", "W")) for a in arrays)
 
 
-def _scratch(ant: tuple, fixed: tuple, neat_nets: tuple) -> np.ndarray:
-    """int32[5, L] work space of the control steps: L ≥ the sites, hidden units, NEAT node
-    slots and inputs."""
-    return np.zeros((5, max(64, ant[4].shape[-1], fixed[1].shape[-1], neat_nets[2].shape[-1])),
-                    np.int32)
-
-
 def world_constants(params: WorldParams):
-    """int32[10]: the ``kernels.W_*`` columns (jit-compatible)."""
+    """int32[10]: the ``kernels.world.W_*`` columns (jit-compatible)."""
     return jnp.concatenate([jnp.asarray([params.width, params.height, params.n_robots,
                                          params.capacity, params.sonar_range], jnp.int32),
                             params.dump_box.astype(jnp.int32),
@@ -240,23 +153,24 @@ class HostRun(NamedTuple):
     memo: np.ndarray
 
 
-def run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
-             behaviour_orders, final: bool = False, given=None,
-             table_bits: int = TABLE_BITS) -> HostRun:
-    """The kernels on NumPy arrays (``HostRun``; ``final``: keep the final buffers).
-    ``given``: behaviour bits for ``kind`` = GIVEN, bool[S, T, N, K] or packed
-    (``pack_bits``) uint32[S, T, N]. ``table_bits``: the memo table's size, 2**table_bits
-    inputs per work unit, 0 for none (the results are the same for every size)."""
+def run_host(kind, packed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
+             final: bool = False, given=None, table_bits: int = TABLE_BITS) -> HostRun:
+    """The kernels on NumPy arrays (``HostRun``; ``final``: keep the final buffers). ``kind``:
+    a kernel number (``kernels.control.KINDS`` or ``kernels.driver.GIVEN``, ``GREEDY``,
+    ``DESIGNER``), ``packed`` its ``Packed`` slot (``EMPTY`` for the kinds without genes).
+    ``given``: behaviour bits for GIVEN, bool[S, T, N, K] or packed (``pack_bits``)
+    uint32[S, T, N], or the random words of GREEDY / DESIGNER. ``table_bits``: the memo
+    table's size, 2**table_bits inputs per work unit, 0 for none (the results are the same
+    for every size)."""
     if not 0 <= table_bits <= MAX_TABLE_BITS:
         raise ValueError(f"table_bits = {table_bits} is not allowed: must be in "
                          f"0..{MAX_TABLE_BITS}")
     rows, n_rows, set_last = motion_rows(behaviour_orders)
-    ant, fixed, neat_nets = _host(ant), _host(fixed), _host(neat_nets)
-    wc, start, beacon, orders = _host((wc, start, beacon, orders))
+    words, header, wc, start, beacon, orders = _host((*packed, wc, start, beacon, orders))
     (colour,) = _host((colour,), np.uint8)
     p, s = rows.shape[0], start.shape[0]
     groups = _groups(p, s)
-    counts = np.zeros((p, s, 1 + kernels.N_COUNTERS), np.int32)
+    counts = np.zeros((p, s, 1 + kworld.N_COUNTERS), np.int32)
     out = np.zeros((p, s, start.shape[1]) if final else (0, 0, start.shape[1]), np.int32)
     memo = np.zeros((p * groups, 2), np.int64)
     if given is None:
@@ -264,54 +178,55 @@ def run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orde
     elif given.dtype != np.uint32:
         given = pack_bits(given)
     (given,) = _host((given,), np.uint32)
-    kernels.episodes(int(kind), ant, fixed, neat_nets, given, wc,
-                     geometry_table(int(wc[kernels.W_SONAR])), colour,
-                     _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows,
-                     set_last, groups, table_bits,
-                     _scratch(ant, fixed, neat_nets).shape[1], counts, out, memo)
+    driver.episodes(int(kind), words, header, given, wc,
+                    geometry_table(int(wc[kworld.W_SONAR])), colour,
+                    _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows,
+                    set_last, groups, table_bits, counts, out, memo)
     return HostRun(counts, out, memo)
 
 
-def _packed(phenotypes, n_behaviours: int):
-    """(kind, ant tuple, fixed tuple, NEAT tuple) for the kernels; the unused kinds get empty
-    arrays."""
-    if isinstance(phenotypes, FixedPhenotype):
-        return kernels.FIXED, _EMPTY_ANT, pack_fixed(phenotypes), _EMPTY_NEAT
-    if isinstance(phenotypes, neat.NEATPhenotype):
-        return kernels.NEAT, _EMPTY_ANT, _EMPTY_FIXED, pack_neat(phenotypes, n_behaviours)
-    return kernels.ANT, pack_ant(phenotypes, n_behaviours), _EMPTY_FIXED, _EMPTY_NEAT
+KINDS = control.KINDS | driver.GENE_LESS  # ``Policy.native_kind`` → the kernels' number
 
 
-def episode_counts(params: WorldParams, worlds: WorldParams, phenotypes, behaviour_orders,
-                   start: WorldState, order_keys, n_behaviours: int) -> dict:
-    """Integer episode totals (``COUNTS``, each int32[P, S]) of phenotypes [P] on start
-    states [S] with per-step robot-order keys [S, T] — the native equal of the JAX engine's
-    time loop. ``worlds`` is ``params`` or, for per-individual worlds, params with a P axis
-    (only their colours and beacons differ). jit-compatible (``jax.pure_callback``)."""
-    return _counts(*_controller_inputs(params, worlds, phenotypes, behaviour_orders, start,
-                                       order_keys, n_behaviours), start)
+def _native(controller: Policy, phenotypes) -> tuple:
+    """(kernel number, ``Packed`` slot) of ``controller``'s phenotypes [P]."""
+    return KINDS[controller.native_kind], controller.native_pack(phenotypes)
 
 
-def scripted_counts(params: WorldParams, kind, given, start: WorldState, order_keys) -> dict:
-    """Integer episode totals (``COUNTS``, each int32[1, S]) of a policy without genes on start
-    states [S]: ``kind`` (an int or a traced int32[]) = ``kernels.GIVEN`` with behaviour masks
-    ``given`` uint32[S, T, N] (bit k = behaviour k), or ``kernels.GREEDY`` / ``DESIGNER``
-    with each robot's random word of each step. jit-compatible."""
-    order = jnp.arange(params.n_behaviours, dtype=jnp.int32)[None]
-    return _counts(kind, _kernel_inputs(params, params, (_EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT),
-                                        order, start, order_keys, given.astype(jnp.uint32)),
-                   start)
+def _given(params: WorldParams, controller: Policy, policy_keys) -> jax.Array:
+    """What the kernels are given per step and robot, uint32[S, T, N]: for a ``keyed``
+    controller its ``native_words`` of the robots' random words from the policy keys [S, T]
+    (``sim.policy_words``, as the JAX engine draws them); nothing for the others."""
+    if not controller.keyed:
+        return jnp.zeros((0, 0, 0), jnp.uint32)
+    n = params.n_robots
+    words = jax.vmap(jax.vmap(lambda k: policy_words(k, n)))(policy_keys)
+    return controller.native_words(words).astype(jnp.uint32)
 
 
-def host_run(params: WorldParams, worlds: WorldParams, phenotypes, behaviour_orders,
-             start: WorldState, order_keys, n_behaviours: int,
+def episode_counts(params: WorldParams, worlds: WorldParams, controller: Policy, phenotypes,
+                   behaviour_orders, start: WorldState, order_keys, policy_keys=None) -> dict:
+    """Integer episode totals (``COUNTS``, each int32[P, S]) of ``controller``'s phenotypes
+    [P] on start states [S] with per-step robot-order keys [S, T] (and, for a ``keyed``
+    controller, its policy keys [S, T]) — the native equal of the JAX engine's time loop.
+    ``worlds`` is ``params`` or, for per-individual worlds, params with a P axis (only their
+    colours and beacons differ). jit-compatible (``jax.pure_callback``)."""
+    kind, packed = _native(controller, phenotypes)
+    given = _given(params, controller, policy_keys)
+    return _counts(kind, _kernel_inputs(params, worlds, packed, behaviour_orders, start,
+                                        order_keys, given), start)
+
+
+def host_run(params: WorldParams, worlds: WorldParams, controller: Policy, phenotypes,
+             behaviour_orders, start: WorldState, order_keys,
              table_bits: int = TABLE_BITS) -> HostRun:
     """``episode_counts``' kernels on the host, not under jit, with their memo statistics and
     a memo table of 2**``table_bits`` inputs (0: none): for benchmarks and for the checks that
     the table never changes a result."""
-    kind, inputs = _controller_inputs(params, worlds, phenotypes, behaviour_orders, start,
-                                      order_keys, n_behaviours)
-    inputs = jax.tree_util.tree_map(np.asarray, inputs)
+    kind, packed = _native(controller, phenotypes)
+    inputs = jax.tree_util.tree_map(np.asarray, _kernel_inputs(
+        params, worlds, packed, behaviour_orders, start, order_keys,
+        jnp.zeros((0, 0, 0), jnp.uint32)))
     return run_host(kind, *inputs[:-1], given=inputs[-1], table_bits=table_bits)
 
 
@@ -323,16 +238,9 @@ def memo_use(run: HostRun) -> dict:
             "hit_rate": 1 - computed / max(steps, 1)}
 
 
-def _controller_inputs(params, worlds, phenotypes, behaviour_orders, start, order_keys,
-                       n_behaviours: int) -> tuple:
-    """(kind, ``_kernel_inputs``) of developed phenotypes [P] (no ``given`` bits)."""
-    kind, *nets = _packed(phenotypes, n_behaviours)
-    return kind, _kernel_inputs(params, worlds, tuple(nets), behaviour_orders, start,
-                                order_keys, jnp.zeros((0, 0, 0), jnp.uint32))
-
-
-def _kernel_inputs(params, worlds, nets, behaviour_orders, start, order_keys, given) -> tuple:
-    """``run_host``'s array arguments after ``kind`` (JAX arrays): the controller tuples,
+def _kernel_inputs(params, worlds, packed: Packed, behaviour_orders, start, order_keys,
+                   given) -> tuple:
+    """``run_host``'s array arguments after ``kind`` (JAX arrays): the controller's slot,
     world tables, start buffers, robot orders from the keys, behaviour orders, ``given``."""
     n = params.n_robots
     orders = jax.vmap(jax.vmap(lambda k: robot_order_from(k, n)))(order_keys)
@@ -340,29 +248,29 @@ def _kernel_inputs(params, worlds, nets, behaviour_orders, start, order_keys, gi
     colour, beacon = worlds.colour, worlds.beacon
     if colour.ndim == 2:
         colour, beacon = colour[None], beacon[None]
-    return (*nets, world_constants(params), light_table(params), colour.astype(jnp.uint8),
-            beacon.astype(jnp.int32), buffers, orders.astype(jnp.int32),
-            behaviour_orders.astype(jnp.int32), given)
+    return (Packed(*packed), world_constants(params), light_table(params),
+            colour.astype(jnp.uint8), beacon.astype(jnp.int32), buffers,
+            orders.astype(jnp.int32), behaviour_orders.astype(jnp.int32), given)
 
 
-def host_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
-                behaviour_orders, given) -> np.ndarray:
+def host_counts(kind, packed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
+                given) -> np.ndarray:
     """``run_host``'s counts int32[P, S, 7], computed here or, inside
     ``placement.spread(client)``, in contiguous chunks of the P individuals on the client's
     workers (the same bits: see ``antjax.engine.placement``)."""
     spread = placement.current()
     p = behaviour_orders.shape[0]
     if spread is None or p < 2:
-        return chunk_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start,
-                            orders, behaviour_orders, given)
+        return chunk_counts(kind, packed, wc, lp_ld, colour, beacon, start, orders,
+                            behaviour_orders, given)
     per_individual = colour.shape[0] == p  # co-evolved cues: a world per individual
+    own_words = packed.words.shape[0] == p  # a kind with genes: a row of words per individual
 
     def chunk(lo: int, hi: int) -> tuple:
-        own = lambda arrays: tuple(a[lo:hi] for a in arrays)  # noqa: E731
+        words = packed.words[lo:hi] if own_words else packed.words
         worlds = (colour[lo:hi], beacon[lo:hi]) if per_individual else (colour, beacon)
-        return (kind, (*own(ant[:-1]), ant[-1]), own(fixed), (*own(neat_nets[:-1]),
-                neat_nets[-1]), wc, lp_ld, *worlds, start, orders, behaviour_orders[lo:hi],
-                given)
+        return (kind, Packed(words, packed.header), wc, lp_ld, *worlds, start, orders,
+                behaviour_orders[lo:hi], given)
 
     futures = [spread.client.submit(chunk_counts, *chunk(lo, hi), pure=False)
                for lo, hi in spread.chunks(p)]
@@ -375,23 +283,24 @@ def host_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, o
                                        f"{type(err).__name__}: {err}") from None
 
 
-def chunk_counts(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
-                 behaviour_orders, given) -> np.ndarray:
+def chunk_counts(kind, packed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
+                 given) -> np.ndarray:
     """``run_host``'s counts in this process: all of ``host_counts`` without a spread, one
     chunk of it on a worker with one."""
-    return run_host(kind, ant, fixed, neat_nets, wc, lp_ld, colour, beacon, start, orders,
-                    behaviour_orders, given=given).counts
+    return run_host(kind, packed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
+                    given=given).counts
 
 
 def _counts(kind, inputs: tuple, start: WorldState) -> dict:
     """The kernels behind ``jax.pure_callback`` on ``_kernel_inputs`` (of start states
     ``start``); the counts int32[P, S, 7] as ``COUNTS``."""
     p, s = inputs[-2].shape[0], start.total_units.shape[0]  # behaviour orders [P], starts [S]
-    shape = jax.ShapeDtypeStruct((p, s, 1 + kernels.N_COUNTERS), jnp.int32)
-    counts = jax.pure_callback(lambda k, *a: host_counts(int(k), *a), shape,
-                               jnp.asarray(kind, jnp.int32), *inputs, vmap_method="sequential")
+    shape = jax.ShapeDtypeStruct((p, s, 1 + kworld.N_COUNTERS), jnp.int32)
+    counts = jax.pure_callback(lambda k, packed, *a: host_counts(int(k), Packed(*packed), *a),
+                               shape, jnp.asarray(kind, jnp.int32), *inputs,
+                               vmap_method="sequential")
     total = jnp.broadcast_to(start.total_units[None, :], (p, s))
-    counters = {name: counts[..., 1 + c] for c, name in enumerate(COUNTER_NAMES)}
+    counters = {name: counts[..., 1 + c] for c, name in enumerate(COUNTERS)}
     return {"inside": counts[..., 0], "total_units": total, **counters}
 
 
@@ -415,9 +324,8 @@ def rollout_given(params: WorldParams, start: WorldState, bits, orders,
     k = params.n_behaviours
     order = np.arange(k) if behaviour_order is None else np.asarray(behaviour_order)
     buffers = np.asarray(_world_buffers(params, start))
-    final = run_host(kernels.GIVEN, _EMPTY_ANT, _EMPTY_FIXED, _EMPTY_NEAT,
-                     *_world_arrays(params), buffers, np.asarray(orders, np.int32),
-                     order[None], final=True, given=bits).final
+    final = run_host(driver.GIVEN, EMPTY, *_world_arrays(params), buffers,
+                     np.asarray(orders, np.int32), order[None], final=True, given=bits).final
     return state_from_buffers(params, final[0], np.asarray(start.t) + t,
                               np.asarray(start.total_units))
 
@@ -426,18 +334,19 @@ def observe_host(params: WorldParams, state: WorldState) -> np.ndarray:
     """uint8[N, 41]: the native engine's input bits of one state (for parity checks)."""
     wc, lp_ld, colour, beacon = _world_arrays(params)
     masks = np.zeros(state.n_robots, np.uint64)
-    kernels.sense(np.asarray(world_buffer(params, state)), wc,
-                  geometry_table(params.sonar_range), _host((colour[0],), np.uint8)[0],
-                  _mask_table(lp_ld), int(beacon[0, 0]), int(beacon[0, 1]), masks)
-    return ((masks[:, None] >> np.arange(41, dtype=np.uint64)) & np.uint64(1)).astype(np.uint8)
+    kworld.sense(np.asarray(world_buffer(params, state)), wc,
+                 geometry_table(params.sonar_range), _host((colour[0],), np.uint8)[0],
+                 _mask_table(lp_ld), int(beacon[0, 0]), int(beacon[0, 1]), masks)
+    bit = np.arange(N_INPUTS, dtype=np.uint64)
+    return ((masks[:, None] >> bit) & np.uint64(1)).astype(np.uint8)
 
 
-def control_bits_host(phenotypes, n_behaviours: int, masks: np.ndarray) -> np.ndarray:
-    """uint32[P, M] behaviour masks of phenotypes [P] for input masks uint64[P, M]: the
-    native control step alone, for parity checks."""
-    kind, ant, fixed, neat_nets = _packed(phenotypes, n_behaviours)
-    ant, fixed, neat_nets = _host(ant), _host(fixed), _host(neat_nets)
-    scratch = _scratch(ant, fixed, neat_nets)
-    return np.array([[kernels.controller_bits(kind, ant, fixed, neat_nets, p, m, scratch)
+def control_bits_host(controller: Policy, phenotypes, masks: np.ndarray) -> np.ndarray:
+    """uint32[P, M] behaviour masks of ``controller``'s phenotypes [P] for input masks
+    uint64[P, M]: the native control step alone, for parity checks."""
+    kind, packed = _native(controller, phenotypes)
+    words, header = _host(packed)
+    scratch = np.zeros((control.SCRATCH_ROWS, control.scratch_length(kind, header)), np.int32)
+    return np.array([[control.controller_bits(kind, words, header, p, m, scratch)
                       for m in row]
                      for p, row in enumerate(np.asarray(masks, np.uint64))], np.uint32)

@@ -39,7 +39,7 @@ from antjax import exact
 from antjax.controllers.protocol import Policy
 from antjax.evolve.checkpoint import CheckpointStore
 from antjax.evolve.evaluate import evaluate
-from antjax.evolve.scoring import Scoring, for_genome
+from antjax.evolve.scoring import Scoring, for_controller
 from antjax.program_cache import Program
 
 
@@ -140,7 +140,7 @@ class Algorithm:
     def scoring(self) -> Scoring:
         """The scoring record (``antjax.evolve.scoring``): ``evaluation`` with its engine
         resolved for this controller's phenotypes, once per algorithm."""
-        return for_genome(self.evaluation, self.controller, self.genome_shape())
+        return for_controller(self.evaluation, self.controller)
 
     def score(self, population, scenarios) -> dict:
         """Mean episode metrics [P] of a population on scenario keys [S]."""

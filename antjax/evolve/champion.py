@@ -28,7 +28,7 @@ SUMMARY_METRICS = ("handoffs", "brigade_ratio", "relayed", "relay_share", "deliv
                    "blocked_ratio")
 # One compiled program per (controller, world shape): evaluating many champions of a study
 # with the same settings traces and compiles once.
-_episode_table = jax.jit(episode_table, static_argnums=0,
+jitted_episode_table = jax.jit(episode_table, static_argnums=0,
                          static_argnames=("engine", "robot_unroll"))
 
 
@@ -158,9 +158,9 @@ def _exported(folder: Path, r) -> Champion:
 
 def _scenario_table(champ: Champion, run: RunConfig, scenarios: int | None) -> dict:
     params = WorldParams.from_config(run.world)
-    table = _episode_table(champ.controller, params, champ.genome, held_out_keys(run, scenarios),
-                           engine=champ.scoring.engine,
-                           robot_unroll=champ.scoring.robot_unroll)
+    table = jitted_episode_table(champ.controller, params, champ.genome,
+                                 held_out_keys(run, scenarios), engine=champ.scoring.engine,
+                                 robot_unroll=champ.scoring.robot_unroll)
     return {k: np.asarray(v) for k, v in table.items()}
 
 

@@ -48,14 +48,16 @@ def _episodes(controller: Policy, params: WorldParams, genomes, keys, engine: st
     A controller with a ``world`` method (co-evolved cues) scores each individual in its own
     world, ``controller.world(params, genome)`` (params with a P axis); otherwise all share
     ``params``. Reset does not read the cues, so start states come from ``params`` either way.
-    ``engine`` ("jax" or "native", resolved) runs the episodes: the same integer totals either
-    way, and the float metrics are computed from them here. ``robot_unroll``: the JAX engine's
-    ``evaluation.robot_unroll`` (``antjax.world.step.robot_unroll``).
+    A ``keyed`` controller (the gene-less baselines) acts with each step's policy key, as
+    ``sim.rollout`` replays it. ``engine`` ("jax" or "native", resolved) runs the episodes: the
+    same integer totals either way, and the float metrics are computed from them here.
+    ``robot_unroll``: the JAX engine's ``evaluation.robot_unroll``
+    (``antjax.world.step.robot_unroll``).
     """
     check_engine(engine)
     phenotypes = jax.vmap(controller.develop)(genomes)
     orders = jax.vmap(controller.behaviour_order)(genomes)  # [P, K]
-    start, _, order_keys = scenario_streams(params, keys)  # [S], [S, T]
+    start, policy_keys, order_keys = scenario_streams(params, keys)  # [S], [S, T], [S, T]
     if controller.has_own_world:
         worlds, p_axis = jax.vmap(lambda g: controller.world(params, g))(genomes), 0
     else:
@@ -64,7 +66,7 @@ def _episodes(controller: Policy, params: WorldParams, genomes, keys, engine: st
         from antjax.engine import native  # here: numba is imported only when it is used
 
         return metrics_from_counts(native.episode_counts(
-            params, worlds, phenotypes, orders, start, order_keys, controller.n_behaviours))
+            params, worlds, controller, phenotypes, orders, start, order_keys, policy_keys))
 
     def over_ps(f, p_axes=(), s_axes=()):
         """``f(params, state, *rest)`` over states [P, S]: params on ``p_axis`` of P, shared
@@ -77,13 +79,20 @@ def _episodes(controller: Policy, params: WorldParams, genomes, keys, engine: st
                       p_axes=(0, None, 0), s_axes=(0, 0, None))
     observe_ps = over_ps(observe)
 
+    if controller.keyed:  # one scenario's robots at a time, with the step's policy key
+        keyed_act = jax.vmap(jax.vmap(controller.act, in_axes=(None, 0, 0)), in_axes=(0, 0, None))
+        act = lambda inputs, policy_t: keyed_act(phenotypes, inputs, policy_t)  # noqa: E731
+    else:
+        act = lambda inputs, _: controller.act_population(phenotypes, inputs)  # noqa: E731
+
     def body(s, keys_t):
-        bits = controller.act_population(phenotypes, observe_ps(worlds, s))  # [P, S, N, K]
-        return step_ps(worlds, s, bits, keys_t, orders), None
+        order_t, policy_t = keys_t
+        bits = act(observe_ps(worlds, s), policy_t)  # [P, S, N, K]
+        return step_ps(worlds, s, bits, order_t, orders), None
 
     p = orders.shape[0]
     states = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (p,) + a.shape), start)
-    final, _ = jax.lax.scan(body, states, order_keys.transpose(1, 0))
+    final, _ = jax.lax.scan(body, states, (order_keys.T, policy_keys.T))
     return metrics_from_counts(over_ps(episode_counts)(worlds, final))
 
 

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import jax
-
 from antjax.config import AUTO, EvaluationConfig
 from antjax.engine import choose as engines
 
@@ -50,8 +48,7 @@ def resolve(evaluation: EvaluationConfig, native_supported: bool) -> Scoring:
                    evaluation.robot_combine)
 
 
-def for_genome(evaluation: EvaluationConfig, controller, genome) -> Scoring:
-    """The record of ``evaluation`` for ``controller``'s genomes, given one (arrays or
-    shapes): native when the engine has the control step of its phenotype."""
-    phenotype = jax.eval_shape(controller.develop, genome)
-    return resolve(evaluation, engines.native_supports(phenotype))
+def for_controller(evaluation: EvaluationConfig, controller) -> Scoring:
+    """The record of ``evaluation`` for ``controller``: native when the engine has its
+    control step."""
+    return resolve(evaluation, engines.native_supports(controller))

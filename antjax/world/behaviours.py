@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from antjax.encoding import N_MEMORY_BITS  # noqa: F401  (M1..M4, set and cleared here)
+
 NAMES = (
     "dump", "move_forward", "turn_right", "turn_left",
     "set_bit_1", "clear_bit_1", "set_bit_2", "clear_bit_2",
@@ -18,7 +20,6 @@ NAMES = (
     "pivot_left_front", "pivot_right_front", "pivot_left_rear", "pivot_right_rear",
 )
 DUMP = 0
-N_MEMORY_BITS = 4
 
 # name: (lateral, forward, turn, pickup)
 _MOTION = {

@@ -4,19 +4,16 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
+from antjax.encoding import COUNTERS, COUNTS  # noqa: F401  (COUNTS: what episode_counts returns)
 from antjax.world.state import WorldParams, WorldState
-
-COUNTS = ("inside", "total_units", "handoffs", "delivered", "removed", "attempted", "blocked",
-          "relayed")
 
 
 def episode_counts(params: WorldParams, state: WorldState) -> dict:
     """The integer totals of an episode (``COUNTS``, each int32[]): units on the floor of the
     dumping area (rings included), units in the world, and the state's counters."""
     inside = jnp.sum(jnp.where(params.in_dump, state.resources, 0))
-    return {"inside": inside, "total_units": state.total_units, "handoffs": state.handoffs,
-            "delivered": state.delivered, "removed": state.removed,
-            "attempted": state.attempted, "blocked": state.blocked, "relayed": state.relayed}
+    return {"inside": inside, "total_units": state.total_units,
+            **{name: getattr(state, name) for name in COUNTERS}}
 
 
 def metrics_from_counts(c: dict) -> dict:

@@ -101,7 +101,7 @@ def greedy_policy(n_behaviours: int) -> Policy:
 
 
 # the designer's tuned probabilities in eighths (docs/decisions.md, "the designer"; tuned on
-# training scenarios by scripts/tune_designer.py); kernels.py holds the same two numbers
+# training scenarios by scripts/tune_designer.py); the native designer kernel reads them here
 TOWARD_EIGHTHS = 0  # loaded, beacon to one side: turn toward it, else step forward
 WALK_TURN_EIGHTHS = 1  # searching, nothing ahead: turn (left or right), else step forward
 

@@ -6,59 +6,23 @@
     V 0–3 | C 4–19 (one-hot FLOOR, BLUE, RED, ORANGE per cell) | S 20–21 | LP 22–24 (L, C, R)
     | LD 25–35 (one-hot 0..10) | M 36–39 | bias 40
 
-Code that reads input bits uses ``INPUT`` (``obs[..., INPUT.LP]``) instead of indices.
+The layout and its constants live in ``antjax.encoding`` (the native engine reads the same
+names); code that reads input bits uses ``INPUT`` (``obs[..., INPUT.LP]``) instead of indices.
 """
 
 from __future__ import annotations
 
 import functools
-from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from antjax.config import N_INPUTS
+from antjax.encoding import INPUT, LD_LEVELS, LP_CENTER, LP_LEFT, LP_RIGHT, N_COLOURS, N_VIEW
 from antjax.world import geometry
 from antjax.world.layout import ORANGE
 from antjax.world.state import WorldParams, WorldState
 
-LP_LEFT, LP_CENTER, LP_RIGHT = 0, 1, 2
-LD_LEVELS = 11
-N_VIEW = 4  # cells of the row ahead (V1..V4, C1..C4)
-N_COLOURS = 4  # FLOOR, BLUE, RED, ORANGE
-
-
-class InputLayout(NamedTuple):
-    """Where each reading sits in the controller's input bits (SPEC §1.4, §6.4).
-
-    Each field is the slice of its bits (``BIAS`` the index of the constant 1):
-    ``V`` units ahead (left to right); ``C`` colours one-hot, cell-major, so cell j's colour c
-    is bit ``C.start + N_COLOURS·j + c``; ``S`` sonar S1, S2; ``LP`` Left, Center, Right;
-    ``LD`` one-hot distance level, bit ``LD.start + level``; ``M`` memory bits.
-    """
-
-    V: slice = slice(0, 4)
-    C: slice = slice(4, 20)
-    S: slice = slice(20, 22)
-    LP: slice = slice(22, 25)
-    LD: slice = slice(25, 36)
-    M: slice = slice(36, 40)
-    BIAS: int = 40
-    size: int = N_INPUTS
-
-    def span(self, name: str) -> slice:
-        """The slice of field ``name`` (``BIAS`` as a one-bit slice)."""
-        v = getattr(self, name)
-        return v if isinstance(v, slice) else slice(v, v + 1)
-
-    def names(self) -> tuple[str, ...]:
-        """The fields in bit order."""
-        fields = [name for name in self._fields if name != "size"]
-        return tuple(sorted(fields, key=lambda n: self.span(n).start))
-
-
-INPUT = InputLayout()
 # Angle comparisons accept exact boundary cases (φ = 45°, 90°) despite float rounding.
 ANGLE_TOLERANCE_DEG = 1e-4
 

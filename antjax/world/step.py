@@ -31,6 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from antjax.config import AUTO
+from antjax.encoding import ATTEMPTED, BLOCKED, COUNTERS, DELIVERED, HANDOFFS, RELAYED, REMOVED
 from antjax.world import behaviours, geometry
 from antjax.world.state import (
     DROP_MASK,
@@ -42,7 +43,6 @@ from antjax.world.state import (
     WorldState,
 )
 
-DELIVERED, HANDOFFS, REMOVED, ATTEMPTED, BLOCKED, RELAYED = range(6)
 RELAY_MIN = 2  # cells: an offer lies this far outside the dump and this much nearer its origin
 CPU_ROBOT_UNROLL, ACCELERATOR_ROBOT_UNROLL = 1, 4
 
@@ -71,7 +71,7 @@ class _Acting:
     carried: tuple  # N × int32[]
     load_from: tuple  # N × int32[]
     relay_load: tuple  # N × int32[]
-    counters: tuple  # 6 × int32[]: delivered, handoffs, removed, attempted, blocked, relayed
+    counters: tuple  # 6 × int32[]: the state's counters in ``encoding.COUNTERS`` order
 
 
 @jax.tree_util.register_dataclass
@@ -455,8 +455,7 @@ def step(params: WorldParams, state: WorldState, bits, *, key=None, order=None,
             a, me = jax.lax.fori_loop(0, motion.shape[0], body, (a, me))
         return _put_back(a, me)
 
-    counters = (state.delivered, state.handoffs, state.removed, state.attempted, state.blocked,
-                state.relayed)
+    counters = tuple(getattr(state, name) for name in COUNTERS)
     a = _Acting(cells=state.cells.reshape(-1), x=tuple(state.pos[:, 0]),
                 y=tuple(state.pos[:, 1]), heading=tuple(state.heading),
                 carried=tuple(state.carried), load_from=tuple(state.load_from),
@@ -470,5 +469,4 @@ def step(params: WorldParams, state: WorldState, bits, *, key=None, order=None,
         heading=jnp.stack(a.heading), carried=jnp.stack(a.carried),
         load_from=jnp.stack(a.load_from), relay_load=jnp.stack(a.relay_load),
         memory=_memory_after(state.memory, bits, behaviour_order), t=state.t + 1,
-        delivered=c[DELIVERED], handoffs=c[HANDOFFS], removed=c[REMOVED],
-        attempted=c[ATTEMPTED], blocked=c[BLOCKED], relayed=c[RELAYED])
+        **dict(zip(COUNTERS, c, strict=True)))
