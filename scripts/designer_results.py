@@ -6,7 +6,7 @@ For every docs/figures/NAME_SCALE.json, computes the designer (``antjax baseline
 the held-out scenarios of every seed of every condition of the experiment — the scenarios its
 champions were scored on, so the two pair by seed — and writes the JSON back with them
 (``antjax.experiments.designer.with_designer``) and redraws its figure from it
-(``figures.FIGURES``). The baselines are cached under CACHE/baselines like an experiment's,
+(``Experiment.figure``). The baselines are cached under CACHE/baselines like an experiment's,
 so a rerun is quick. Then rerun ``python scripts/results_report.py`` to regenerate
 docs/results.md.
 """
@@ -20,8 +20,7 @@ from pathlib import Path
 
 from antjax.experiments.common import write_json
 from antjax.experiments.designer import with_designer
-from antjax.experiments.figures import FIGURES
-from antjax.experiments.paper import EXPERIMENTS
+from antjax.experiments.registry import EXPERIMENTS
 from antjax.experiments.study import Study
 
 
@@ -32,13 +31,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cache", default="results", help="the experiments' output folder")
     args = ap.parse_args(argv)
     study = Study(args.cache, args.scale, progress=None)
-    for name in EXPERIMENTS:
+    for name, experiment in EXPERIMENTS.items():
         path = Path(args.figures) / f"{name}_{args.scale}.json"
         if path.exists():
             result = with_designer(name, json.loads(path.read_text()), study)
             write_json(path, result)
-            if name in FIGURES:
-                FIGURES[name](result).savefig(path.with_suffix(".png"), dpi=110)
+            if experiment.figure is not None:
+                experiment.figure(result).savefig(path.with_suffix(".png"), dpi=110)
             print(f"{path}: designer added", flush=True)
     return 0
 

@@ -34,7 +34,7 @@ import sys
 
 from antjax.experiments import cluster
 from antjax.experiments.common import script_exit_code
-from antjax.experiments.paper import CONDITIONS, EXPERIMENTS, run_experiment
+from antjax.experiments.registry import EXPERIMENTS, run_experiment
 from antjax.experiments.study import SCALES, Study
 
 
@@ -43,7 +43,7 @@ def print_status(views: dict) -> None:
     folder shared by experiments counts with the most seeds any of them asks for."""
     status = {}
     for name, view in views.items():
-        for folder, s in view.status(CONDITIONS[name](view)).items():
+        for folder, s in view.status(EXPERIMENTS[name].conditions(view)).items():
             if s["seeds"] >= status.get(folder, s)["seeds"]:
                 status[folder] = s
     for folder, s in status.items():
@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
                 print_status(views)
                 return
             for name, view in views.items():  # every free run of every experiment first
-                view.evolve(CONDITIONS[name](view))
+                view.evolve(EXPERIMENTS[name].conditions(view))
             for name in names:
                 run_experiment(name, study)
                 print(f"{name}: wrote {study.out / name}.json", flush=True)

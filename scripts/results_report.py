@@ -24,7 +24,7 @@ import numpy as np
 
 from antjax.evolve.folder import read_metrics
 from antjax.experiments.common import write_json
-from antjax.experiments.paper import EXPERIMENTS
+from antjax.experiments.registry import EXPERIMENTS
 from antjax.experiments.report import render
 from antjax.experiments.study import SCALES
 

@@ -25,7 +25,8 @@ from antjax.engine import placement  # noqa: E402
 from antjax.evolve import crashtest  # noqa: E402
 from antjax.evolve import folder as run_folder  # noqa: E402
 from antjax.evolve import run as runs  # noqa: E402
-from antjax.experiments import cluster, paper  # noqa: E402
+from antjax.experiments import cluster, registry  # noqa: E402
+from antjax.experiments.paper import settings  # noqa: E402
 from antjax.experiments.study import Scale, Study  # noqa: E402
 
 QUICK = Path(__file__).resolve().parents[1] / "configs" / "quick.toml"
@@ -48,9 +49,9 @@ def client():
 def serial(tmp_path_factory):
     """Fig. 5 of a tiny study (1 robot, 2 seeds) run in this process."""
     mp = pytest.MonkeyPatch()
-    mp.setattr(paper, "ROBOTS", (1,))
+    mp.setattr(settings, "ROBOTS", (1,))
     out = tmp_path_factory.mktemp("serial")
-    paper.run_experiment("fig5", Study(out, SCALE, config=None, progress=None))
+    registry.run_experiment("fig5", Study(out, SCALE, config=None, progress=None))
     yield out
     mp.undo()
 
@@ -64,10 +65,10 @@ def _folders(out: Path) -> dict[str, dict]:
 
 def test_a_study_on_a_local_cluster_equals_the_serial_study(serial, client, tmp_path,
                                                             monkeypatch):
-    monkeypatch.setattr(paper, "ROBOTS", (1,))
+    monkeypatch.setattr(settings, "ROBOTS", (1,))
     progress = io.StringIO()
     study = Study(tmp_path, SCALE, config=None, progress=progress, client=client)
-    paper.run_experiment("fig5", study)
+    registry.run_experiment("fig5", study)
     text = (tmp_path / "fig5.json").read_text().replace(str(tmp_path), "OUT")
     assert text == (serial / "fig5.json").read_text().replace(str(serial), "OUT")
     assert _folders(tmp_path) == _folders(serial)
@@ -79,7 +80,7 @@ def test_a_worker_killed_mid_run_is_replaced_and_its_run_resumed(serial, client,
                                                                  monkeypatch):
     """SIGKILL to the worker evolving a run once that run has a checkpoint: Dask runs the
     task again, which resumes the folder; every folder ends equal to the serial study's."""
-    monkeypatch.setattr(paper, "ROBOTS", (1,))
+    monkeypatch.setattr(settings, "ROBOTS", (1,))
     study = Study(tmp_path, SCALE, config=None, progress=None, client=client)
     killed = []
 
@@ -100,7 +101,7 @@ def test_a_worker_killed_mid_run_is_replaced_and_its_run_resumed(serial, client,
 
     watcher = threading.Thread(target=kill_the_first_that_checkpoints)
     watcher.start()
-    study.evolve(paper.CONDITIONS["fig5"](study))
+    study.evolve(registry.EXPERIMENTS["fig5"].conditions(study))
     watcher.join()
     assert killed, "no run was caught with a checkpoint in progress"
     assert killed[0][1] < SCALE.generations  # killed in the middle of its run

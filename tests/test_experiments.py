@@ -18,9 +18,10 @@ from antjax.config import load_run
 from antjax.evolve import champion as champions
 from antjax.evolve import run as run_module
 from antjax.evolve.baseline import evaluate_baseline
-from antjax.experiments import paper
+from antjax.experiments import registry, summaries, tables, verdicts
 from antjax.experiments import study as study_module
 from antjax.experiments.common import Busy, locked, run_or_resume
+from antjax.experiments.paper import brigades, scalability, settings, solutions
 from antjax.experiments.study import Scale, Study, condition_name
 from antjax.stats import mean_ci, paired, t95, t_two_sided_p, welch, wilson
 
@@ -120,36 +121,37 @@ def test_condition_names_share_equal_configs():
 def study(tmp_path_factory):
     """A tiny study with robot counts 1 and 2, Fig. 5 already run."""
     mp = pytest.MonkeyPatch()
-    mp.setattr(paper, "ROBOTS", (1, 2))
-    mp.setattr(paper, "TEAM", 2)
+    mp.setattr(settings, "ROBOTS", (1, 2))
+    mp.setattr(settings, "TEAM", 2)
     s = Study(tmp_path_factory.mktemp("study"), TINY, config=None, progress=None)
-    result = paper.run_experiment("fig5", s)
+    result = registry.run_experiment("fig5", s)
     yield s, result
     mp.undo()
 
 
 def _run_checking_conditions(name: str, s: Study, monkeypatch) -> dict:
-    """``paper.run_experiment`` that also checks ``paper.CONDITIONS[name]`` declares every
-    condition the experiment evolves (the runs evolved first, before any summary waits)."""
+    """``registry.run_experiment`` that also checks that the experiment's ``conditions``
+    declare every condition it evolves (the runs evolved first, before any summary waits)."""
     used, runs = [], s.runs
     monkeypatch.setattr(s, "runs", lambda overrides: used.append(overrides) or runs(overrides))
-    result = paper.run_experiment(name, s)
-    declared = {s.folder(o, 0) for o in paper.CONDITIONS[name](s)}
+    result = registry.run_experiment(name, s)
+    declared = {s.folder(o, 0) for o in registry.EXPERIMENTS[name].conditions(s)}
     assert used and {s.folder(o, 0) for o in used} <= declared
     return result
 
 
 def test_every_experiment_declares_distinct_loadable_conditions(study):
     s, _ = study
-    assert set(paper.CONDITIONS) == set(paper.EXPERIMENTS)
     expected = {"fig5": 2, "fig7": 6, "fig8": 2 + 3 + 2, "fig9": 3 * 2, "fig10": 4,
                 "table3": 3, "fig6": 1, "cues": 8}  # the tiny study: 1 and 2 robots
-    for name, conditions in paper.CONDITIONS.items():
-        folders = [s.folder(o, 0) for o in conditions(s)]  # each config loads
+    assert set(registry.EXPERIMENTS) == set(expected)
+    for name, experiment in registry.EXPERIMENTS.items():
+        folders = [s.folder(o, 0) for o in experiment.conditions(s)]  # each config loads
         assert len(folders) == expected[name], name
     # distinct within an experiment, except where conditions coincide by design (Fig. 9's
     # ANT basis counts are Fig. 5's runs; in the tiny study FC is the base controller)
-    assert len(set(map(str, (s.folder(o, 0) for o in paper.CONDITIONS["cues"](s))))) == 8
+    cues = registry.EXPERIMENTS["cues"].conditions(s)
+    assert len(set(map(str, (s.folder(o, 0) for o in cues)))) == 8
 
 
 def test_an_experiment_evolves_every_free_run_before_it_waits(study, monkeypatch):
@@ -213,7 +215,7 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
         raise AssertionError("evaluated again instead of using the cache")
 
     monkeypatch.setattr(champions, "evaluate_champion", no_evaluation)
-    monkeypatch.setattr(paper, "BRIGADE_CONTROLLERS", {"FC": []})  # the tiny study's base
+    monkeypatch.setattr(brigades, "CONTROLLERS", {"FC": []})  # the tiny study's base
     r = _run_checking_conditions("fig9", s, monkeypatch)  # Fig. 5's runs and evaluations
     assert sorted((s.out / "runs").rglob("metrics.jsonl")) == before
     assert [p.stat().st_mtime_ns for p in before] == stamps
@@ -234,11 +236,11 @@ def test_snapshots_mark_handoffs_of_the_best_champion(study, monkeypatch):
 
 def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     s, _ = study
-    hybrids = paper._hybrids(s)
+    hybrids = scalability._hybrids(s)
     assert list(hybrids) == ["hybrid mean 1+2", "hybrid min 1+2", "hybrid greedy-normalised 1+2"]
     # one hybrid evolved (each is a run like any other; evolving all three adds only time)
     normalised = "hybrid greedy-normalised 1+2"
-    monkeypatch.setattr(paper, "_hybrids", lambda study: {normalised: hybrids[normalised]})
+    monkeypatch.setattr(scalability, "_hybrids", lambda study: {normalised: hybrids[normalised]})
     r = _run_checking_conditions("fig8", s, monkeypatch)
     assert list(r["trained"]) == ["1", "2", normalised]
     assert set(r["hybrid_vs_specialist"]) == {normalised}
@@ -252,13 +254,11 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     assert set(r["scalability"]["primitives"]) == set(r["primitives_vs_basis"]) == {"1", "2"}
     assert len(set(r["folders"])) == TINY.seeds * 5  # trained 1, 2, the hybrid; prims 1, 2
     assert r["baselines"]["basis"]["greedy"] == r["greedy"] and set(r["greedy"]) == {"1", "2"}
-    for kind, extra in (("basis", []), ("primitives", paper.PRIMITIVES)):  # each world's own
+    for kind, extra in (("basis", []), ("primitives", settings.PRIMITIVES)):  # each world's own
         assert r["baselines"][kind]["random"]["2"]["mean"] == pytest.approx(np.mean(
             [s.baseline("random", ["world.n_robots=2", *extra], k)["fitness"]["mean"]
              for k in range(TINY.seeds)]))
-    from antjax.experiments import report
-
-    assert f"chosen: **{normalised}**" in "\n".join(report._scalability(r))
+    assert f"chosen: **{normalised}**" in "\n".join(scalability.section(r))
     weighted = s.config(hybrids[normalised])
     greedy = [s.baseline("greedy", [f"world.n_robots={n}"], 0)["fitness"]["mean"]
               for n in (1, 2)]
@@ -269,7 +269,7 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     claim = r["trained_n_alone_vs_trained_1"]["basis"]["2"]
     assert claim["mean_difference"] == pytest.approx(np.mean(np.subtract(two, one)))
     assert set(r["trained_primitives"]) == {"1", "2"}
-    assert s.config(["world.n_robots=2", *paper.PRIMITIVES]).world.behaviours == "primitives"
+    assert s.config(["world.n_robots=2", *settings.PRIMITIVES]).world.behaviours == "primitives"
     assert (s.out / "fig8.png").exists()
 
 
@@ -282,21 +282,19 @@ def test_scalability_is_the_worst_count_over_greedy_and_picks_the_hybrid():
         return {"1": {"per_run": one}, "16": {"per_run": sixteen}}
 
     greedy = {"1": {"mean": 0.2}, "16": {"mean": 0.8}}
-    scores = {"mean": paper.scalability_scores(row([0.3, 0.2], [0.9, 0.8]), greedy),
-              "norm": paper.scalability_scores(row([0.4, 0.5], [0.7, 0.8]), greedy)}
+    scores = {"mean": scalability.scalability_scores(row([0.3, 0.2], [0.9, 0.8]), greedy),
+              "norm": scalability.scalability_scores(row([0.4, 0.5], [0.7, 0.8]), greedy)}
     assert scores == {"mean": pytest.approx([1.125, 1.0]), "norm": pytest.approx([0.875, 1.0])}
-    out = paper.hybrid_choice(scores)
+    out = scalability.hybrid_choice(scores)
     assert out == {"chosen": "mean", "scalability": pytest.approx({"mean": 1.0625,
                                                                    "norm": 0.9375})}
-    assert paper.hybrid_choice({})["chosen"] is None
+    assert scalability.hybrid_choice({})["chosen"] is None
 
 
 def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
     """Fig. 8's page from a hand-made result (3 seeds, 1 and 16 robots): the scalability
     column, "primitives beat basis", and "a hybrid shows the best scalability" reproduced only
     when it is above every specialist with every paired interval excluding 0."""
-    from antjax.experiments import report
-
     def row(one, sixteen):
         return {"1": mean_ci(one) | {"per_run": one}, "16": mean_ci(sixteen) | {"per_run": sixteen}}
 
@@ -305,7 +303,7 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
              "16": row([0.10, 0.12, 0.08], [0.90, 0.92, 0.88]),
              "hybrid mean 1+16": row([0.40, 0.44, 0.42], [0.88, 0.90, 0.86])}
     prims = {"1": row([0.35, 0.36, 0.33], [0.7, 0.7, 0.7]), "16": row([0.2] * 3, [0.5] * 3)}
-    scores = {k: paper.scalability_scores(v, greedy) for k, v in basis.items()}
+    scores = {k: scalability.scalability_scores(v, greedy) for k, v in basis.items()}
     hybrid = "hybrid mean 1+16"
     r = {"robots": [1, 16], "trained": basis, "trained_primitives": prims, "greedy": greedy,
          "baselines": {kind: {"greedy": greedy, "random": {"1": mean_ci([0.01] * 3),
@@ -317,12 +315,12 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
                                  for m in ("1", "16")},
          "hybrid_vs_specialist": {},
          "scalability": {"basis": {k: mean_ci(v) for k, v in scores.items()},
-                         "primitives": {k: mean_ci(paper.scalability_scores(v, greedy))
+                         "primitives": {k: mean_ci(scalability.scalability_scores(v, greedy))
                                         for k, v in prims.items()}},
          "hybrid_vs_specialists_scalability": {hybrid: {m: paired(scores[hybrid], scores[m])
                                                         for m in ("1", "16")}},
-         "hybrid_choice": paper.hybrid_choice({hybrid: scores[hybrid]})}
-    lines = report._scalability(r)
+         "hybrid_choice": scalability.hybrid_choice({hybrid: scores[hybrid]})}
+    lines = scalability.section(r)
     claims = {line.split(" | ")[0][2:]: line for line in lines if "**" in line}
     # scalability: trained 1 → 0.75, 0.775, 0.725 (at 16 robots: 0.60 / 0.8 …), trained
     # 16 → 0.5 (at 1 robot: 0.10 / 0.2 …), the hybrid 1.1, 1.125, 1.075
@@ -343,29 +341,30 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
                                       "(basis)"]
     assert f"chosen: **{hybrid}**" in "\n".join(lines)
     assert "| random (baseline) | 0.010 [0.010, 0.010] | 0.060 [0.060, 0.060] | — |" in lines
-    tests = [report.order_verdict(paired([1.0, 0.5, 0.9], [0.75, 0.75, 0.75])),
-             report.order_verdict(None)]
-    verdict = report._all_of(tests, "x")
-    assert verdict[0] == report.INCONCLUSIVE and math.isnan(verdict[2])  # one has no p
-    tests[1] = report.order_verdict(paired([0.4, 0.5, 0.45], [0.5, 0.6, 0.55]))
-    assert report._all_of(tests, "x")[0] == report.CONTRADICTED  # one excludes 0 against
+    tests = [verdicts.order_verdict(paired([1.0, 0.5, 0.9], [0.75, 0.75, 0.75])),
+             verdicts.order_verdict(None)]
+    verdict = verdicts.all_of(tests, "x")
+    assert verdict[0] == verdicts.INCONCLUSIVE and math.isnan(verdict[2])  # one has no p
+    tests[1] = verdicts.order_verdict(paired([0.4, 0.5, 0.45], [0.5, 0.6, 0.55]))
+    assert verdicts.all_of(tests, "x")[0] == verdicts.CONTRADICTED  # one excludes 0 against
 
 
 def test_plateau_reads_the_last_quarter_of_best_so_far():
     rising = np.array([[0.1, 0.2, 0.3, 0.4, 0.6], [0.0, 0.1, 0.2, 0.3, 0.51]])
-    out = paper.plateau(rising)
+    out = summaries.plateau(rising)
     assert (out["from_generation"], out["to_generation"]) == (3, 4)
     assert out["gain"]["mean"] == pytest.approx(0.205) and out["trend"] == "rising"
     noisy = np.array([[0.1, 0.2, 0.3, 0.4, 0.5], [0.0, 0.1, 0.2, 0.3, 0.6]])
-    assert paper.plateau(noisy)["trend"] == "unclear"  # gains 0.1 and 0.3: t₁ says little
+    assert summaries.plateau(noisy)["trend"] == "unclear"  # gains 0.1 and 0.3: t₁ says little
     flat = np.array([[0.1, 0.5, 0.5, 0.5, 0.4], [0.2, 0.6, 0.6, 0.6, 0.6]])
-    assert paper.plateau(flat)["trend"] == "plateau" and paper.plateau(flat)["gain"]["mean"] == 0
+    assert summaries.plateau(flat)["trend"] == "plateau"
+    assert summaries.plateau(flat)["gain"]["mean"] == 0
     # gains 0.005, 0.01, 0: mean 0.005, half width 4.303 · 0.005 / √3 = 0.0124 → below 0.02
     small = np.array([[0.5, 0.5, 0.5, 0.5, 0.505], [0.4, 0.4, 0.4, 0.4, 0.41],
                       [0.3, 0.3, 0.3, 0.3, 0.3]])
-    assert paper.plateau(small)["trend"] == "plateau"
-    assert paper.plateau(small, tolerance=0.01)["trend"] == "unclear"
-    assert paper.plateau(rising[:1])["trend"] == "rising"  # one run: 0.2 ≥ 0.02
+    assert summaries.plateau(small)["trend"] == "plateau"
+    assert summaries.plateau(small, tolerance=0.01)["trend"] == "unclear"
+    assert summaries.plateau(rising[:1])["trend"] == "rising"  # one run: 0.2 ≥ 0.02
 
 
 def test_study_rejects_bad_scale_and_seeds(tmp_path):
@@ -427,11 +426,11 @@ def test_lock_is_exclusive_between_processes(tmp_path):
 
 def test_solved_summary_hand_worked():
     curves = np.array([[0.1, 0.95, 0.5], [0.2, 0.3, 0.4], [0.0, 0.9, 0.9]])
-    r = paper.solved_summary(curves, 0.9)  # 0.9 itself is not a solution (fitness > 0.9)
+    r = solutions.solved_summary(curves, 0.9)  # 0.9 itself is not a solution (fitness > 0.9)
     assert (r["runs"], r["solved"], r["solved_fraction"]) == (3, 1, 1 / 3)
     assert r["solved_ci95"] == list(wilson(1, 3)) and r["final_best"] == [0.95, 0.4, 0.9]
     assert r["curve_mean"] == pytest.approx([0.3 / 3, 2.15 / 3, 2.25 / 3])  # best so far
-    assert paper.solved_summary(curves, 0.35)["solved"] == 3
+    assert solutions.solved_summary(curves, 0.35)["solved"] == 3
 
 
 def test_cpu_scale_is_the_papers_generation():
@@ -450,7 +449,7 @@ def test_solution_probability_experiment(study, monkeypatch):
     s, _ = study
     # Two "methods" whose runs Fig. 5 already evolved: the experiment only reads their curves.
     methods = {"one robot": ["world.n_robots=1"], "two robots": ["world.n_robots=2"]}
-    monkeypatch.setattr(paper, "METHODS", methods)
+    monkeypatch.setattr(solutions, "METHODS", methods)
     r = _run_checking_conditions("fig7", s, monkeypatch)
     assert list(r["methods"]) == list(methods) and r["solution_threshold"] == 0.9
     for name, overrides in methods.items():
@@ -459,7 +458,7 @@ def test_solution_probability_experiment(study, monkeypatch):
         m = r["methods"][name]
         assert m["final_best"] == curves.max(1).tolist() and m["runs"] == TINY.seeds
         assert m["folders"] == [str(f) for f in folders]  # results_report's generation time
-        assert m["plateau"] == paper.plateau(Study.curves(folders))
+        assert m["plateau"] == summaries.plateau(Study.curves(folders))
         assert m["solved"] == int((curves.max(1) > 0.9).sum())
         held = [champions.evaluate_champion(f, TINY.held_out)["fitness"]["mean"]
                 for f in folders]
@@ -481,14 +480,14 @@ def test_report_renders_the_experiments_json(study, tmp_path):
 
     s, _ = study
     results = {p.stem: json.loads(p.read_text()) for p in s.out.glob("*.json")
-               if p.stem in report.SECTIONS}  # not the study's bits.json
+               if p.stem in registry.EXPERIMENTS}  # not the study's bits.json
     assert "fig5" in results  # the fixture ran it; others when their tests ran first
     text = report.render(results)
     fig5 = results["fig5"]
     for c in fig5["conditions"].values():  # every number is the JSON's, formatted
-        assert report.ci(c["fitness"]) in text and report.pair(c["vs_greedy"]) in text
+        assert tables.ci(c["fitness"]) in text and tables.pair(c["vs_greedy"]) in text
     assert f"optimum at {fig5['optimal_robots']} robots" in text
-    missing = set(report.SECTIONS) - set(results)
+    missing = set(registry.EXPERIMENTS) - set(results)
     for name in missing:
         assert f"`python scripts/experiment.py {name}`" in text
     episodes = TINY.generations + 1
@@ -506,7 +505,7 @@ def test_report_renders_the_experiments_json(study, tmp_path):
     runs = {f for c in fig5["conditions"].values() for f in c["folders"]}
     assert spent["runs"] == len(runs) == TINY.seeds * 2 and spent["seconds"] > 0
     assert f"Evolution: {len(runs)} runs" in out.read_text()
-    assert "![Fig. 5" in out.read_text() and report.ci(fig5["conditions"]["1"]["fitness"]) in \
+    assert "![Fig. 5" in out.read_text() and tables.ci(fig5["conditions"]["1"]["fitness"]) in \
         out.read_text()
     # a result of an older definition of a named scale is left out and its copy removed
     stale = figures / "fig5_cpu.json"
@@ -544,7 +543,7 @@ def test_baselines_are_cached_by_world_and_rules_not_by_condition(tmp_path, monk
 def test_table3_section_compares_partitions_and_the_designer():
     """Table 3's page from a hand-made result: the paired claims, the paper's three levels,
     and "evolution beats a designer" per partition count with its verdict (greedy beside)."""
-    from antjax.experiments import report
+    from antjax.experiments.paper import templates
 
     def cond(values, level, greedy=0.58, designer=0.65):
         runs = np.array(values)
@@ -560,7 +559,7 @@ def test_table3_section_compares_partitions_and_the_designer():
                   "16": cond([0.60, 0.61, 0.59], 49)}
     r = {"conditions": conditions,
          "paired": {"1 vs 4": paired([0.70, 0.72, 0.74], [0.50, 0.62, 0.55])}}
-    text = "\n".join(report._templates(r))
+    text = "\n".join(templates.section(r))
     assert "| 1 | 72 [67, 77] | 70, 72, 74 | 74 | 65 [65, 65] | 58 [58, 58] |" in text
     rows = {line.split(" | ")[0][2:]: line for line in text.splitlines() if "**" in line}
     # 72 [67.0, 77.0] % holds 71 and neither 59 nor 49: reproduced; 55.7 [40.6, 70.7] holds
@@ -577,8 +576,6 @@ def test_table3_section_compares_partitions_and_the_designer():
 def test_fig7_section_compares_methods_seed_by_seed():
     """Fig. 7's page from a hand-made result (3 seeds): the wins table, the paper's claims on
     its own methods with their verdicts, and no claim on a method of ours (ES)."""
-    from antjax.experiments import report
-
     per_run = {"ANT basis": [0.50, 0.56, 0.60], "ANT primitives": [0.92, 0.70, 0.80],
                "FC": [0.60, 0.65, 0.70], "PC": [0.40, 0.45, 0.50], "ES (FC)": [0.1, 0.2, 0.3]}
 
@@ -595,7 +592,7 @@ def test_fig7_section_compares_methods_seed_by_seed():
                       if b != a} for a, va in per_run.items()},
          "paired": {a: {b: paired(va, vb) for b, vb in per_run.items() if b != a}
                     for a, va in per_run.items()}}
-    text = "\n".join(report._solutions(r))
+    text = "\n".join(solutions.section(r))
     assert "| FC | 3 | 0 | — | 3 | 3 |" in text  # FC beat ANT basis in all 3 runs
     assert "| ANT basis beats FC | higher | ANT basis − FC: −0.097 [−0.111, −0.082]" in text
     claims = {line.split(" | ")[0][2:]: line for line in text.splitlines()
@@ -605,7 +602,7 @@ def test_fig7_section_compares_methods_seed_by_seed():
     for m in r["methods"].values():  # 5/5 against 0/5 each: Fisher p = 2/252
         m |= {"runs": 5, "held_out_solved": 0}
     r["methods"]["ANT primitives"] |= {"held_out_solved": 5}
-    again = {line.split(" | ")[0][2:]: line for line in report._solutions(r) if "**" in line}
+    again = {line.split(" | ")[0][2:]: line for line in solutions.section(r) if "**" in line}
     assert "**reproduced** | 0.0079 |" in again[most_likely]
     assert "**contradicted**" in claims["ANT basis beats FC"]
     assert "**reproduced**" in claims["ANT basis beats PC"]  # +0.10, +0.11, +0.10
@@ -620,7 +617,7 @@ def test_cue_claims_read_the_control_the_other_way():
     """docs/results.md's cue claims: a co-evolved layout should beat the fixed designed cues,
     the control (a fixed random layout) should lose to them — the same paired difference
     reads as reproduced for one and not for the other."""
-    from antjax.experiments import report
+    from antjax.experiments.paper import cues
 
     def condition(per_run, control=False):
         return {"fitness": mean_ci(per_run), "fitness_per_run": per_run,
@@ -634,14 +631,14 @@ def test_cue_claims_read_the_control_the_other_way():
          "vs_fixed_designed": {"co-evolved from random, T=100": paired(higher, base),
                                "fixed random layout, T=100": paired(lower, base)},
          "dump": [8, 8, 4]}
-    lines = report._cues(r)
+    lines = cues.section(r)
     rows = [line for line in lines if "vs fixed designed cues" in line]
     assert len(rows) == 2 and "**reproduced**" in rows[0] and "(control)" not in rows[0]
     # the control is the project's own check: shown apart, after the claims, not a verdict
     assert "(control)" in rows[1] and "| passed |" in rows[1] and "**" not in rows[1]
     assert lines.index(rows[1]) > lines.index(next(x for x in lines if "own checks" in x))
     r["vs_fixed_designed"]["fixed random layout, T=100"] = paired(higher, base)
-    control = [line for line in report._cues(r) if "(control)" in line]
+    control = [line for line in cues.section(r) if "(control)" in line]
     assert len(control) == 1 and "| failed |" in control[0]
 
 
@@ -649,8 +646,6 @@ def test_fig9_claims_compare_brigade_counts_by_fisher():
     """Fig. 9's page from a hand-made result (5 seeds): "more robots, more brigades" and the
     controller comparisons count brigade champions and call a difference reproduced only
     when Fisher's exact p < 0.05; the efficiency claim reads the ablation's paired loss."""
-    from antjax.experiments import report
-
     def cell(k, worth):
         one = mean_ci([0.01, 0.02])
         return {"brigade_runs": k, "runs": 5, "ci95": list(wilson(k, 5)),
@@ -669,7 +664,7 @@ def test_fig9_claims_compare_brigade_counts_by_fisher():
                          "ANT primitives": {"1": cell(0, helps), "2": cell(0, helps),
                                             "4": cell(2, helps), "16": cell(5, hurts)},
                          "FC": {n: cell(0, helps) for n in ("1", "2", "4", "16")}}}
-    claims = {line.split(" | ")[0][2:]: line for line in report._brigades(r) if "**" in line}
+    claims = {line.split(" | ")[0][2:]: line for line in brigades.section(r) if "**" in line}
     assert "**reproduced** | 0.0079 | more often; Fisher's exact p = 0.008" in \
         claims["more robots, more brigades (ANT primitives)"]  # 0/5 → 5/5: 2/252
     assert "**inconclusive**" in claims["more robots, more brigades (ANT basis)"]  # 1/5 → 3/5
@@ -686,13 +681,14 @@ def test_fig9_claims_compare_brigade_counts_by_fisher():
     assert "(the opposite direction)" in claims[worth.format("ANT primitives")]
     assert "**inconclusive** | n/a | no brigade champion: the ablation's loss" in \
         claims[worth.format("FC")]  # they help, but no brigade
-    assert "Null controllers that pass the relay rule: none." in report._brigades(r)
+    assert "Null controllers that pass the relay rule: none." in brigades.section(r)
 
 
 def test_fig6_claim_applies_the_relay_rule_to_the_episode_shown():
     """Fig. 6's "evidence for a bucket brigade": the relay rule on the one episode shown —
     1 relayed of 59 deliveries fails the 10 % share, 8 of 40 passes."""
     from antjax.experiments import report
+    from antjax.experiments.paper import snapshots
 
     r = {"scale": "cpu", "seeds": 5, "generations": 200, "held_out": 1000, "device": "cpu",
          "run": "runs/base/seed-2", "scenario": 2, "candidates": 20, "timesteps": [0, 50],
@@ -700,14 +696,14 @@ def test_fig6_claim_applies_the_relay_rule_to_the_episode_shown():
          "thresholds": {"relay_units": 1.0, "relay_share": 0.1},
          "metrics": {"fitness": 0.9, "handoffs": 4, "delivered": 59, "relayed": 1,
                      "relay_share": 1 / 59}}
-    row = next(line for line in report._snapshots(r) if "**" in line)
+    row = next(line for line in snapshots.section(r) if "**" in line)
     assert "relayed 1 of 59 deliveries (1.7 %)" in row and "**inconclusive**" in row
     assert "of 20 held-out scenarios" in row
     page = report.render({"fig6": r})
     assert "| Fig. 6 — snapshots of a 4-robot champion | 0 | 1 | 0 |" in page
     assert "| all | **0** | **1** | **0** |" in page
     r["metrics"] |= {"delivered": 40, "relayed": 8, "relay_share": 0.2}
-    assert "**reproduced** | n/a | the episode passes" in "\n".join(report._snapshots(r))
+    assert "**reproduced** | n/a | the episode passes" in "\n".join(snapshots.section(r))
     assert "| all | **1** | **0** | **0** |" in report.render({"fig6": r})
 
 
@@ -716,7 +712,7 @@ def _paired_of(diffs) -> dict:
 
 
 def test_three_labels_on_paired_differences():
-    from antjax.experiments.report import CONTRADICTED, INCONCLUSIVE, REPRODUCED, order_verdict
+    from antjax.experiments.verdicts import CONTRADICTED, INCONCLUSIVE, REPRODUCED, order_verdict
 
     clear = _paired_of([0.10, 0.12, 0.11, 0.09, 0.13])
     assert order_verdict(clear)[0] == REPRODUCED
@@ -736,7 +732,12 @@ def test_three_labels_on_paired_differences():
 
 
 def test_three_labels_on_proportions_by_fisher():
-    from antjax.experiments.report import CONTRADICTED, INCONCLUSIVE, REPRODUCED, proportion_verdict
+    from antjax.experiments.verdicts import (
+        CONTRADICTED,
+        INCONCLUSIVE,
+        REPRODUCED,
+        proportion_verdict,
+    )
 
     assert proportion_verdict((5, 5), (0, 5))[0] == REPRODUCED  # p = 2/252
     assert proportion_verdict((0, 5), (5, 5))[0] == CONTRADICTED
@@ -746,7 +747,7 @@ def test_three_labels_on_proportions_by_fisher():
 
 
 def test_three_labels_on_levels_and_their_information():
-    from antjax.experiments.report import CONTRADICTED, INCONCLUSIVE, REPRODUCED, level_verdict
+    from antjax.experiments.verdicts import CONTRADICTED, INCONCLUSIVE, REPRODUCED, level_verdict
 
     narrow = mean_ci([0.70, 0.72, 0.71, 0.69, 0.73])  # 71 [69.0, 73.0] %
     assert level_verdict(71, narrow, [59, 49], 100)[0] == REPRODUCED
@@ -757,7 +758,8 @@ def test_three_labels_on_levels_and_their_information():
 
 
 def test_fig5_optimum_at_the_boundary_is_no_optimum_inside():
-    from antjax.experiments.report import CONTRADICTED, INCONCLUSIVE, REPRODUCED, _optimum_rows
+    from antjax.experiments.paper.density import _optimum_rows
+    from antjax.experiments.verdicts import CONTRADICTED, INCONCLUSIVE, REPRODUCED
 
     rising = _paired_of([0.1, 0.12, 0.11, 0.09, 0.13])  # 16 − 8 > 0: still rising at 16
     r = {"robots": [1, 2, 4, 8, 16], "optimum_vs": {"8": rising, "1": rising}}
@@ -773,7 +775,8 @@ def test_fig5_optimum_at_the_boundary_is_no_optimum_inside():
 
 
 def test_fig10_is_tested_as_the_interaction():
-    from antjax.experiments.report import REPRODUCED, _beacon
+    from antjax.experiments.paper.beacon import section
+    from antjax.experiments.verdicts import REPRODUCED
 
     def cond(fitness):
         return {"per_run": {"fitness": fitness}, "fitness_per_run": fitness,
@@ -785,21 +788,21 @@ def test_fig10_is_tested_as_the_interaction():
              "beacon off, T=300": cond(off300), "beacon off, T=100": cond(off100)}
     r = {"conditions": conds, "on_vs_off": {"300": paired(on300, off300),
                                             "100": paired(on100, off100)}}
-    rows = [line for line in _beacon(r) if line.startswith("| it helps more")]
+    rows = [line for line in section(r) if line.startswith("| it helps more")]
     inter = paired(np.subtract(on100, off100), np.subtract(on300, off300))
     assert len(rows) == 1 and f"+{inter['mean_difference']:.3f}" in rows[0]
     assert f"**{REPRODUCED}**" in rows[0]
 
 
 def test_each_paired_comparison_is_counted_once_and_checks_apart():
-    from antjax.experiments.report import (
+    from antjax.experiments.report import _tally
+    from antjax.experiments.tables import pair
+    from antjax.experiments.verdicts import (
         INCONCLUSIVE,
         REPRODUCED,
-        _claims,
-        _tally,
         check_verdict,
+        claims,
         order_verdict,
-        pair,
     )
 
     d = _paired_of([0.1, 0.12, 0.11, 0.09, 0.13])
@@ -807,11 +810,11 @@ def test_each_paired_comparison_is_counted_once_and_checks_apart():
             ("few brigades", "more", "0/5 → 0/5", (INCONCLUSIVE, "none", 1.0)),
             ("no worse", "—", "x", check_verdict(True, "reaches 0"))]
     seen: dict = {}
-    lines, counts, ps = _tally(_claims(rows), seen, "Fig. 5")
+    lines, counts, ps = _tally(claims(rows), seen, "Fig. 5")
     assert counts == {REPRODUCED: 1, INCONCLUSIVE: 1, "contradicted": 0}
     assert ps == pytest.approx([d["p_t"], 1.0], rel=0.05)  # as shown: 2 significant digits
     assert any("own checks" in line for line in lines)  # shown apart, not counted
-    again, counts, _ = _tally(_claims(rows[:2]), seen, "Table 3")
+    again, counts, _ = _tally(claims(rows[:2]), seen, "Table 3")
     assert counts[REPRODUCED] == 0 and counts[INCONCLUSIVE] == 1  # counts of runs: own tests
     assert any("counted there" in line and "Fig. 5" in line for line in again)
 
@@ -833,7 +836,7 @@ def test_with_designer_adds_scores_and_pairs_them_with_the_committed_champions()
         return {"fitness": {"mean": 0.5 + n / 100 + seed / 1000}, "bucket_brigade": False}
 
     study = SimpleNamespace(seeds=3, scale=SimpleNamespace(held_out=10), baseline=baseline)
-    champions = {str(n): [0.6, 0.7, 0.8] for n in paper.ROBOTS}
+    champions = {str(n): [0.6, 0.7, 0.8] for n in settings.ROBOTS}
     result = {"seeds": 3, "held_out": 10, "conditions": {
         n: {"per_run": {"fitness": list(v)}, "baselines": {}} for n, v in champions.items()}}
     with_designer("fig5", result, study)
@@ -842,7 +845,7 @@ def test_with_designer_adds_scores_and_pairs_them_with_the_committed_champions()
         [0.51, 0.511, 0.512])
     assert one["vs_designer"]["mean_difference"] == pytest.approx(0.7 - 0.511)
     assert one["per_run"]["fitness"] == [0.6, 0.7, 0.8]
-    assert {a[0] for a in asked} == {"designer"} and len(asked) == 3 * len(paper.ROBOTS)
+    assert {a[0] for a in asked} == {"designer"} and len(asked) == 3 * len(settings.ROBOTS)
     with pytest.raises(ValueError, match="the study has 3 seeds"):
         with_designer("fig5", result | {"seeds": 5}, study)
 
@@ -872,7 +875,7 @@ def test_a_committed_study_gives_the_same_results_without_evolving(study, tmp_pa
 
     monkeypatch.setattr(run_module, "start", evolving)
     monkeypatch.setattr(run_module, "resume", evolving)
-    again = paper.run_experiment("fig5", Study(clone, TINY, config=None, progress=None))
+    again = registry.run_experiment("fig5", Study(clone, TINY, config=None, progress=None))
     assert (json.dumps(again, sort_keys=True)
             == json.dumps(result, sort_keys=True).replace(str(s.out), str(clone)))
 
@@ -912,7 +915,7 @@ def test_status_counts_finished_and_started_runs_without_evolving(study, tmp_pat
     (clone / "runs" / "world.n_robots=2" / "seed-1" / "champion.npz").unlink()  # not finished
     monkeypatch.setattr(run_module, "start", None)  # evolving anything would fail
     again = Study(clone, TINY, config=None, progress=None)
-    conditions = paper.CONDITIONS["fig5"](again)
+    conditions = registry.EXPERIMENTS["fig5"].conditions(again)
     assert again.status(conditions + conditions[:1]) == {  # each folder once
         "world.n_robots=1": {"finished": 2, "started": 0, "seeds": 2},
         "world.n_robots=2": {"finished": 1, "started": 1, "seeds": 2}}

@@ -91,7 +91,7 @@ def test_experiment_script_evolves_all_named_experiments_before_summarising(tmp_
     monkeypatch.setattr(script, "Study", Recording)
     monkeypatch.setattr(script, "run_experiment", lambda name, study: calls.append(("run", name)))
     assert script.main(["fig9", "fig5", "--out", str(tmp_path), "--quiet"]) == 0
-    conditions = script.CONDITIONS
-    assert calls == [("evolve", "fig9", conditions["fig9"](None)),
-                     ("evolve", "fig5", conditions["fig5"](None)),
+    experiments = script.EXPERIMENTS
+    assert calls == [("evolve", "fig9", experiments["fig9"].conditions(None)),
+                     ("evolve", "fig5", experiments["fig5"].conditions(None)),
                      ("run", "fig9"), ("run", "fig5")]

@@ -197,7 +197,7 @@ class Study:
 
     def evolve(self, conditions: list[list[str]]) -> None:
         """Evolve every seed of every condition that no other process is evolving, without
-        waiting. An experiment first calls this on all its conditions (``paper.CONDITIONS``),
+        waiting. An experiment first calls this on all its conditions (``Experiment.conditions``),
         so that two processes sharing it wait for each other only at its very end, not at the
         end of every condition (where one would idle for up to a whole run). With a Dask
         ``client``, every run (each folder once) is a task of its cluster instead."""

@@ -1,0 +1,224 @@
+"""Fig. 9, bucket brigades: the fraction of runs whose champion is a bucket-brigade solution
+(SPEC §1.7, on relays: docs/decisions.md) per robot count and controller, and what the
+hand-offs were worth."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from antjax.experiments import figures
+from antjax.experiments.experiment import Experiment
+from antjax.experiments.paper import settings
+from antjax.experiments.study import Study
+from antjax.experiments.summaries import (
+    add_designer,
+    all_baselines,
+    brigade_rules,
+    held_out,
+    paired_lists,
+    summary,
+)
+from antjax.experiments.tables import ci, num, pair, wilson_cell
+from antjax.experiments.verdicts import (
+    INCONCLUSIVE,
+    claims,
+    order_verdict,
+    proportion_verdict,
+)
+from antjax.stats import fisher_exact, mean_ci, wilson
+
+CONTROLLERS = {  # whose champions are searched for bucket brigades: label → overrides
+    "ANT basis": [],
+    "ANT primitives": settings.PRIMITIVES,
+    "FC": ["controller=fc"],
+}
+
+
+def _by_controller() -> dict[tuple[str, int], list[str]]:
+    """The conditions: (controller label, robots) → overrides."""
+    return {(label, n): [*settings.robots(n), *extra] for label, extra in CONTROLLERS.items()
+            for n in settings.ROBOTS}
+
+
+def conditions(study: Study) -> list[list[str]]:
+    """Every condition the experiment evolves: each controller at each robot count."""
+    return list(_by_controller().values())
+
+
+def run(study: Study) -> dict:
+    """The probability that a run's champion is a bucket-brigade solution per robot count,
+    for each of ``CONTROLLERS``: on relays (``bucket_brigade``: relayed deliveries,
+    docs/decisions.md) and, for reference, by SPEC §1.7's rule on hand-offs of any kind, which
+    churn passes; the baselines as the null reference (neither may qualify on relays); and the
+    ablation: every champion re-scored in a world where no robot can pick up units another
+    robot dropped outside the dump (``world.handoffs = false``), whose fitness loss (paired by
+    seed) is what the hand-offs were worth."""
+    out = {}
+    for (label, n), overrides in _by_controller().items():
+        folders = study.runs(overrides)
+        evals = held_out(study, folders)
+        c = summary(study, folders, evals, all_baselines(study, overrides))
+        k, runs = c["bucket_brigade_runs"], len(folders)
+        k_any = int(sum(e["handoff_brigade"] for e in evals))
+        ablated = [e["fitness"]["mean"] for e in held_out(study, folders, handoffs=False)]
+        out.setdefault(label, {})[str(n)] = {
+            "folders": c["folders"], "brigade_runs": k, "runs": runs, "probability": k / runs,
+            "ci95": list(wilson(k, runs)),
+            "handoff_brigade_runs": k_any, "handoff_probability": k_any / runs,
+            "handoff_ci95": list(wilson(k_any, runs)),
+            **{m: c[m] for m in c["per_run"]}, "per_run": c["per_run"],
+            "baselines": c["baselines"],
+            "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
+            "handoffs_worth": paired_lists(c["per_run"]["fitness"], ablated)}
+    return {"robots": list(settings.ROBOTS), "controllers": out, "thresholds": brigade_rules(study)}
+
+
+def add_designer_scores(result: dict, study: Study) -> None:
+    """The designer's scores into a result made before the designer existed."""
+    by_label: dict[str, dict[str, list[str]]] = {}
+    for (label, n), overrides in _by_controller().items():
+        by_label.setdefault(label, {})[str(n)] = overrides
+    for label, overrides in by_label.items():
+        add_designer(study, result["controllers"][label], overrides)
+
+
+def _per_world_baselines(ax, robots, controllers: dict, metric: str) -> None:
+    """Each baseline's ``metric`` per robot count, one line per distinct world among the
+    controllers (the behaviour set changes what a baseline does), labelled with the
+    controllers that share it."""
+    for name in figures.BASELINE_STYLE:
+        if not all(name in c["baselines"] for per_n in controllers.values()
+                   for c in per_n.values()):
+            continue
+        curves: dict[tuple, tuple[list, list]] = {}
+        for label, per_n in controllers.items():
+            cis = [c["baselines"][name][metric] for c in per_n.values()]
+            curves.setdefault(tuple(c["mean"] for c in cis), (cis, []))[1].append(label)
+        for (cis, labels), marker in zip(curves.values(), ".x+*", strict=False):
+            figures.reference(ax, robots, cis, name, "world of " + ", ".join(labels), marker)
+
+
+def figure(r: dict) -> figures.Figure:
+    """P(bucket-brigade champion) per robot count and controller (relay rule), and the two
+    counts behind it — relayed deliveries and hand-offs of any kind per episode — beside the
+    baselines of each controller's world."""
+    fig, (prob, relays, handoffs) = figures.panels(3)
+    robots, controllers = r["robots"], r["controllers"]
+    width = 0.8 / len(controllers)
+    for i, (label, per_n) in enumerate(controllers.items()):
+        xs = np.arange(len(robots)) + (i - (len(controllers) - 1) / 2) * width
+        m, err = figures.mean_err([{"mean": c["probability"], "ci95": c["ci95"]}
+                                   for c in per_n.values()])
+        prob.bar(xs, m, width, yerr=err, capsize=3, label=label)
+        figures.errorbars(relays, robots, [c["relayed"] for c in per_n.values()], label=label)
+        figures.errorbars(handoffs, robots, [c["handoffs"] for c in per_n.values()], label=label)
+    prob.set(xticks=np.arange(len(robots)), xticklabels=robots, ylim=(0, 1), xlabel="robots",
+             ylabel="P(bucket-brigade champion), 95 % Wilson", title="Fig. 9: bucket brigades")
+    prob.legend(fontsize=8)
+    relays.axhline(r["thresholds"]["relay_units"], color="#d64541", linewidth=0.8,
+                   label="brigade threshold (and a share of deliveries)")
+    for ax, metric, ylabel in ((relays, "relayed", "relayed deliveries per episode"),
+                               (handoffs, "handoffs", "hand-offs (any) per episode")):
+        _per_world_baselines(ax, robots, controllers, metric)
+        figures.robot_axis(ax, robots, xlabel="robots", ylabel=ylabel,
+                           title=f"champions and baselines: {ylabel}")
+        ax.legend(fontsize=6)
+    return fig
+
+
+def section(r: dict) -> list[str]:
+    """The brigade rules, the table per controller and count (both rules, relays, hand-offs,
+    the random baseline's, the ablation), the null controllers, and the paper's claims."""
+    t = r["thresholds"]
+    out = [f"A champion is a bucket-brigade solution when its mean relayed deliveries per episode "
+           f"≥ {t['relay_units']} and their share of deliveries ≥ {t['relay_share']} "
+           "(docs/decisions.md); SPEC §1.7's rule on hand-offs of any kind (ratio ≥ "
+           f"{t['brigade_ratio']}, hand-offs ≥ {t['handoffs']}) is shown beside it.", "",
+           "| controller | robots | P(brigade), relays [95 % Wilson] | P(brigade), any hand-off "
+           "| relayed / episode | relay share | hand-offs (any) / episode | random: hand-offs, "
+           "relayed | fitness lost without hand-offs (paired) |",
+           "|---|---:|---|---|---|---|---|---|---|"]
+    for label, per_n in r["controllers"].items():
+        for n, c in per_n.items():
+            rnd = c["baselines"]["random"]
+            out.append(f"| {label} | {n} | {wilson_cell(c['brigade_runs'], c['runs'], c['ci95'])}"
+                       f" | {wilson_cell(c['handoff_brigade_runs'], c['runs'], c['handoff_ci95'])}"
+                       f" | {ci(c['relayed'], 2)} | {ci(c['relay_share'])} | "
+                       f"{ci(c['handoffs'], 1)} | {num(rnd['handoffs']['mean'], 1)}, "
+                       f"{num(rnd['relayed']['mean'], 2)} | {pair(c['handoffs_worth'])} |")
+    nulls = [(label, n, name) for label, per_n in r["controllers"].items()
+             for n, c in per_n.items() for name, b in c["baselines"].items()
+             if any(b["bucket_brigade"])]
+    out += ["", "Null controllers that pass the relay rule: "
+            + (", ".join(f"{name} with {n} robots" for _, n, name in nulls) or "none") + "."]
+    return out + [""] + claims(_claims(r))
+
+
+def _pooled(per_n: dict) -> tuple[int, int]:
+    """Brigade champions and runs of one controller over the team sizes that can relay (> 1)."""
+    teams = [c for n, c in per_n.items() if int(n) > 1]
+    return sum(c["brigade_runs"] for c in teams), sum(c["runs"] for c in teams)
+
+
+def _more_often(k: tuple[int, int], j: tuple[int, int]) -> tuple[str, str, float]:
+    """Verdict of "k's runs are brigades more often than j's" (successes, runs) by Fisher's
+    exact test (``proportion_verdict``)."""
+    if k[0] == j[0] == 0:
+        return (INCONCLUSIVE, "no brigade champion in either: nothing to compare",
+                fisher_exact(*k, *j))
+    return proportion_verdict(k, j)
+
+
+def _claims(r: dict) -> list[tuple]:
+    """The paper's claims: more robots, more brigades (each controller, smallest vs largest
+    team that can relay); ANT with primitives forms more than with basis behaviours; fixed
+    networks fail to use brigades; brigades make the group more efficient (the paired
+    fitness lost when hand-offs are impossible, at the largest team)."""
+    ctrl, rows = r["controllers"], []
+    for label, per_n in ctrl.items():
+        ns = [n for n in per_n if int(n) > 1]
+        lo, hi = per_n[ns[0]], per_n[ns[-1]]
+        rows.append((f"more robots, more brigades ({label})", "rising",
+                     f"{ns[0]} robots {wilson_cell(lo['brigade_runs'], lo['runs'], lo['ci95'])}"
+                     f" → {ns[-1]} robots "
+                     f"{wilson_cell(hi['brigade_runs'], hi['runs'], hi['ci95'])}",
+                     _more_often((hi["brigade_runs"], hi["runs"]),
+                                 (lo["brigade_runs"], lo["runs"]))))
+    pooled = {label: _pooled(per_n) for label, per_n in ctrl.items()}
+    counts = {label: f"{label} {k}/{n}" for label, (k, n) in pooled.items()}
+    prims, basis = "ANT primitives", "ANT basis"
+    if {prims, basis} <= set(pooled):
+        rows.append((f"{prims} forms more brigades than {basis}", "more",
+                     f"brigade champions over teams of 2+ robots: {counts[prims]} vs "
+                     f"{counts[basis]}", _more_often(pooled[prims], pooled[basis])))
+    ants = [k for k in pooled if k.startswith("ANT")]
+    if "FC" in pooled and ants:
+        ant = max(ants, key=lambda k: pooled[k][0] / pooled[k][1])
+        rows.append(("fixed networks fail to use brigades", "FC fewer than ANT",
+                     f"brigade champions over teams of 2+ robots: {counts[ant]} vs "
+                     f"{counts['FC']}", _more_often(pooled[ant], pooled["FC"])))
+    for label, per_n in ctrl.items():
+        n = max(per_n, key=int)
+        c = per_n[n]
+        rows.append((f"a bucket brigade makes the team more efficient ({label}, {n} robots)",
+                     "beneficial", f"brigade champions {c['brigade_runs']}/{c['runs']}; relays "
+                     f"{num(100 * c['relay_share']['mean'], 1)} % of deliveries; fitness − "
+                     f"fitness without hand-offs: {pair(c['handoffs_worth'])}",
+                     _worth(c)))
+    return rows
+
+
+def _worth(c: dict) -> tuple[str, str, float]:
+    """The ablation read as a brigade's worth only where the champions are brigades: without
+    one, the fitness lost when no robot may pick up another's drop is what hand-offs of any
+    kind (churn included) were worth to these controllers, not what relays were."""
+    if c["brigade_runs"] == 0:
+        return INCONCLUSIVE, ("no brigade champion: the ablation's loss is what picking up "
+                              "other robots' drops of any kind is worth, not relays"), math.nan
+    return order_verdict(c["handoffs_worth"])
+
+
+EXPERIMENT = Experiment(name="fig9", title="Fig. 9 — bucket brigades", conditions=conditions,
+                        run=run, section=section, figure=figure, designer=add_designer_scores)

@@ -1,0 +1,289 @@
+"""Fig. 8, scalability and hybrid training: champions evolved with n robots (basis behaviours
+and primitives), and by hybrid training on 1 and n_max robots together, each evaluated with
+1..16 robots."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from antjax.experiments import figures
+from antjax.experiments.experiment import Experiment
+from antjax.experiments.paper import settings
+from antjax.experiments.study import Study
+from antjax.experiments.summaries import (
+    DESIGNER,
+    all_baselines,
+    baseline_summary,
+    held_out,
+    paired_lists,
+)
+from antjax.experiments.tables import BASELINE_NAMES, ci, count, num, pair
+from antjax.experiments.verdicts import all_of, check_verdict, claims, order_verdict
+from antjax.stats import mean_ci, paired
+from antjax.world.scripted import BASELINES
+
+HYBRID = "hybrid"  # label prefix of the hybrid-training rows
+KINDS = (("basis", []), ("primitives", settings.PRIMITIVES))  # behaviour sets: overrides
+
+
+def _hybrids(study: Study) -> dict[str, list[str]]:
+    """The hybrid trainings on the fewest and most robots: the equal-weight mean over the two
+    counts (the paper's), the minimum, and the mean of each count's fitness divided by the
+    greedy baseline's at that count (so the one-robot term weighs as much as it is hard)."""
+    lo, hi = min(settings.ROBOTS), max(settings.ROBOTS)
+    both = [f"world.n_robots={hi}", f"evaluation.robot_counts=[{lo}, {hi}]"]
+    greedy = [study.baseline("greedy", settings.robots(n), 0)["fitness"]["mean"]
+              for n in (lo, hi)]
+    weights = ", ".join(f"{_significant(1 / max(g, 1e-3))}" for g in greedy)
+    return {f"{HYBRID} mean {lo}+{hi}": both,
+            f"{HYBRID} min {lo}+{hi}": [*both, 'evaluation.robot_combine="min"'],
+            f"{HYBRID} greedy-normalised {lo}+{hi}": [*both,
+                                                      f"evaluation.robot_weights=[{weights}]"]}
+
+
+def _significant(x: float, digits: int = 3) -> float:
+    """``x`` rounded to ``digits`` significant digits (stable folder names)."""
+    return float(f"{x:.{digits}g}")
+
+
+def _trained(study: Study) -> tuple[dict, dict]:
+    """The trained conditions: label → overrides, basis behaviours (with the hybrids) and
+    behaviour primitives."""
+    return ({str(n): settings.robots(n) for n in settings.ROBOTS} | _hybrids(study),
+            {str(n): [*settings.robots(n), *settings.PRIMITIVES] for n in settings.ROBOTS})
+
+
+def conditions(study: Study) -> list[list[str]]:
+    """Every condition the experiment evolves: both behaviour sets' trained conditions."""
+    return [o for rows in _trained(study) for o in rows.values()]
+
+
+def _rows(study: Study, trained: dict[str, list[str]]) -> tuple[dict, list[str]]:
+    """Each trained condition's champions evaluated with every robot count; and the run
+    folders they come from."""
+    rows, runs = {}, []
+    for label, overrides in trained.items():
+        folders = study.runs(overrides)
+        runs += [str(f) for f in folders]
+        per_m = {str(m): [e["fitness"]["mean"] for e in held_out(study, folders, n_robots=m)]
+                 for m in settings.ROBOTS}
+        rows[label] = {m: mean_ci(v) | {"per_run": v} for m, v in per_m.items()}
+    return rows, runs
+
+
+def _baseline_fitness(study: Study, extra: list[str]) -> dict:
+    """Each baseline's held-out fitness at every robot count, in the world of the behaviour
+    set ``extra``."""
+    return {name: {str(m): all_baselines(study, [*settings.robots(m), *extra])[name]["fitness"]
+                   for m in settings.ROBOTS} for name in BASELINES}
+
+
+def run(study: Study) -> dict:
+    """Champions trained with n robots (basis behaviours and primitives) and by hybrid
+    training on 1 and n_max robots (three weightings, basis behaviours), each evaluated with
+    1..16 robots; the baselines at every count; each trained condition's scalability against
+    the designer (``scalability_fields``); paired tests of the paper's claims — teams trained
+    with more robots do worse alone, primitives beat basis behaviours, hybrids scale best — and
+    of each hybrid against the specialist at 1 and at n_max robots; the hybrid weighting
+    chosen."""
+    robots = settings.ROBOTS
+    trained_basis, trained_prims = _trained(study)
+    (basis, basis_runs), (prims, prims_runs) = (_rows(study, trained_basis),
+                                                _rows(study, trained_prims))
+    baselines = {kind: _baseline_fitness(study, extra) for kind, extra in KINDS}
+    alone = {name: {n: paired_lists(rows[n]["1"]["per_run"], rows["1"]["1"]["per_run"])
+                    for n in map(str, robots[1:])}
+             for name, rows in (("basis", basis), ("primitives", prims))}
+    lo, hi = str(min(robots)), str(max(robots))
+    hybrids = [label for label in basis if label.startswith(HYBRID)]
+    hybrid_vs = {label: {m: paired_lists(basis[label][m]["per_run"], basis[m][m]["per_run"])
+                         for m in (lo, hi)} for label in hybrids}
+    return {"robots": list(robots), "folders": basis_runs + prims_runs, "trained": basis,
+            "trained_primitives": prims, "greedy": baselines["basis"]["greedy"],
+            "baselines": baselines, "trained_n_alone_vs_trained_1": alone,
+            "primitives_vs_basis": {m: paired_lists(prims[m][m]["per_run"], basis[m][m]["per_run"])
+                                    for m in map(str, robots)},
+            "hybrid_vs_specialist": hybrid_vs,
+            **scalability_fields(basis, prims, baselines["basis"]["designer"])}
+
+
+def scalability_fields(basis: dict, prims: dict, reference: dict) -> dict:
+    """Scalability against ``reference`` (a baseline's fitness per count, the designer's;
+    scripted, so the same whatever the behaviour set): each trained condition's scores
+    (``scalability_scores``), each hybrid's paired difference from every specialist's, and
+    the hybrid weighting chosen."""
+    hybrids = [label for label in basis if label.startswith(HYBRID)]
+    specialists = [label for label in basis if label not in hybrids]
+    scores = {kind: {label: scalability_scores(row, reference) for label, row in rows.items()}
+              for kind, rows in (("basis", basis), ("primitives", prims))}
+    return {"scalability_reference": "designer",
+            "scalability": {kind: {label: mean_ci(v) | {"per_run": v}
+                                   for label, v in by_label.items()}
+                            for kind, by_label in scores.items()},
+            "hybrid_vs_specialists_scalability": {
+                h: {m: paired_lists(scores["basis"][h], scores["basis"][m]) for m in specialists}
+                for h in hybrids},
+            "hybrid_choice": hybrid_choice({h: scores["basis"][h] for h in hybrids})}
+
+
+def scalability_scores(row: dict, reference: dict) -> list[float]:
+    """A trained condition's scalability, per run: the worst over the evaluated robot counts
+    of its champion's held-out fitness divided by a baseline's mean at that count
+    (``row[m]["per_run"]``, ``reference[m]["mean"]`` per count ``m``; the designer's). Dividing
+    by a designer puts a lone robot's 0.4 and a team's 0.99 on one scale; the worst count is
+    what a controller meant for any team size is worth."""
+    counts = list(row)
+    return [min(row[m]["per_run"][i] / max(reference[m]["mean"], 1e-3) for m in counts)
+            for i in range(len(row[counts[0]]["per_run"]))]
+
+
+def hybrid_choice(scores: dict[str, list[float]]) -> dict:
+    """The choice among hybrid weightings: the one with the highest mean scalability
+    (``scalability_scores`` per run, by label)."""
+    means = {label: float(np.mean(v)) for label, v in scores.items()}
+    return {"scalability": means, "chosen": max(means, key=means.get) if means else None}
+
+
+def add_designer_scores(result: dict, study: Study) -> None:
+    """The designer's scores into a result made before the designer existed: its fitness at
+    every count in each behaviour set's world, and the scalability against it."""
+    for kind, extra in KINDS:
+        result["baselines"][kind][DESIGNER] = {
+            str(m): baseline_summary(study, DESIGNER, [*settings.robots(m), *extra])["fitness"]
+            for m in settings.ROBOTS}
+    result.update(scalability_fields(result["trained"], result["trained_primitives"],
+                                     result["baselines"]["basis"][DESIGNER]))
+
+
+def figure(r: dict) -> figures.Figure:
+    """Each trained condition's held-out fitness at every evaluated count (basis behaviours,
+    primitives) with the baselines'; every trained condition's scalability."""
+    panels = [("basis behaviours", r["trained"], "basis"),
+              ("behaviour primitives", r["trained_primitives"], "primitives")]
+    fig, axes = figures.panels(3, 5.5)
+    for ax, (title, trained, kind) in zip(axes, panels, strict=False):
+        for label, row in trained.items():
+            hybrid = label.startswith(HYBRID)
+            figures.errorbars(ax, r["robots"], [row[str(m)] for m in r["robots"]],
+                              label=label if hybrid else f"trained with {label}",
+                              linestyle="--" if hybrid else "-")
+        for name in figures.BASELINE_STYLE:
+            if name in r["baselines"][kind]:
+                figures.reference(ax, r["robots"], [r["baselines"][kind][name][str(m)]
+                                                    for m in r["robots"]], name)
+        figures.robot_axis(ax, r["robots"], xlabel="robots evaluated",
+                           ylabel="champion fitness, held out (95 % CI)",
+                           title=f"Fig. 8: scalability, {title}")
+        ax.legend(fontsize=7)
+    scores = [(label if label.startswith(HYBRID) else f"trained with {label}", kind, ci)
+              for kind, by_label in r["scalability"].items() for label, ci in by_label.items()]
+    m, err = figures.mean_err([ci for *_, ci in scores])
+    bars = axes[2]
+    bars.barh(np.arange(len(scores)), m, xerr=err, capsize=3,
+              color=["#3f6fd8" if kind == "basis" else "#e8833a" for _, kind, _ in scores])
+    bars.set_yticks(np.arange(len(scores)), [f"{label} ({kind})" for label, kind, _ in scores],
+                    fontsize=7)
+    bars.invert_yaxis()
+    ref = r.get("scalability_reference", "greedy")
+    bars.axvline(1.0, **figures.BASELINE_STYLE[ref])
+    bars.set(xlabel=f"worst count's fitness ÷ the {ref}'s (95 % CI; {ref} = 1)",
+             title="scalability of each trained condition")
+    return fig
+
+
+def section(r: dict) -> list[str]:
+    """Every trained condition evaluated with every robot count, its scalability, and the
+    paper's claims (trained with more robots, worse alone; primitives beat basis behaviours;
+    hybrids scale best), the hybrids against the specialists, the weighting chosen."""
+    robots = [str(m) for m in r["robots"]]
+    lo, hi = robots[0], robots[-1]
+    ref = r.get("scalability_reference", "greedy")
+    out = [f"Scalability = the worst over {lo}–{hi} robots of a champion's held-out fitness ÷ "
+           f"the {ref}'s at that count (per run, then mean and interval; the {ref} itself is "
+           "1).", ""]
+    for title, key, kind in (("basis behaviours", "trained", "basis"),
+                             ("behaviour primitives", "trained_primitives", "primitives")):
+        out += [f"**{title}** (rows: trained with; columns: evaluated with)", "",
+                "| trained | " + " | ".join(count(m, "robot") for m in robots)
+                + " | scalability |",
+                "|---|" + "---|" * (len(robots) + 1)]
+        for label, row in r[key].items():
+            out.append(f"| {label} | " + " | ".join(ci(row[m]) for m in robots)
+                       + f" | {ci(r['scalability'][kind][label], 2)} |")
+        out += [f"| {name} (baseline) | " + " | ".join(ci(r["baselines"][kind][name][m])
+                                                   for m in robots)
+                + f" | {'1' if name == ref else '—'} |"
+                for name in BASELINE_NAMES if name in r["baselines"][kind]]
+        out.append("")
+    rows = []
+    for kind, by_n in r["trained_n_alone_vs_trained_1"].items():
+        rows += [(f"teams trained with {n} robots do worse alone ({kind})", "worse",
+                  f"(trained {n}) − (trained 1), 1 robot: {pair(d)}", order_verdict(d, -1))
+                 for n, d in by_n.items()]
+    rows += [(f"behaviour primitives beat basis behaviours ({count(m, 'robot')})", "higher",
+              f"primitives − basis, trained and evaluated with {m}: {pair(d)}", order_verdict(d))
+             for m, d in r["primitives_vs_basis"].items()]
+    rows += _team_claims(r, robots)
+    scores = r["scalability"]["basis"]
+    for label, by_m in r["hybrid_vs_specialists_scalability"].items():
+        best = max(by_m, key=lambda m: scores[m]["mean"])
+        rows.append((f"{label} shows the best scalability", "best",
+                     f"{ci(scores[label], 2)}; − the best-scaling specialist (trained {best}): "
+                     f"{pair(by_m[best])}",
+                     all_of([order_verdict(d) for d in by_m.values()],
+                            "the hybrid − each specialist")))
+    for label, by_m in r["hybrid_vs_specialist"].items():
+        rows += [(f"{label} keeps the one-robot skill", "—",
+                  f"{label} − trained {lo}, at {lo} robot: {pair(by_m[lo])}",
+                  _not_worse(by_m[lo])),
+                 (f"{label} vs trained {hi}, at {hi} robots", "—", pair(by_m[hi]),
+                  _not_worse(by_m[hi]))]
+    choice = r["hybrid_choice"]
+    if choice["chosen"]:
+        out += ["Hybrid weightings by mean scalability: "
+                + ", ".join(f"{k} {num(v, 2)}" for k, v in choice["scalability"].items())
+                + f"; chosen: **{choice['chosen']}**.", ""]
+    return out + claims(rows)
+
+
+def _team_claims(r: dict, robots: list[str]) -> list[tuple]:
+    """§5.2 / Fig. 8's claims on team sizes, both behaviour sets, paired by seed (champions of
+    one seed are scored on the same held-out scenarios): a few robots are understaffed
+    (trained and evaluated with 1 < with the middle count, 4); a controller trained for one
+    robot gains little in a team (trained 1 < trained n, both evaluated with n); controllers
+    evaluated beyond their training count decline (trained n at the largest team < trained n
+    at n, n ≥ 4)."""
+    rows, lo, mid, hi = [], robots[0], robots[len(robots) // 2], robots[-1]
+    for kind, key in (("basis", "trained"), ("primitives", "trained_primitives")):
+        def diff(a, ma, b, mb, t=r[key]):
+            return paired(t[a][ma]["per_run"], t[b][mb]["per_run"])
+        d = diff(mid, mid, lo, lo)
+        rows.append((f"few robots are understaffed ({kind})", f"low with {count(lo, 'robot')}",
+                     f"(trained {mid}, {mid} robots) − (trained {lo}, {count(lo, 'robot')}): "
+                     f"{pair(d)}", order_verdict(d)))
+        for n in robots[1:]:
+            d = diff(lo, n, n, n)
+            rows.append((f"a {lo}-robot controller gains little in a team of {n} ({kind})",
+                         "below the team-trained", f"(trained {lo}) − (trained {n}), "
+                         f"{n} robots: {pair(d)}", order_verdict(d, -1)))
+        for n in [m for m in robots if int(mid) <= int(m) < int(hi)]:
+            d = diff(n, hi, n, n)
+            rows.append((f"beyond its training count a controller declines (trained {n}, "
+                         f"{kind})", "lower", f"(at {hi} robots) − (at {n}): {pair(d)}",
+                         order_verdict(d, -1)))
+    return rows
+
+
+def _not_worse(d: dict | None) -> tuple[str, str, float]:
+    """The project's check "a hybrid is no worse than the specialist": the paired interval
+    reaches 0."""
+    if d is None:
+        return check_verdict(False, "fewer than two seeds")
+    if d["ci95"][1] >= 0:
+        return check_verdict(True, "no worse: the paired 95 % interval reaches 0 or above")
+    return check_verdict(False, "worse: the whole paired 95 % interval is below 0")
+
+
+EXPERIMENT = Experiment(name="fig8", title="Fig. 8 — scalability, and hybrid training",
+                        conditions=conditions, run=run, section=section, figure=figure,
+                        designer=add_designer_scores)
