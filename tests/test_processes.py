@@ -99,6 +99,24 @@ def test_a_second_process_may_not_write_a_run_folder(tmp_path, second_process):
         assert list(tmp_path.iterdir()) == [], name
 
 
+IMPORT_EVERYTHING = """
+import importlib, pkgutil, antjax
+from jax._src import xla_bridge
+for module in pkgutil.walk_packages(antjax.__path__, "antjax."):
+    importlib.import_module(module.name)
+    assert not xla_bridge.backends_are_initialized(), module.name
+"""
+
+
+def test_importing_antjax_never_starts_the_backend():
+    """``jax.distributed.initialize`` must come before any JAX call that starts the backend,
+    so no module of antjax may touch a device at import (an array constant built with
+    ``jnp`` does): every module imported in a fresh interpreter leaves the backend unstarted."""
+    child = subprocess.run([sys.executable, "-c", IMPORT_EVERYTHING], capture_output=True,
+                           text=True, env={**os.environ, "JAX_PLATFORMS": "cpu"}, timeout=300)
+    assert child.returncode == 0, child.stderr[-2000:]
+
+
 def test_several_processes_refuse_bad_settings():
     with pytest.raises(ValueError, match="--num-processes = 1 is not allowed: must be >= 2"):
         processes.initialize("127.0.0.1:1234", 1, 0)

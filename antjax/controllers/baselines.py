@@ -16,13 +16,16 @@ from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from antjax.controllers.packing import Packed
 from antjax.controllers.protocol import Genome, Phenotype, Policy
 from antjax.world.scripted import baseline_policy
 
 NATIVE_KINDS = {"random": "given", "greedy": "greedy", "designer": "designer"}
-GENOME = jnp.zeros((0,), jnp.int32)  # every baseline's genome: nothing to evolve
+# Every baseline's genome: nothing to evolve. A NumPy array, so that importing antjax never
+# starts JAX's backend (``jax.distributed.initialize`` must come first).
+GENOME = np.zeros((0,), np.int32)
 
 
 @dataclass(frozen=True)
