@@ -19,6 +19,11 @@ import importlib
 import os
 
 import pytest
+from xla_compile import with_fast_compile
+
+# Before any JAX work: the suite compiles with XLA's optimisation off (tests/xla_compile.py);
+# subprocesses inherit it.
+os.environ["XLA_FLAGS"] = with_fast_compile(os.environ.get("XLA_FLAGS", ""))
 
 # The suite never writes into the user's compilation cache (antjax turns it on at import; the
 # session fixture below gives the tests their own); subprocesses inherit this.

@@ -9,15 +9,19 @@ files with the script and says so in its commit.
 
 The JAX engine compiles each run's episode scan (~20 s a run on a 2-core CPU), so the default
 run scores every case on the native engine and one case (the hybrid ANT, the JAX path with the
-most branches) on JAX; ``-m slow`` adds the other JAX cases.
+most branches) on JAX; ``-m slow`` adds the other JAX cases. The suite compiles with XLA's
+optimisation off (tests/xla_compile.py); that JAX case runs once more in a child process at
+XLA's default level, as users compile it.
 """
 
 from __future__ import annotations
 
+import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from xla_compile import FAST_COMPILE, default_compile_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
 import make_golden  # noqa: E402
@@ -38,6 +42,27 @@ def test_metrics_are_byte_identical_to_golden(case, engine, tmp_path):
     want = make_golden.golden_path(case).read_text()
     got = make_golden.run_case(case, engine, tmp_path / "run")
     assert got == want, f"{case} on {engine}: metrics.jsonl differs from its golden file"
+
+
+CHILD = """import sys
+sys.path.insert(0, {scripts!r})
+import make_golden
+from pathlib import Path
+sys.stdout.write(make_golden.run_case({case!r}, "jax", Path({folder!r})))
+"""
+
+
+@pytest.mark.parametrize("case", DEFAULT_JAX)
+def test_jax_run_at_xla_default_optimisation_is_golden(case, tmp_path):
+    """The same bits when XLA optimises as it does for users (the suite itself does not)."""
+    env = default_compile_env()
+    assert FAST_COMPILE not in env["XLA_FLAGS"]
+    code = CHILD.format(scripts=str(make_golden.GOLDEN.parents[1] / "scripts"), case=case,
+                        folder=str(tmp_path / "run"))
+    child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env=env, timeout=600)
+    assert child.returncode == 0, child.stderr[-3000:]
+    assert child.stdout == make_golden.golden_path(case).read_text()
 
 
 def test_golden_files_record_evolution():
