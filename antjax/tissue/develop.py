@@ -22,6 +22,7 @@ arithmetic with no ``lax.cond``:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import jax
@@ -122,6 +123,9 @@ def window_indices(cfg: TissueConfig) -> tuple[np.ndarray, np.ndarray]:
     return idx.astype(np.int32), ok
 
 
+# Jitted here, its configuration static: one trace per configuration for every program that
+# develops genomes (scoring, champions, the memory check).
+@functools.partial(jax.jit, static_argnames=("cfg",))
 def develop(g: Genome, cfg: TissueConfig) -> Phenotype:
     """Phenotype of one genome (vmap for a population), its float genes put onto the grid
     first. Pure; jit/vmap-compatible."""

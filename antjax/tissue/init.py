@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 
@@ -11,6 +13,10 @@ from antjax.tissue.genome import Genome, n_neurons, seed_genome, select
 from antjax.tissue.variation import delete_draws, delete_from, divide_draws, divide_from
 
 
+# Jitted here, its configuration static: every program that builds genomes (a run's start, the
+# abstract state a resume restores against, the memory check) reuses one trace per
+# configuration instead of tracing the growth loop again.
+@functools.partial(jax.jit, static_argnames=("cfg", "n_behaviours", "random_order"))
 def init_genome(key: jax.Array, cfg: TissueConfig, n_behaviours: int,
                 random_order: bool = False) -> Genome:
     """Seed culture + pre-growth (SPEC §2.5): a genome with a uniform target size in

@@ -35,6 +35,7 @@ def _block_ok(cells_ok):
     return ok.at[-1, :].set(False).at[:, -1].set(False)
 
 
+@jax.jit  # one trace per world shape for every program that starts episodes
 def reset(params: WorldParams, key) -> WorldState:
     """A random initial state: robots first, uniformly one by one, then the resources."""
     h, w, n = params.height, params.width, params.n_robots
@@ -146,6 +147,7 @@ def rollout_from(params: WorldParams, state: WorldState, policy: Policy, key,
     return final, episode_metrics(params, final), states
 
 
+@jax.jit  # one trace per world shape and scenario count for every evaluator
 def scenario_streams(params: WorldParams, keys):
     """What ``rollout`` derives from scenario keys [S]: start states [S], and per-step policy
     and robot-order keys, each [S, T] — for evaluators that run the time loop elsewhere (the
