@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import shutil
 
+import jax
 import numpy as np
 import pytest
 from tiny import tiny
@@ -14,6 +15,7 @@ from tiny import tiny
 from antjax.evolve import champion as champions
 from antjax.evolve import run as runs
 from antjax.evolve.folder import CHAMPION_FILE
+from antjax.evolve.registry import make_algorithm
 
 
 @pytest.fixture(scope="module", params=[[], ["controller=neat"]], ids=["ant", "neat"])
@@ -88,3 +90,14 @@ def test_a_fixed_shape_genome_of_another_shape_is_refused(exported, request):
     copy = _rewritten(folder, **{name: bigger})
     with pytest.raises(ValueError, match="this run's genome has"):
         champions.load_champion(copy)
+
+
+@pytest.mark.parametrize("overrides", [[], ['algorithm="es"', 'controller="fc"'],
+                                       ["cues.evolve=true"]], ids=["ga-ant", "es-fc", "cued"])
+def test_the_best_genome_structure_is_the_scored_states(overrides):
+    """What a champion file is read against (traced without scoring) is exactly the scored
+    state's ``best``: the same tree, shapes and dtypes, for the GA, ES and a cued genome."""
+    algorithm = make_algorithm(tiny(*overrides))
+    want, got = algorithm.like().best, algorithm.best_like()
+    assert jax.tree_util.tree_structure(got) == jax.tree_util.tree_structure(want)
+    assert jax.tree_util.tree_leaves(got) == jax.tree_util.tree_leaves(want)

@@ -187,5 +187,8 @@ class Algorithm:
 
     def best_like(self):
         """Abstract best genome (the structure, shapes and dtypes of ``state.best``): what a
-        run's exported champion is read against."""
-        return self.like().best
+        run's exported champion is read against. Taken from the pending initial state, whose
+        ``best`` has the structure every later state keeps (``update_best``), so that reading
+        a champion traces no scoring."""
+        _, pending = jax.eval_shape(self.ask_init, jax.random.key(0))
+        return pending.best
