@@ -94,10 +94,12 @@ def test_a_fixed_shape_genome_of_another_shape_is_refused(exported, request):
 
 @pytest.mark.parametrize("overrides", [[], ['algorithm="es"', 'controller="fc"'],
                                        ["cues.evolve=true"]], ids=["ga-ant", "es-fc", "cued"])
-def test_the_best_genome_structure_is_the_scored_states(overrides):
-    """What a champion file is read against (traced without scoring) is exactly the scored
-    state's ``best``: the same tree, shapes and dtypes, for the GA, ES and a cued genome."""
+def test_the_abstract_state_is_the_scored_initial_states(overrides):
+    """What checkpoints and champion files are read against (traced without scoring) is
+    exactly the state ``init`` scores: the same tree, shapes and dtypes, for the GA, ES and
+    a cued genome."""
     algorithm = make_algorithm(tiny(*overrides))
-    want, got = algorithm.like().best, algorithm.best_like()
+    want, _ = jax.eval_shape(algorithm.init, jax.random.key(0))
+    got = algorithm.like()
     assert jax.tree_util.tree_structure(got) == jax.tree_util.tree_structure(want)
     assert jax.tree_util.tree_leaves(got) == jax.tree_util.tree_leaves(want)

@@ -181,14 +181,16 @@ class Algorithm:
         return CheckpointStore(directory, keep=keep)
 
     def like(self):
-        """Abstract scored state (shapes, dtypes) to restore checkpoints against."""
-        state, _ = jax.eval_shape(self.init, jax.random.key(0))
-        return state
+        """Abstract scored state (shapes, dtypes) to restore checkpoints against: the pending
+        initial state (``no_best`` gives it the structure of every later one) holding its
+        population and a fitness [P] of the best fitness's dtype, as ``tell`` writes them,
+        so that no scoring is traced."""
+        population, pending = jax.eval_shape(self.ask_init, jax.random.key(0))
+        p = jax.tree_util.tree_leaves(population)[0].shape[0]
+        fitness = jax.ShapeDtypeStruct((p,), pending.best_fitness.dtype)
+        return dataclasses.replace(pending, population=population, fitness=fitness)
 
     def best_like(self):
         """Abstract best genome (the structure, shapes and dtypes of ``state.best``): what a
-        run's exported champion is read against. Taken from the pending initial state, whose
-        ``best`` has the structure every later state keeps (``update_best``), so that reading
-        a champion traces no scoring."""
-        _, pending = jax.eval_shape(self.ask_init, jax.random.key(0))
-        return pending.best
+        run's exported champion is read against."""
+        return self.like().best
