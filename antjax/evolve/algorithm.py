@@ -131,11 +131,6 @@ class Algorithm:
         traced abstractly, nothing computed."""
         return jax.eval_shape(self.ask_init, key)[0]
 
-    def genome_shape(self):
-        """One genome's leaves as ``jax.ShapeDtypeStruct`` (traced abstractly from the
-        controller's ``init``: no population is made, however large)."""
-        return jax.eval_shape(self.controller.init, jax.random.key(0))
-
     @functools.cached_property
     def scoring(self) -> Scoring:
         """The scoring record (``antjax.evolve.scoring``): ``evaluation`` with its engine

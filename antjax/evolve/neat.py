@@ -155,13 +155,6 @@ class NEAT(Algorithm):
         return jax.tree_util.tree_map(lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype),
                                       population)
 
-    def genome_shape(self):
-        """One genome's leaves as ``jax.ShapeDtypeStruct``, from a one-genome population
-        (neat-python's genomes are host objects; the run's population is not made)."""
-        one = dataclasses.replace(self, pop_size=1).population_shape(jax.random.key(0))
-        return jax.tree_util.tree_map(
-            lambda a: jax.ShapeDtypeStruct(a.shape[1:], a.dtype), one)
-
     def ask(self, state: NEATState):
         """The population to evaluate, packed and padded (P a multiple of the batch size)."""
         pop = state.population
