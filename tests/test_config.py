@@ -35,6 +35,8 @@ def test_world_rejects_bad_values(values, needle):
     ({"init_size": [50, 20]}, "tissue.init_size"),
     ({"init_size": [10, 500]}, "max must be <= 192"),
     ({"p_mutation": 1.5}, "tissue.p_mutation = 1.5"),
+    ({"mutation_unit": "site"}, "tissue.mutation_unit = 'site' is not allowed: must be one of "
+                                "('gene', 'neuron')"),
     ({"max_decision": 0}, "tissue.max_decision = 0"),
 ])
 def test_tissue_rejects_bad_values(values, needle):

@@ -143,7 +143,7 @@ def _run_checking_conditions(name: str, s: Study, monkeypatch) -> dict:
 def test_every_experiment_declares_distinct_loadable_conditions(study):
     s, _ = study
     expected = {"fig5": 2, "fig7": 6, "fig8": 2 + 3 + 2, "fig9": 3 * 2, "fig10": 4,
-                "table3": 3, "fig6": 1, "cues": 8}  # the tiny study: 1 and 2 robots
+                "table3": 3, "fig6": 1, "cues": 8, "readings": 5}  # tiny: 1 and 2 robots
     assert set(registry.EXPERIMENTS) == set(expected)
     for name, experiment in registry.EXPERIMENTS.items():
         folders = [s.folder(o, 0) for o in experiment.conditions(s)]  # each config loads
@@ -772,6 +772,40 @@ def test_fig5_optimum_at_the_boundary_is_no_optimum_inside():
                                                                        "16": rising}},
                            "8", "1", "16")
     assert [x[3][0] for x in inside] == [REPRODUCED, REPRODUCED]
+
+
+def test_readings_compare_each_reading_with_specs_and_are_never_tallied(study, monkeypatch):
+    """Beyond the paper: every reading is a condition of the team, compared with SPEC's
+    reading seed by seed; its section is on the page but not in the claims' tally."""
+    from antjax.experiments import report
+    from antjax.experiments.beyond import readings
+
+    s, _ = study
+    every = readings._by_reading()
+    unit = s.config(every["p_m 0.005 per neuron"]).tissue
+    assert (unit.mutation_unit, unit.p_mutation) == ("neuron", 0.005)
+    assert s.config(every["tournament 2"]).ga.tournament_size == 2
+    two = {k: readings.READINGS[k] for k in (readings.SPEC_READING, "p_m 0.005 per neuron")}
+    monkeypatch.setattr(readings, "READINGS", two)  # one reading run end to end is enough
+    r = _run_checking_conditions("readings", s, monkeypatch)
+    assert list(r["conditions"]) == list(two)
+    spec, other = r["conditions"][readings.SPEC_READING], r["conditions"]["p_m 0.005 per neuron"]
+    assert spec["folders"][0].endswith("seed-0") and "neuron" in other["folders"][0]
+    want = np.subtract(other["fitness_per_run"], spec["fitness_per_run"]).mean()
+    assert r["vs_spec"]["p_m 0.005 per neuron"]["mean_difference"] == pytest.approx(want)
+    page = report.render({"readings": r})
+    assert "## Beyond the paper — our reading of the paper" in page
+    assert "Claims of the paper per result" not in page  # nothing of it is tallied
+    assert sum(line.startswith("| p_m 0.005 per neuron | ") for line in page.splitlines()) == 1
+
+
+def test_readings_say_whether_fitness_depends_on_the_reading():
+    from antjax.experiments.beyond.readings import _depends
+
+    assert _depends(paired([0.6, 0.7, 0.65], [0.5, 0.58, 0.56])).startswith("yes: higher")
+    assert _depends(paired([0.5, 0.58, 0.56], [0.6, 0.7, 0.65])).startswith("yes: lower")
+    assert _depends(paired([0.6, 0.5, 0.7], [0.55, 0.6, 0.62])).startswith(
+        "not shown: about ")
 
 
 def test_fig10_is_tested_as_the_interaction():

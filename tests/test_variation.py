@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from antjax.config import N_INPUTS, TissueConfig
+from antjax.draws import uniforms
 from antjax.tissue import forward, variation
 from antjax.tissue.develop import develop
 from antjax.tissue.genome import (
@@ -230,6 +231,51 @@ def test_heavy_point_mutation_stays_in_range(population):
     fixed = jax.jit(jax.vmap(lambda key, g: variation.mutate(key, g, heavy, mutate_order=False)))
     np.testing.assert_array_equal(fixed(keys(11), population).order, population.order)
     assert (a["order"] != np.arange(K)).any()
+
+
+PER_NEURON = dataclasses.replace(CFG, mutation_unit="neuron", p_mutation=0.5)
+GENE_FIELDS = ("theta", "w", "u", "conc", "fn", "tag", "radius")
+
+
+def test_per_neuron_mutation_mutates_every_gene_of_the_hit_neurons_only(population):
+    """Hand-made draws: every element draw would hit (0 < p), the per-neuron draw hits two
+    alive sites. The two take every gene of the all-elements mutation made from the same
+    draws with the per-element rate; every other site keeps its genes."""
+    g = tmap(lambda x: x[0], population)
+    d = uniforms(jax.random.key(5), variation.point_mutation_draws(PER_NEURON, K))
+    d = {k: (jnp.zeros_like(v) if k.startswith("hit_") else v) for k, v in d.items()}
+    alive = np.nonzero(np.asarray(g.alive))[0]
+    hit = np.zeros(S, bool)
+    hit[alive[[0, len(alive) // 2]]] = True
+    d["hit_site"] = jnp.where(jnp.asarray(hit), 0.0, 1.0).astype(jnp.float32)
+    ours = variation.point_mutate_from(d, g, PER_NEURON, mutate_order=False)
+    every = variation.point_mutate_from(d, g, dataclasses.replace(PER_NEURON, mutation_unit="gene"),
+                                        mutate_order=False)
+    for name in GENE_FIELDS:
+        got, want, old = (np.asarray(getattr(x, name)) for x in (ours, every, g))
+        np.testing.assert_array_equal(got[hit], want[hit], err_msg=name)
+        np.testing.assert_array_equal(got[~hit], old[~hit], err_msg=name)
+    np.testing.assert_array_equal(np.asarray(ours.kind)[~hit], np.asarray(g.kind)[~hit])
+    changed = np.stack([np.any(np.asarray(getattr(ours, f) != getattr(g, f)).reshape(S, -1), 1)
+                        for f in ("theta", "w", "u")]).any(0)
+    assert changed[hit].all()  # the noise moved them (σ 0.2 on the 1/128 grid)
+
+
+def test_the_rate_is_per_neuron_or_per_gene_element(population):
+    """At p = 0.3 per neuron about 30 % of the alive neurons change, each in most of its
+    elements; per gene element nearly every neuron changes, in about 30 % of its elements."""
+    def changes(cfg):
+        out = jax.jit(jax.vmap(lambda key, gg: variation.point_mutate(key, gg, cfg)))(
+            keys(12), population)
+        alive = np.asarray(population.alive)
+        u = np.asarray(out.u != population.u)[alive]  # [alive sites, 41]
+        return u.any(-1).mean(), u[u.any(-1)].mean()
+    neuron_sites, neuron_elements = changes(dataclasses.replace(PER_NEURON, p_mutation=0.3))
+    gene_sites, gene_elements = changes(dataclasses.replace(CFG, p_mutation=0.3))
+    assert abs(neuron_sites - 0.3) < 0.02 and neuron_elements > 0.8
+    assert gene_sites > 0.99 and abs(gene_elements - 0.3) < 0.05
+    heavy = jax.jit(jax.vmap(lambda key, gg: variation.mutate(key, gg, PER_NEURON)))
+    check_invariants(heavy(keys(13), population))
 
 
 def test_golden_values():

@@ -48,17 +48,20 @@ from antjax.config.spec import (
     BASIS,
     CONC_UNITS,
     FIXED_MAX_FAN_IN,
+    GENE,
     GENE_GRID,
     MAX_SEED,
     N_BEHAVIOURS,
     N_INPUTS,
+    NEURON,
     PRIMITIVES,
     WEIGHT_UNITS,
 )
 
 __all__ = [
-    "ALGORITHMS", "AUTO", "BASIS", "CONC_UNITS", "CONTROLLERS", "FIXED_MAX_FAN_IN", "GENE_GRID",
-    "HYBRID_TRAINERS", "MAX_SEED", "NO_CUE_COEVOLUTION", "N_BEHAVIOURS", "N_INPUTS", "PRIMITIVES",
+    "ALGORITHMS", "AUTO", "BASIS", "CONC_UNITS", "CONTROLLERS", "FIXED_MAX_FAN_IN", "GENE",
+    "GENE_GRID", "HYBRID_TRAINERS", "MAX_SEED", "NEURON", "NO_CUE_COEVOLUTION", "N_BEHAVIOURS",
+    "N_INPUTS", "PRIMITIVES",
     "REMOVED_KEYS", "SECTIONS", "TOP_LEVEL", "TRAINERS", "WEIGHT_UNITS", "CueConfig", "ESConfig",
     "EvaluationConfig", "FixedConfig", "GAConfig", "RunConfig", "TissueConfig", "WorldConfig",
     "build_section", "load_run", "load_toml", "load_world", "parse_override", "to_toml",

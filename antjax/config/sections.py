@@ -19,9 +19,11 @@ from antjax.config.spec import (
     AUTO,
     BASIS,
     FIXED_MAX_FAN_IN,
+    GENE,
     MAX_SEED,
     N_BEHAVIOURS,
     N_INPUTS,
+    NEURON,
     PRIMITIVES,
 )
 from antjax.config.validation import _check_auto_or_int, _check_fields, _fail, _spec
@@ -131,7 +133,12 @@ class TissueConfig:
     max_radius: int = _spec(3, lo=0, hi=64, doc="largest half-width of a decision field")
     init_size: tuple[int, int] = _spec((10, 110), lo=1, doc="pre-growth target size range")
     p_decision: float = _spec(0.2, lo=0.0, hi=1.0, doc="P(child of a division is decision)")
-    p_mutation: float = _spec(0.025, lo=0.0, hi=1.0, doc="per-gene point-mutation rate")
+    p_mutation: float = _spec(0.025, lo=0.0, hi=1.0, doc="point-mutation rate, per "
+                              "mutation_unit")
+    mutation_unit: str = _spec(GENE, choices=(GENE, NEURON), doc="what p_mutation is a rate "
+                               "of: each gene element (SPEC §2.6), or each neuron, whose "
+                               "every gene element then mutates (the other reading of the "
+                               "paper's p_m, docs/decisions.md)")
     mutation_sigma: float = _spec(0.2, lo=0.0, hi=10.0, doc="Gaussian noise on float genes")
     p_grow: float = _spec(0.05, lo=0.0, hi=1.0, doc="P(cell division) per offspring")
     p_shrink: float = _spec(0.05, lo=0.0, hi=1.0, doc="P(deletion) per offspring")

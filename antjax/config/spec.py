@@ -11,6 +11,7 @@ GENE_GRID = 128
 WEIGHT_UNITS = (-128, 128)  # u, w, θ1, θ2: k = −128..128
 CONC_UNITS = (2, 128)  # conc: k = 2..128
 BASIS, PRIMITIVES = "basis", "primitives"
+GENE, NEURON = "gene", "neuron"  # tissue.mutation_unit: what the point-mutation rate is per
 AUTO = "auto"  # evaluation.batch_size / robot_unroll chosen for the device
 N_BEHAVIOURS = {BASIS: 12, PRIMITIVES: 20}
 # Fan-in limit of the FC / PC units: weights read at 2**-14 keep float32 net inputs exact

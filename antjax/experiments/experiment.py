@@ -1,5 +1,5 @@
-"""What an experiment of the paper is: the record each experiment module exposes as
-``EXPERIMENT`` and ``registry.EXPERIMENTS`` lists.
+"""What an experiment is (the paper's, or one beyond it): the record each experiment module
+exposes as ``EXPERIMENT`` and ``registry.EXPERIMENTS`` lists.
 
 The record holds everything the commands need of one experiment: the conditions it evolves
 (``run_experiment`` evolves all their free runs first, so processes that share an experiment
@@ -30,3 +30,6 @@ class Experiment:
     # adds the designer's scores to a result made before the designer existed
     # (``designer.with_designer``); None: the experiment has none to add
     designer: Callable[[dict, Study], None] | None = None
+    # whether its claim rows are the paper's (tallied on the page); False: beyond the paper,
+    # the project's own questions, shown but never counted
+    of_the_paper: bool = True

@@ -1,16 +1,17 @@
-"""The paper's experiments, listed once, and how one is run.
+"""The experiments — the paper's, then those beyond it — listed once, and how one is run.
 
 ``EXPERIMENTS`` (name → ``experiment.Experiment``, in the order of docs/results.md) is the
 only list of them: ``scripts/experiment.py`` takes its names and conditions from it,
 ``report.render`` its sections, ``designer.with_designer`` its designer scores. Adding an
-experiment is a module in ``antjax.experiments.paper`` with its ``EXPERIMENT``, and its line
-here.
+experiment is a module in ``antjax.experiments.paper`` (or ``.beyond``) with its
+``EXPERIMENT``, and its line here.
 """
 
 from __future__ import annotations
 
 import jax
 
+from antjax.experiments.beyond import readings
 from antjax.experiments.common import write_json
 from antjax.experiments.paper import (
     beacon,
@@ -33,6 +34,7 @@ EXPERIMENTS = {e.name: e for e in (
     templates.EXPERIMENT,  # table3
     cues.EXPERIMENT,  # cues
     snapshots.EXPERIMENT,  # fig6
+    readings.EXPERIMENT,  # beyond the paper: our reading of it
 )}
 
 

@@ -107,10 +107,11 @@ def render(results: dict[str, dict]) -> str:
         png = results[name].get("png_name")
         if png:
             sections += [f"![{title}](figures/{png})", ""]
-        lines, counts, ps = _tally(experiment.section(results[name]), seen,
-                                    title.split(" — ")[0])
-        summary.append((title, counts))
-        p_values += ps
+        lines = experiment.section(results[name])
+        if experiment.of_the_paper:
+            lines, counts, ps = _tally(lines, seen, title.split(" — ")[0])
+            summary.append((title, counts))
+            p_values += ps
         sections += lines + [""]
     if summary:
         out += ["Claims of the paper per result (each comparison counted once, in the first "

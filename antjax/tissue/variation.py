@@ -11,6 +11,9 @@ shapes) so composite operators and loops draw once.
 
 Choices where SPEC §2.6 is silent:
 - Point mutation touches alive sites only (the genes of empty sites are never read).
+- ``mutation_unit = "neuron"`` (the other reading of the paper's p_m, docs/decisions.md):
+  each alive neuron is hit with probability ``p_mutation`` and every gene element of a hit
+  neuron, its ``kind`` included, mutates as above; ``order`` keeps its per-entry swaps.
 - A resampled ``kind`` is DECISION with probability ``p_decision`` (as for a division child);
   motor→decision changes that would exceed the cap are dropped, lowest site index kept first.
 - ``order``: each entry, with probability ``p_mutation``, is swapped with another uniformly
@@ -28,7 +31,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from antjax.config import TissueConfig
+from antjax.config import NEURON, TissueConfig
 from antjax.draws import normal_u, prefixed, randint_u, uniforms, unprefixed
 from antjax.tissue.genome import (
     DECISION,
@@ -69,10 +72,20 @@ def _pick(u: jax.Array, mask: jax.Array) -> jax.Array:
 _PER_ELEMENT = ("theta", "w", "u", "conc", "fn", "tag", "radius")
 
 
-def gene_mutation_draws(n: int) -> dict[str, tuple[int, ...]]:
-    """The uniforms ``mutate_genes_from`` needs for ``n`` sites: a hit and a value per gene."""
+def gene_mutation_draws(n: int, cfg: TissueConfig) -> dict[str, tuple[int, ...]]:
+    """The uniforms ``mutate_genes_from`` needs for ``n`` sites: a hit and a value per gene
+    element, and per site a hit when the rate is per neuron."""
     shapes = gene_draws(n)
-    return {**prefixed("hit_", shapes), **prefixed("val_", shapes)}
+    per_site = {"hit_site": (n,)} if cfg.mutation_unit == NEURON else {}
+    return {**prefixed("hit_", shapes), **prefixed("val_", shapes), **per_site}
+
+
+def _hits(d: dict[str, jax.Array], name: str, cfg: TissueConfig) -> jax.Array:
+    """bool[n, ...] (or bool[n] per site): which of gene ``name``'s elements mutate, by the
+    rate's unit — each element on its own, or every element of a hit neuron."""
+    if cfg.mutation_unit == NEURON:
+        return d["hit_site"] < cfg.p_mutation
+    return d["hit_" + name] < cfg.p_mutation
 
 
 def mutate_genes_from(d: dict[str, jax.Array], genes: dict[str, jax.Array], cfg: TissueConfig,
@@ -84,7 +97,9 @@ def mutate_genes_from(d: dict[str, jax.Array], genes: dict[str, jax.Array], cfg:
     out = dict(genes)
     for name in _PER_ELEMENT:
         x, val = genes[name], d["val_" + name]
-        hit = (d["hit_" + name] < cfg.p_mutation) & mask.reshape(mask.shape + (1,) * (x.ndim - 1))
+        hit = _hits(d, name, cfg)
+        hit = hit.reshape(hit.shape + (1,) * (x.ndim - hit.ndim)) & mask.reshape(
+            mask.shape + (1,) * (x.ndim - 1))
         if name in GRID_UNITS:
             new = to_grid(x + cfg.mutation_sigma * normal_u(val), name)
         elif name == "fn":
@@ -97,9 +112,10 @@ def mutate_genes_from(d: dict[str, jax.Array], genes: dict[str, jax.Array], cfg:
     return out
 
 
-def _mutate_kind(hit_u: jax.Array, val_u: jax.Array, g: Genome, cfg: TissueConfig) -> jax.Array:
+def _mutate_kind(d: dict[str, jax.Array], g: Genome, cfg: TissueConfig) -> jax.Array:
     """int32[S]: kinds after resampling, within the decision cap."""
-    hit = (hit_u < cfg.p_mutation) & g.alive
+    hit = _hits(d, "kind", cfg) & g.alive
+    val_u = d["val_kind"]
     to_dec = val_u < cfg.p_decision
     demote = hit & (g.kind == DECISION) & ~to_dec
     promote = hit & (g.kind == MOTOR) & to_dec
@@ -127,7 +143,7 @@ def swap_order_from(hit_u: jax.Array, val_u: jax.Array, order: jax.Array, p: flo
 def point_mutation_draws(cfg: TissueConfig, n_behaviours: int) -> dict[str, tuple[int, ...]]:
     """The uniforms ``point_mutate_from`` needs."""
     s = cfg.n_sites
-    return {**gene_mutation_draws(s), "hit_kind": (s,), "val_kind": (s,),
+    return {**gene_mutation_draws(s, cfg), "hit_kind": (s,), "val_kind": (s,),
             "hit_order": (n_behaviours,), "val_order": (n_behaviours,)}
 
 
@@ -135,7 +151,7 @@ def point_mutate_from(d: dict, g: Genome, cfg: TissueConfig, mutate_order: bool 
     """``point_mutate`` with the draws given."""
     genes = {f: getattr(g, f) for f in SITE_FIELDS if f != "alive"}
     genes = mutate_genes_from(d, genes, cfg, g.n_behaviours, g.alive)
-    genes["kind"] = _mutate_kind(d["hit_kind"], d["val_kind"], g, cfg)
+    genes["kind"] = _mutate_kind(d, g, cfg)
     order = g.order
     if mutate_order:
         order = swap_order_from(d["hit_order"], d["val_order"], g.order, cfg.p_mutation)
@@ -152,7 +168,7 @@ def point_mutate(key: jax.Array, g: Genome, cfg: TissueConfig,
 def divide_draws(cfg: TissueConfig) -> dict[str, tuple[int, ...]]:
     """The uniforms ``divide_from`` needs."""
     return {"parent": (cfg.n_sites,), "site": (26,), "kind": (),
-            **prefixed("m", gene_mutation_draws(1)), **prefixed("f", gene_draws(1))}
+            **prefixed("m", gene_mutation_draws(1, cfg)), **prefixed("f", gene_draws(1))}
 
 
 def divide_from(d: dict, g: Genome, cfg: TissueConfig) -> Genome:

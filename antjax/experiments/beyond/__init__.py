@@ -1,0 +1,1 @@
+"""Experiments beyond the paper: questions its text leaves open, one module each."""
