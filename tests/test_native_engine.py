@@ -9,6 +9,7 @@ import jax
 import numpy as np
 import pytest
 from tiny import TINY, metrics_lines
+from xla_compile import OPTIMISED
 
 from antjax.config import load_run
 from antjax.engine import choose as engines
@@ -29,6 +30,7 @@ CASES = {
     "cues": ["cues.evolve=true", "world.n_robots=8"],
 }
 SHORT = ["world.timesteps=40", "world.n_resources=40"]
+RUN_BOUND = {"ant-primitives"}  # its JAX episodes run 10 s at XLA level 0, 1.2 s optimised
 
 
 def _episode_metrics(case, engine, population=16, scenarios=16):
@@ -37,7 +39,9 @@ def _episode_metrics(case, engine, population=16, scenarios=16):
     params = WorldParams.from_config(run.world)
     genomes = jax.jit(jax.vmap(controller.init))(jax.random.split(jax.random.key(3), population))
     keys = jax.random.split(jax.random.key(4), scenarios)
-    out = jax.jit(lambda g, k: _episodes(controller, params, g, k, engine))(genomes, keys)
+    options = OPTIMISED if engine == "jax" and case in RUN_BOUND else None
+    out = jax.jit(lambda g, k: _episodes(controller, params, g, k, engine),
+                  compiler_options=options)(genomes, keys)
     return {k: np.asarray(v) for k, v in out.items()}
 
 

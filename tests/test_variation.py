@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from xla_compile import OPTIMISED
 
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.draws import uniforms
@@ -202,7 +203,8 @@ def _repeat(cfg: TissueConfig, steps: int, pop: Genome) -> Genome:
         return jax.vmap(lambda kk, gg: variation.mutate(kk, gg, cfg))(
             jax.random.split(key, n), g), None
 
-    out, _ = jax.jit(lambda g: jax.lax.scan(body, g, keys(9, steps)))(pop)
+    out, _ = jax.jit(lambda g: jax.lax.scan(body, g, keys(9, steps)),
+                     compiler_options=OPTIMISED)(pop)  # run-bound: optimised
     return out
 
 

@@ -13,6 +13,10 @@ from __future__ import annotations
 import os
 
 FAST_COMPILE = "--xla_backend_optimization_level=0"
+# ``jax.jit(..., compiler_options=OPTIMISED)``: XLA's default level for the few test programs
+# whose running, not their compiling, is the cost (200 scanned mutation steps of 40 genomes:
+# 10.4 s to run at level 0, 1.7 s at the default, 2 s to compile either way)
+OPTIMISED = {"xla_backend_optimization_level": 2}
 
 
 def with_fast_compile(flags: str) -> str:
