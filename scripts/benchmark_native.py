@@ -119,6 +119,11 @@ def _scored(calls, population, pending):
     return calls.tell(pending, population, calls.score(population, pending.scenarios))[0]
 
 
+def _peak_rss_mib() -> float:
+    """This process's peak resident memory so far, MiB."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default="configs/paper.toml")
@@ -132,9 +137,10 @@ def main() -> None:
     clock = KernelClock()
     results = {"benchmark": "native_generation", "config": args.config, "machine": machine(),
                "paper": bench(args.config, [], args.evolve, args.generations, clock),
-               "table": {label: bench(args.config, ROWS[label], 0, args.generations, clock)
-                         for label in args.rows},
-               "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+               "paper_peak_rss_mib": _peak_rss_mib()}  # before the table's larger rows
+    results |= {"table": {label: bench(args.config, ROWS[label], 0, args.generations, clock)
+                          for label in args.rows},
+                "peak_rss_mib": _peak_rss_mib()}
     emit(results, args.out)
 
 

@@ -113,6 +113,9 @@ def targets(g: dict | None, w: dict | None, s: dict | None,
             if label in n["table"]:
                 rows.append((f"issue 23: {label} generation, native", wanted,
                              total(n["table"][label]), n))
+        if "paper_peak_rss_mib" in n:
+            rows.append(("issue 23: peak memory, paper benchmark (its process after the paper "
+                         "row)", "≤ 1 GiB", f"{n['paper_peak_rss_mib'] / 1024:.2f} GiB", n))
     if w:
         best = max(r["robot_steps_per_s"] for r in w["native"])
         rows.append(("world alone, native, 10,000 worlds", "≥ 25 M robot-steps / s "
@@ -238,6 +241,12 @@ def _split(sec: dict) -> str:
                                                 "tell_s"))
 
 
+def _paper_peak(n: dict) -> str:
+    """The paper row's peak memory, when the benchmark recorded it apart."""
+    return (f"{n['paper_peak_rss_mib']:.0f} MiB after the paper row, "
+            if "paper_peak_rss_mib" in n else "")
+
+
 def native_section(n: dict | None, before: dict | None, now: dict | None) -> list[str]:
     """A native generation part by part (``benchmark_native.py``), memo hit rates, the scaling
     table, and the paper / NEAT generation before and after this code (``benchmark.py``)."""
@@ -249,7 +258,8 @@ def native_section(n: dict | None, before: dict | None, now: dict | None) -> lis
              f"{paper['generation']} (best training fitness {paper['best_fitness']:.3f}), then "
              "timed; the fastest of the timed generations. Seconds. "
              f"Machine: {_machine(n['machine'])}. Peak memory of the benchmark process: "
-             f"{n['peak_rss_mib']:.0f} MiB.", "",
+             f"{_paper_peak(n)}{n['peak_rss_mib']:.0f} MiB after the whole table (P = 10,000 "
+             "its largest).", "",
              "| run | P | robots | generation | total | ask (breed) | score, JAX side | kernels "
              "| tell | memo hit rate, generation 0 | memo hit rate, timed |",
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
