@@ -222,6 +222,13 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     assert set(r["controllers"]["FC"]) == {"1", "2"}
     c = r["controllers"]["FC"]["2"]
     assert c["ci95"] == list(wilson(c["brigade_runs"], c["runs"]))
+    assert r["relay_rule"] == brigades.RELAY_RULE and set(c["null_brigades"]) == {
+        "designer", "greedy"}
+    assert c["brigade_runs"] == sum(c["brigade_per_run"]) and len(c["brigade_per_run"]) == 2
+    units = s.config(["world.n_robots=2"]).world.n_resources
+    share = [rel / max(f * units, 1) for rel, f in zip(c["per_run"]["relayed"],
+                                                       c["per_run"]["fitness"], strict=True)]
+    assert c["net_relay_share"]["mean"] == pytest.approx(np.mean(share))
     assert set(c["baselines"]) == {"designer", "greedy", "random"}
     assert c["folders"] == [str(f) for f in s.runs(["world.n_robots=2"])]  # evolution time
 
@@ -682,6 +689,50 @@ def test_fig9_claims_compare_brigade_counts_by_fisher():
     assert "**inconclusive** | n/a | no brigade champion: the ablation's loss" in \
         claims[worth.format("FC")]  # they help, but no brigade
     assert "Null controllers that pass the relay rule: none." in brigades.section(r)
+
+
+RULES = {"relay_units": 1.0, "relay_net_share": 0.1, "relay_null_ratio": 5.0}
+
+
+@pytest.mark.parametrize("relayed, fitness, null, brigade, why", [
+    (4.97, 0.9, 0.006, True, "the issue's 8-robot champion: 18 % of 27 units, 800× random"),
+    (0.9, 0.2, 0.0, False, "under one relayed unit per episode"),
+    (2.0, 0.8, 0.1, False, "2 of 24 units in the dump: 8 % < 10 %"),
+    (2.0, 0.5, 0.5, False, "4× the random team's relays < 5×"),
+    (2.0, 0.5, 0.25, True, "8× the random team, 13 % of 15 units"),
+    (1.0, 0.0, 0.0, True, "an empty dump counts as one unit: 1 relay = 100 %"),
+])
+def test_the_relay_rule_counts_net_deliveries_and_a_random_team(relayed, fitness, null,
+                                                                 brigade, why):
+    """Hand-worked (30 units): Fig. 9's rule needs the floor, the share of the units that end
+    in the dump and the ratio to a random team on the same scenarios, all three."""
+    got = summaries.relay_brigades([relayed], [fitness], [null], 30, RULES)
+    assert got["brigade"] == [brigade], why
+    assert got["net_share"][0] == pytest.approx(relayed / max(fitness * 30, 1))
+
+
+def test_fig9_page_names_the_rule_its_result_was_made_with():
+    """A result made with issue 26's rule shows it and the gross rule beside it; an older
+    result keeps the gross rule's description (docs/figures made before it render as they
+    were)."""
+    one = mean_ci([0.5, 1.5])
+    cell = {"brigade_runs": 1, "runs": 2, "ci95": list(wilson(1, 2)), "gross_brigade_runs": 0,
+            "gross_ci95": list(wilson(0, 2)), "handoff_brigade_runs": 2,
+            "handoff_ci95": list(wilson(2, 2)), "relayed": one, "relay_share": one,
+            "net_relay_share": mean_ci([0.2, 0.3]), "handoffs": one,
+            "null_brigades": {"designer": [False, False], "greedy": [False, True]},
+            "baselines": {"random": {"handoffs": {"mean": 3.0}, "relayed": {"mean": 0.01},
+                                     "bucket_brigade": [False, False]}},
+            "handoffs_worth": paired([0.6, 0.7], [0.5, 0.5])}
+    r = {"thresholds": {**RULES, "relay_share": 0.1, "brigade_ratio": 0.1, "handoffs": 1},
+         "controllers": {"ANT basis": {"1": cell, "2": cell}}, "relay_rule": brigades.RELAY_RULE}
+    text = "\n".join(brigades.section(r))
+    assert "≥ 5.0× a random team in the same world" in text
+    assert "| ANT basis | 2 | 1/2 [0.09, 0.91] | 0/2 [0.00, 0.66] | 2/2" in text
+    assert "| 0.250 [−0.385, 0.885] |" in text  # relays per net delivery
+    assert "Null controllers that pass the relay rule: greedy with 1 robots, greedy with 2" in text
+    old = {k: v for k, v in r.items() if k != "relay_rule"}
+    assert "the gross rule of the results made before issue 26" in "\n".join(brigades.section(old))
 
 
 def test_fig6_claim_applies_the_relay_rule_to_the_episode_shown():

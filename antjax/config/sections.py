@@ -206,6 +206,11 @@ class EvaluationConfig:
                                "deliveries per episode at least this (issue 13)")
     relay_share: float = _spec(0.1, lo=0.0, hi=1.0, doc="bucket-brigade solution: mean share "
                                "of deliveries that came through a relay at least this")
+    relay_net_share: float = _spec(0.1, lo=0.0, doc="Fig. 9's rule (issue 26): relayed "
+                                   "units per unit that ends in the dump at least this")
+    relay_null_ratio: float = _spec(5.0, lo=0.0, doc="Fig. 9's rule (issue 26): relayed units "
+                                    "at least this many times a random team's in the same "
+                                    "world and scenarios")
     robot_unroll: int | str = _spec(
         AUTO, lo=1, hi=255, doc="JAX engine: robots per unrolled iteration of the world "
         'step\'s robot loop (compile time and speed, never results); "auto" = 1 on a CPU, '

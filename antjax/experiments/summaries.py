@@ -116,10 +116,32 @@ def plateau(curves: np.ndarray, window: float = 0.25, tolerance: float = PLATEAU
 
 
 def brigade_rules(study: Study) -> dict[str, float]:
-    """The study's bucket-brigade thresholds: the relay rule's and SPEC §1.7's (hand-offs)."""
+    """The study's bucket-brigade thresholds: the relay rules' (against net deliveries and a
+    random team, and the gross one of each champion's evaluation) and SPEC §1.7's
+    (hand-offs)."""
     ev = study.base.evaluation
     return {"relay_units": ev.relay_units, "relay_share": ev.relay_share,
+            "relay_net_share": ev.relay_net_share, "relay_null_ratio": ev.relay_null_ratio,
             "brigade_ratio": ev.brigade_ratio, "handoffs": ev.brigade_handoffs}
+
+
+def relay_brigades(relayed: list[float], fitness: list[float], null_relayed: list[float],
+                   units: int, rules: dict[str, float]) -> dict:
+    """Fig. 9's bucket-brigade rule per run (issue 26, docs/decisions.md), from each run's
+    held-out means: relayed units per episode ``relayed``, fitness (the share of the
+    ``units`` that end in the dump) and a random team's relayed units on the same scenarios
+    ``null_relayed``. A run is a brigade when it relays at least ``relay_units`` per episode,
+    at least ``relay_net_share`` per unit that ends in the dump (net deliveries: reshuffling
+    inside the dump inflates gross ones) and at least ``relay_null_ratio`` times the random
+    team. Returns the per-run verdicts, net shares and ratios to the null."""
+    net = [max(f * units, 1.0) for f in fitness]  # units in the dump (at least one)
+    share = [r / d for r, d in zip(relayed, net, strict=True)]
+    ratio = [r / n if n > 0 else math.inf if r > 0 else 0.0
+             for r, n in zip(relayed, null_relayed, strict=True)]
+    ok = [bool(r >= rules["relay_units"] and s >= rules["relay_net_share"]
+               and q >= rules["relay_null_ratio"]) for r, s, q in zip(relayed, share, ratio,
+                                                                      strict=True)]
+    return {"brigade": ok, "net_share": share, "null_ratio": ratio}
 
 
 def add_designer(study: Study, conditions: dict[str, dict],

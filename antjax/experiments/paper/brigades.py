@@ -18,6 +18,7 @@ from antjax.experiments.summaries import (
     brigade_rules,
     held_out,
     paired_lists,
+    relay_brigades,
     summary,
 )
 from antjax.experiments.tables import ci, num, pair, wilson_cell
@@ -47,32 +48,46 @@ def conditions(study: Study) -> list[list[str]]:
     return list(_by_controller().values())
 
 
+RELAY_RULE = "net deliveries and a random team (issue 26)"  # a result made with this rule
+
+
 def run(study: Study) -> dict:
     """The probability that a run's champion is a bucket-brigade solution per robot count,
-    for each of ``CONTROLLERS``: on relays (``bucket_brigade``: relayed deliveries,
-    docs/decisions.md) and, for reference, by SPEC §1.7's rule on hand-offs of any kind, which
-    churn passes; the baselines as the null reference (neither may qualify on relays); and the
-    ablation: every champion re-scored in a world where no robot can pick up units another
-    robot dropped outside the dump (``world.handoffs = false``), whose fitness loss (paired by
-    seed) is what the hand-offs were worth."""
-    out = {}
+    for each of ``CONTROLLERS``: on relays against net deliveries and a random team in the
+    same world (``summaries.relay_brigades``, docs/decisions.md) and, for reference, the gross
+    relay share of each champion's evaluation (``bucket_brigade``) and SPEC §1.7's rule on
+    hand-offs of any kind, which churn passes; the hand-designed controllers under the same
+    rule as the null reference (none may qualify); and the ablation: every champion re-scored
+    in a world where no robot can pick up units another robot dropped outside the dump
+    (``world.handoffs = false``), whose fitness loss (paired by seed) is what the hand-offs
+    were worth."""
+    out, rules = {}, brigade_rules(study)
     for (label, n), overrides in _by_controller().items():
         folders = study.runs(overrides)
         evals = held_out(study, folders)
         c = summary(study, folders, evals, all_baselines(study, overrides))
-        k, runs = c["bucket_brigade_runs"], len(folders)
+        units, null = study.config(overrides).world.n_resources, c["baselines"]["random"]
+        relays = relay_brigades(c["per_run"]["relayed"], c["per_run"]["fitness"],
+                                null["per_run"]["relayed"], units, rules)
+        nulls = {name: relay_brigades(b["per_run"]["relayed"], b["per_run"]["fitness"],
+                                      null["per_run"]["relayed"], units, rules)["brigade"]
+                 for name, b in c["baselines"].items() if name != "random"}
+        k, k_gross, runs = sum(relays["brigade"]), c["bucket_brigade_runs"], len(folders)
         k_any = int(sum(e["handoff_brigade"] for e in evals))
         ablated = [e["fitness"]["mean"] for e in held_out(study, folders, handoffs=False)]
         out.setdefault(label, {})[str(n)] = {
             "folders": c["folders"], "brigade_runs": k, "runs": runs, "probability": k / runs,
-            "ci95": list(wilson(k, runs)),
+            "ci95": list(wilson(k, runs)), "brigade_per_run": relays["brigade"],
+            "net_relay_share": mean_ci(relays["net_share"]), "null_brigades": nulls,
+            "gross_brigade_runs": k_gross, "gross_ci95": list(wilson(k_gross, runs)),
             "handoff_brigade_runs": k_any, "handoff_probability": k_any / runs,
             "handoff_ci95": list(wilson(k_any, runs)),
             **{m: c[m] for m in c["per_run"]}, "per_run": c["per_run"],
             "baselines": c["baselines"],
             "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
             "handoffs_worth": paired_lists(c["per_run"]["fitness"], ablated)}
-    return {"robots": list(settings.ROBOTS), "controllers": out, "thresholds": brigade_rules(study)}
+    return {"robots": list(settings.ROBOTS), "controllers": out, "thresholds": rules,
+            "relay_rule": RELAY_RULE}
 
 
 def add_designer_scores(result: dict, study: Study) -> None:
@@ -128,32 +143,60 @@ def figure(r: dict) -> figures.Figure:
     return fig
 
 
-def section(r: dict) -> list[str]:
-    """The brigade rules, the table per controller and count (both rules, relays, hand-offs,
-    the random baseline's, the ablation), the null controllers, and the paper's claims."""
+def _rule_text(r: dict) -> str:
+    """The relay rule a result was made with, and the rules shown beside it: issue 26's
+    (net deliveries and a random team), or the gross share of deliveries of the results made
+    before it."""
     t = r["thresholds"]
-    out = [f"A champion is a bucket-brigade solution when its mean relayed deliveries per episode "
-           f"≥ {t['relay_units']} and their share of deliveries ≥ {t['relay_share']} "
-           "(docs/decisions.md); SPEC §1.7's rule on hand-offs of any kind (ratio ≥ "
-           f"{t['brigade_ratio']}, hand-offs ≥ {t['handoffs']}) is shown beside it.", "",
-           "| controller | robots | P(brigade), relays [95 % Wilson] | P(brigade), any hand-off "
-           "| relayed / episode | relay share | hand-offs (any) / episode | random: hand-offs, "
-           "relayed | fitness lost without hand-offs (paired) |",
-           "|---|---:|---|---|---|---|---|---|---|"]
+    spec = (f"SPEC §1.7's rule on hand-offs of any kind (ratio ≥ {t['brigade_ratio']}, "
+            f"hand-offs ≥ {t['handoffs']})")
+    if r.get("relay_rule") == RELAY_RULE:
+        return (f"A champion is a bucket-brigade solution when, on its held-out scenarios, it "
+                f"relays ≥ {t['relay_units']} units per episode, ≥ {t['relay_net_share']} per "
+                "unit that ends in the dump (net deliveries; reshuffling inside the dump "
+                f"inflates gross ones) and ≥ {t['relay_null_ratio']}× a random team in the same "
+                "world and scenarios (docs/decisions.md). Beside it: the gross rule (relays ≥ "
+                f"{t['relay_units']} and ≥ {t['relay_share']} of all deliveries) and {spec}.")
+    return (f"A champion is a bucket-brigade solution when its mean relayed deliveries per "
+            f"episode ≥ {t['relay_units']} and their share of deliveries ≥ {t['relay_share']} "
+            "(the gross rule of the results made before issue 26's rule on net deliveries and "
+            f"a random team, docs/decisions.md). Beside it: {spec}.")
+
+
+def section(r: dict) -> list[str]:
+    """The brigade rules, the table per controller and count (the rules, relays, hand-offs,
+    the random baseline's, the ablation), the null controllers, and the paper's claims."""
+    new = r.get("relay_rule") == RELAY_RULE
+    out = [_rule_text(r), "",
+           "| controller | robots | P(brigade), relays [95 % Wilson] | P(brigade), gross relay "
+           "share | P(brigade), any hand-off | relayed / episode | relays per net delivery | "
+           "relay share (gross) | hand-offs (any) / episode | random: hand-offs, relayed | "
+           "fitness lost without hand-offs (paired) |",
+           "|---|---:|---|---|---|---|---|---|---|---|---|"]
     for label, per_n in r["controllers"].items():
         for n, c in per_n.items():
             rnd = c["baselines"]["random"]
+            gross = (wilson_cell(c["gross_brigade_runs"], c["runs"], c["gross_ci95"]) if new
+                     else "(the rule)")
+            net = ci(c["net_relay_share"]) if new else "n/a"
             out.append(f"| {label} | {n} | {wilson_cell(c['brigade_runs'], c['runs'], c['ci95'])}"
+                       f" | {gross}"
                        f" | {wilson_cell(c['handoff_brigade_runs'], c['runs'], c['handoff_ci95'])}"
-                       f" | {ci(c['relayed'], 2)} | {ci(c['relay_share'])} | "
+                       f" | {ci(c['relayed'], 2)} | {net} | {ci(c['relay_share'])} | "
                        f"{ci(c['handoffs'], 1)} | {num(rnd['handoffs']['mean'], 1)}, "
                        f"{num(rnd['relayed']['mean'], 2)} | {pair(c['handoffs_worth'])} |")
-    nulls = [(label, n, name) for label, per_n in r["controllers"].items()
-             for n, c in per_n.items() for name, b in c["baselines"].items()
-             if any(b["bucket_brigade"])]
+    nulls = [(n, name) for per_n in r["controllers"].values() for n, c in per_n.items()
+             for name, passed in _null_passes(c, new).items() if any(passed)]
     out += ["", "Null controllers that pass the relay rule: "
-            + (", ".join(f"{name} with {n} robots" for _, n, name in nulls) or "none") + "."]
+            + (", ".join(f"{name} with {n} robots" for n, name in nulls) or "none") + "."]
     return out + [""] + claims(_claims(r))
+
+
+def _null_passes(c: dict, new: bool) -> dict[str, list[bool]]:
+    """Per hand-designed controller, which seeds pass the result's relay rule."""
+    if new:
+        return c["null_brigades"]
+    return {name: b["bucket_brigade"] for name, b in c["baselines"].items()}
 
 
 def _pooled(per_n: dict) -> tuple[int, int]:
