@@ -96,6 +96,15 @@ def bars_with_baselines(ax, cond: dict, ylabel: str, title: str) -> None:
     ax.legend(fontsize=7)
 
 
+def curves_and_held_out(cond: dict, title: str) -> Figure:
+    """Two panels: the conditions' training curves (``title``), and their champions' held-out
+    fitness with the baselines' (``bars_with_baselines``)."""
+    fig, (a, b) = panels(2)
+    curves(a, cond, title)
+    bars_with_baselines(b, cond, "champion fitness, held out (95 % CI)", "held-out fitness")
+    return fig
+
+
 def square(ax, x: float, y: float, size: float, **style) -> None:
     """An unfilled square of side ``size`` with its corner at (x, y) (e.g. the dumping area)."""
     ax.add_patch(Rectangle((x, y), size, size, fill=False, **style))

@@ -57,12 +57,7 @@ def add_designer_scores(result: dict, study: Study) -> None:
 
 def figure(r: dict) -> figures.Figure:
     """The training curves of every reading, and their held-out fitness with the baselines'."""
-    fig, (a, b) = figures.panels(2)
-    cond = r["conditions"]
-    figures.curves(a, cond, "Readings of the paper: training")
-    figures.bars_with_baselines(b, cond, "champion fitness, held out (95 % CI)",
-                                "held-out fitness")
-    return fig
+    return figures.curves_and_held_out(r["conditions"], "Readings of the paper: training")
 
 
 def _depends(d: dict | None) -> str:

@@ -52,12 +52,7 @@ def add_designer_scores(result: dict, study: Study) -> None:
 def figure(r: dict) -> figures.Figure:
     """The training curves of the four conditions, and their held-out fitness with the
     baselines'."""
-    fig, (a, b) = figures.panels(2)
-    cond = r["conditions"]
-    figures.curves(a, cond, "Fig. 10: beacon on / off")
-    figures.bars_with_baselines(b, cond, "champion fitness, held out (95 % CI)",
-                                "held-out fitness")
-    return fig
+    return figures.curves_and_held_out(r["conditions"], "Fig. 10: beacon on / off")
 
 
 def section(r: dict) -> list[str]:
