@@ -20,6 +20,7 @@ from antjax.config import TissueConfig, WorldConfig, build_section, load_run, lo
     ({"beacon_on": 1}, "must be true or false"),
     ({"behaviours": "all"}, "world.behaviours = 'all'"),
     ({"fov": 400}, "[0.0, 360.0]"),
+    ({"beacon_range": -1.0}, "world.beacon_range = -1.0"),
     ({"dump_origin": [7]}, "list of 2 values"),
     ({"colour": 1}, "unknown key world.colour"),
 ])

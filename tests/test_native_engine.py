@@ -25,7 +25,8 @@ CASES = {
     "ant-basis": ["world.n_robots=4"],
     "ant-primitives": ["world.behaviours=\"primitives\"", "world.n_robots=16",
                        "world.capacity=3"],
-    "fc": ["controller=\"fc\"", "world.n_robots=8", "world.partitions=16"],
+    "fc": ["controller=\"fc\"", "world.n_robots=8", "world.partitions=16",
+           "world.beacon_range=8.0"],
     "pc": ["controller=\"pc\"", "world.n_robots=2", "world.beacon_on=false"],
     "cues": ["cues.evolve=true", "world.n_robots=8"],
 }

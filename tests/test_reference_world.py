@@ -260,6 +260,18 @@ def test_light_beacon_off(world_impl):
     assert (reading["LP"], reading["LD"]) == ("C", 0)
 
 
+@pytest.mark.parametrize("p, heading, reach, expected", [
+    ((9, 3), S, 0.0, ("C", 3)), ((9, 3), S, 6.0, ("C", 3)), ((9, 3), S, 5.99, ("C", 0)),
+    ((3, 3), E, 8.49, ("R", 3)), ((3, 3), E, 8.48, ("C", 0)), ((3, 3), E, 2.0, ("C", 0))])
+def test_light_beacon_range(world_impl, p, heading, reach, expected):
+    # Centre (10, 4) facing S: v = (0, 6), d² = 36 → Center, LD 3 (above): seen within 6 cells
+    # (36 ≤ ⌊6²⌋ = 36: the boundary counts as inside), not within 5.99 (⌊35.88⌋ = 35); 0 =
+    # everywhere. Centre (4, 4) facing E: v = (6, 6), d² = 72 → Right, LD 3: seen within 8.49
+    # (⌊72.08⌋ = 72), not within 8.48 (⌊71.91⌋ = 71) or 2. Out of reach reads as beacon off.
+    reading = world_impl.sensors(world(beacon_range=reach), state([p], [heading]))[0]
+    assert (reading["LP"], reading["LD"]) == expected
+
+
 def test_light_boundaries_count_as_inside(world_impl):
     # φ = ±45 from centre (4, 4) facing E / S (see LIGHT_CASES).
     w = world(fov=90.0)  # |φ| = 45 = fov/2: visible

@@ -28,7 +28,10 @@ from antjax.world.state import WorldParams, state_dict
 from antjax.world.step import step
 
 STEPS = 40
-LAYOUTS = list(itertools.product((1, 4, 16), (True, False)))  # partitions x beacon_on
+# partitions, beacon_on, beacon_range: each partition count with the beacon on everywhere, and
+# with it off or seen only within 6 cells
+LAYOUTS = [(1, True, 0.0), (1, False, 0.0), (4, True, 0.0), (4, True, 6.0), (16, True, 0.0),
+           (16, True, 6.0), (16, False, 0.0)]
 SEEDS = 3
 BUSY_SEEDS = 2  # of the SEEDS per layout start from busy_starts
 # Per-behaviour trigger probabilities: busy enough for pickups, dumps and hand-offs.
@@ -66,8 +69,9 @@ def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
     base = WorldConfig(n_robots=n_robots, capacity=capacity, behaviours=behaviours,
                        n_resources=60)
     k, primitives = base.n_behaviours, behaviours == "primitives"
-    episodes = [(WorldConfig(**{**base.__dict__, "partitions": p, "beacon_on": b}), seed)
-                for (p, b), seed in itertools.product(LAYOUTS, range(SEEDS))]
+    episodes = [(WorldConfig(**{**base.__dict__, "partitions": p, "beacon_on": b,
+                                "beacon_range": r}), seed)
+                for (p, b, r), seed in itertools.product(LAYOUTS, range(SEEDS))]
     inputs = [_episode_inputs(rng, n_robots, k, primitives) for _ in episodes]
     stacked = [WorldParams.from_config(c) for c, _ in episodes]
     params = jax.tree_util.tree_map(lambda *a: jnp.stack(a), *stacked)

@@ -5,6 +5,7 @@ run, each a frozen, validated dataclass whose defaults are SPEC.md's numbers.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -54,6 +55,9 @@ class WorldConfig:
     fov: float = _spec(120.0, lo=0.0, hi=360.0, doc="light sensor field of view, degrees")
     center_halfwidth: float = _spec(15.0, lo=0.0, hi=180.0,
                                     doc="|bearing| (degrees) read as LP = Center")
+    beacon_range: float = _spec(0.0, lo=0.0, doc="cells: the light sensor sees the beacon only "
+                                "within this distance of the robot's centre, beyond it reads "
+                                "as beacon off; 0 = everywhere (SPEC)")
     sonar_range: int = _spec(2, lo=1, hi=64, doc="cells ahead of the front row")
     n_resources: int = _spec(30, lo=0, doc="units placed at reset, one per cell")
     n_robots: int = _spec(4, lo=1, hi=255)
@@ -80,6 +84,12 @@ class WorldConfig:
             return self.beacon
         ox, oy = self.dump_origin
         return ox + self.dump_size // 2, oy + self.dump_size // 2
+
+    @property
+    def beacon_reach2(self) -> int:
+        """The largest squared distance (cells², an integer: beacon − centre is integral) at
+        which the beacon is seen, −1 for everywhere: every engine compares integers."""
+        return -1 if self.beacon_range == 0 else math.floor(self.beacon_range ** 2)
 
     def placeable_robot_cells(self) -> int:
         """Number of north-west cells where a lone robot may be placed at reset (SPEC §6.1)."""

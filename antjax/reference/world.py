@@ -141,6 +141,7 @@ def world_from_config(cfg: WorldConfig) -> dict:
         "handoffs_on": bool(cfg.handoffs),
         "beacon": (int(cfg.beacon_vertex[0]), int(cfg.beacon_vertex[1])),
         "beacon_on": bool(cfg.beacon_on),
+        "beacon_reach2": int(cfg.beacon_reach2),
         "fov": float(cfg.fov),
         "center_halfwidth": float(cfg.center_halfwidth),
         "sonar_range": int(cfg.sonar_range),
@@ -350,7 +351,9 @@ def read_light(world: dict, state: dict, robot: int) -> tuple[str, int]:
     fx, fy = forward_vector(heading)
     rx, ry = right_vector(heading)
     phi = math.degrees(math.atan2(vx * rx + vy * ry, vx * fx + vy * fy))
-    visible = world["beacon_on"] and abs(phi) <= world["fov"] / 2 + ANGLE_TOLERANCE
+    reach2 = world["beacon_reach2"]
+    in_reach = reach2 < 0 or vx * vx + vy * vy <= reach2
+    visible = world["beacon_on"] and abs(phi) <= world["fov"] / 2 + ANGLE_TOLERANCE and in_reach
     if not visible:
         return "C", 0
     if abs(phi) <= world["center_halfwidth"] + ANGLE_TOLERANCE:

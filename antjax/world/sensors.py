@@ -84,8 +84,8 @@ def light(params: WorldParams, state: WorldState):
 def host_light_table(params: WorldParams) -> jax.Array | None:
     """int32[4, 2H + 1, 2W + 1]: ``LP | LD << 2`` of ``light_of`` for heading h and
     beacon − centre (vx, vy) at ``[h, vy + H, vx + W]``, computed once on the host CPU
-    (None when ``beacon_on``, ``fov_half`` or ``center_half`` are traced)."""
-    fields = (params.beacon_on, params.fov_half, params.center_half)
+    (None when ``beacon_on``, ``fov_half``, ``center_half`` or ``beacon_reach2`` are traced)."""
+    fields = (params.beacon_on, params.fov_half, params.center_half, params.beacon_reach2)
     if any(isinstance(a, jax.core.Tracer) for a in fields):
         return None
     key = (params.width, params.height, *(np.asarray(a).item() for a in fields))
@@ -94,22 +94,23 @@ def host_light_table(params: WorldParams) -> jax.Array | None:
 
 @functools.lru_cache(maxsize=64)
 def _light_table(width: int, height: int, beacon_on: bool, fov_half: float,
-                 center_half: float) -> np.ndarray:
+                 center_half: float, beacon_reach2: int) -> np.ndarray:
     # compiled ahead of time and called on CPU-committed arrays, so that inside a trace it
     # runs now (a jit call there would be staged, ensure_compile_time_eval runs op by op)
     on_cpu = jax.sharding.SingleDeviceSharding(jax.local_devices(backend="cpu")[0])
-    args = [np.asarray(beacon_on, bool), np.float32(fov_half), np.float32(center_half)]
+    args = [np.asarray(beacon_on, bool), np.float32(fov_half), np.float32(center_half),
+            np.int32(beacon_reach2)]
     program = _light_program.lower(width, height, *(
         jax.ShapeDtypeStruct((), a.dtype, sharding=on_cpu) for a in args)).compile()
     return np.asarray(program(*args))
 
 
 @functools.partial(jax.jit, static_argnums=(0, 1))
-def _light_program(width, height, beacon_on, fov_half, center_half):
+def _light_program(width, height, beacon_on, fov_half, center_half, beacon_reach2):
     """The packed table of ``host_light_table`` as one compiled program (a few ms; cached)."""
     p = WorldParams(width=width, height=height, n_robots=1, n_resources=0, capacity=1,
                     n_behaviours=1, sonar_range=1, timesteps=1, beacon_on=beacon_on,
-                    fov_half=fov_half, center_half=center_half)
+                    fov_half=fov_half, center_half=center_half, beacon_reach2=beacon_reach2)
     vy, vx = np.mgrid[-height:height + 1, -width:width + 1]
     v = jnp.asarray(np.stack([vx, vy], -1), jnp.int32)
     lp, ld = jax.vmap(lambda h: light_of(p, v, jnp.full(v.shape[:-1], h)))(jnp.arange(4))
@@ -123,10 +124,12 @@ def light_of(params: WorldParams, v, heading):
     r = jnp.asarray(geometry.RIGHT)[heading]
     vf, vr = jnp.sum(v * f, -1), jnp.sum(v * r, -1)
     phi = jnp.degrees(jnp.arctan2(vr.astype(jnp.float32), vf.astype(jnp.float32)))
-    visible = params.beacon_on & (jnp.abs(phi) <= params.fov_half + ANGLE_TOLERANCE_DEG)
+    d2 = jnp.sum(v * v, -1)
+    in_reach = (params.beacon_reach2 < 0) | (d2 <= params.beacon_reach2)
+    visible = (params.beacon_on & (jnp.abs(phi) <= params.fov_half + ANGLE_TOLERANCE_DEG)
+               & in_reach)
     centre = jnp.abs(phi) <= params.center_half + ANGLE_TOLERANCE_DEG
     lp = jnp.where(centre | ~visible, LP_CENTER, jnp.where(phi > 0, LP_RIGHT, LP_LEFT))
-    d2 = jnp.sum(v * v, -1)
     diag2 = params.width**2 + params.height**2
     k = jnp.arange(1, LD_LEVELS, dtype=jnp.int32)
     within = 100 * d2[..., None] <= k ** 2 * diag2  # [..., 10]

@@ -73,6 +73,7 @@ class WorldParams:
     handoffs_on: jax.Array = None  # bool[]: robots may pick up units others dropped outside
     fov_half: jax.Array = None  # float32[] half field of view, degrees
     center_half: jax.Array = None  # float32[] |bearing| read as Center, degrees
+    beacon_reach2: jax.Array = None  # int32[] largest d² (cells²) the beacon is seen at; −1: any
 
     def in_dump_xy(self, x, y):
         """bool: cell (x, y) lies in the dumping area (rings included); broadcasts."""
@@ -110,6 +111,7 @@ class WorldParams:
             handoffs_on=jnp.asarray(cfg.handoffs),
             fov_half=jnp.asarray(cfg.fov / 2, jnp.float32),
             center_half=jnp.asarray(cfg.center_halfwidth, jnp.float32),
+            beacon_reach2=jnp.asarray(cfg.beacon_reach2, jnp.int32),
         )
 
 
