@@ -133,7 +133,7 @@ def relay_brigades(relayed: list[float], fitness: list[float], null_relayed: lis
     ``null_relayed``. A run is a brigade when it relays at least ``relay_units`` per episode,
     at least ``relay_net_share`` per unit that ends in the dump (net deliveries: reshuffling
     inside the dump inflates gross ones) and at least ``relay_null_ratio`` times the random
-    team. Returns the per-run verdicts, net shares and ratios to the null."""
+    team. Returns the per-run verdicts and net shares."""
     net = [max(f * units, 1.0) for f in fitness]  # units in the dump (at least one)
     share = [r / d for r, d in zip(relayed, net, strict=True)]
     ratio = [r / n if n > 0 else math.inf if r > 0 else 0.0
@@ -141,7 +141,7 @@ def relay_brigades(relayed: list[float], fitness: list[float], null_relayed: lis
     ok = [bool(r >= rules["relay_units"] and s >= rules["relay_net_share"]
                and q >= rules["relay_null_ratio"]) for r, s, q in zip(relayed, share, ratio,
                                                                       strict=True)]
-    return {"brigade": ok, "net_share": share, "null_ratio": ratio}
+    return {"brigade": ok, "net_share": share}
 
 
 def add_designer(study: Study, conditions: dict[str, dict],

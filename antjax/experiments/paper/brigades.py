@@ -143,14 +143,13 @@ def figure(r: dict) -> figures.Figure:
     return fig
 
 
-def _rule_text(r: dict) -> str:
-    """The relay rule a result was made with, and the rules shown beside it: issue 26's
-    (net deliveries and a random team), or the gross share of deliveries of the results made
-    before it."""
-    t = r["thresholds"]
+def _rule_text(t: dict, new: bool) -> str:
+    """The relay rule a result was made with (thresholds ``t``), and the rules shown beside
+    it: issue 26's (``new``: net deliveries and a random team), or the gross share of
+    deliveries of the results made before it."""
     spec = (f"SPEC §1.7's rule on hand-offs of any kind (ratio ≥ {t['brigade_ratio']}, "
             f"hand-offs ≥ {t['handoffs']})")
-    if r.get("relay_rule") == RELAY_RULE:
+    if new:
         return (f"A champion is a bucket-brigade solution when, on its held-out scenarios, it "
                 f"relays ≥ {t['relay_units']} units per episode, ≥ {t['relay_net_share']} per "
                 "unit that ends in the dump (net deliveries; reshuffling inside the dump "
@@ -167,7 +166,7 @@ def section(r: dict) -> list[str]:
     """The brigade rules, the table per controller and count (the rules, relays, hand-offs,
     the random baseline's, the ablation), the null controllers, and the paper's claims."""
     new = r.get("relay_rule") == RELAY_RULE
-    out = [_rule_text(r), "",
+    out = [_rule_text(r["thresholds"], new), "",
            "| controller | robots | P(brigade), relays [95 % Wilson] | P(brigade), gross relay "
            "share | P(brigade), any hand-off | relayed / episode | relays per net delivery | "
            "relay share (gross) | hand-offs (any) / episode | random: hand-offs, relayed | "
