@@ -16,6 +16,7 @@ import pytest
 
 from antjax.config import load_run
 from antjax.evolve import champion as champions
+from antjax.evolve import folder as run_folder
 from antjax.evolve import run as run_module
 from antjax.evolve.baseline import evaluate_baseline
 from antjax.experiments import registry, summaries, tables, verdicts
@@ -111,7 +112,8 @@ TINY = Scale(seeds=2, generations=1, held_out=4,
 def test_condition_names_share_equal_configs():
     study_base = load_run(None, ["world.n_robots=4"])
     name = lambda *o: condition_name(load_run(None, list(o)), study_base)  # noqa: E731
-    assert name() == "base" == name("world.n_robots=4", "seed=3", "ga.generations=7")
+    assert name() == "base" == name("world.n_robots=4", "seed=3", "evaluation.engine=jax")
+    assert name("ga.generations=7") == "ga.generations=7"  # a longer run is not a shorter's
     assert name("world.n_robots=8") == "world.n_robots=8"
     assert (name("evaluation.robot_counts=[1, 16]", "world.n_robots=16")
             == "evaluation.robot_counts=1+16__world.n_robots=16")
@@ -142,8 +144,9 @@ def _run_checking_conditions(name: str, s: Study, monkeypatch) -> dict:
 
 def test_every_experiment_declares_distinct_loadable_conditions(study):
     s, _ = study
-    expected = {"fig5": 2, "fig7": 6, "fig8": 2 + 3 + 2, "fig9": 3 * 2, "fig10": 4,
-                "table3": 3, "fig6": 1, "cues": 8, "readings": 5}  # tiny: 1 and 2 robots
+    expected = {"fig5": 2, "fig7": 6, "fig8": 2 + 3 + 2, "fig9": 3 * 2, "fig10": 4,  # tiny:
+                "table3": 3, "fig6": 1, "cues": 8, "readings": 5, "longer": 6,  # 1, 2 robots
+                "brigade_world": 3}
     assert set(registry.EXPERIMENTS) == set(expected)
     for name, experiment in registry.EXPERIMENTS.items():
         folders = [s.folder(o, 0) for o in experiment.conditions(s)]  # each config loads
@@ -231,6 +234,36 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     assert c["net_relay_share"]["mean"] == pytest.approx(np.mean(share))
     assert set(c["baselines"]) == {"designer", "greedy", "random"}
     assert c["folders"] == [str(f) for f in s.runs(["world.n_robots=2"])]  # evolution time
+
+
+def test_fig9_in_another_world_evolves_there_and_is_never_tallied(study, monkeypatch):
+    """Beyond the paper: Fig. 9 made in another world (``brigades.experiment``) puts that
+    world into every condition, its baselines and its random null, leaves out the lone robot
+    (``brigade_world.teams``), and its section says where it ran; the page shows it apart."""
+    from antjax.experiments import report
+    from antjax.experiments.beyond import brigade_world
+
+    s, _ = study
+    assert brigade_world.teams() == (2,)  # the tiny study's robot counts are 1 and 2
+    for o in brigade_world.EXPERIMENT.conditions(s):
+        w = s.config(o).world
+        assert (w.width, w.height, w.dump_origin, w.beacon_range) == (40, 40, (17, 1), 12.0)
+    world = ("world.beacon_range=3.0",)
+    monkeypatch.setattr(brigades, "CONTROLLERS", {"FC": []})  # the tiny study's base
+    exp = brigades.experiment("brigade_world", "somewhere else", world, brigade_world.teams,
+                              of_the_paper=False)
+    monkeypatch.setitem(registry.EXPERIMENTS, "brigade_world", exp)
+    r = _run_checking_conditions("brigade_world", s, monkeypatch)
+    assert r["robots"] == [2] and r["world"] == list(world) and set(r["controllers"]["FC"]) == {
+        "2"}
+    c = r["controllers"]["FC"]["2"]
+    assert c["folders"] == [str(f) for f in s.runs([*world, "world.n_robots=2"])]
+    assert "beacon_range=3.0" in c["folders"][0]
+    rnd = s.baseline("random", [*world, "world.n_robots=2"], 1)["relayed"]["mean"]
+    assert c["baselines"]["random"]["per_run"]["relayed"][1] == rnd  # the null in that world
+    assert brigades.section(r)[0].startswith("Every condition in the world `world.beacon_range")
+    page = report.render({"brigade_world": r})
+    assert "## somewhere else" in page and "Claims of the paper per result" not in page
 
 
 def test_snapshots_mark_handoffs_of_the_best_champion(study, monkeypatch):
@@ -857,6 +890,54 @@ def test_readings_say_whether_fitness_depends_on_the_reading():
     assert _depends(paired([0.5, 0.58, 0.56], [0.6, 0.7, 0.65])).startswith("yes: lower")
     assert _depends(paired([0.6, 0.5, 0.7], [0.55, 0.6, 0.62])).startswith(
         "not shown: about ")
+
+
+def test_longer_runs_extend_the_same_lineages_in_their_own_folders(study, monkeypatch):
+    """Beyond the paper: each method's long runs (LONGER × the study's generations) are
+    folders of their own whose first generations are the short runs' line for line (a run
+    does not depend on its length), long − short is paired by seed, and a study asking the
+    long folder for fewer generations is refused instead of reading a later champion."""
+    from antjax.experiments import report
+    from antjax.experiments.beyond import longer
+
+    s, _ = study
+    # three "methods" the tiny study compiles once: basis is Fig. 5's runs, FC another folder
+    cheap = {"ANT basis": [], "ANT primitives": [], "FC": ["ga.checkpoint_every=2"]}
+    monkeypatch.setattr(longer, "PAPER_METHODS", cheap)  # the tiny study's FC: fast to compile
+    r = _run_checking_conditions("longer", s, monkeypatch)
+    g = TINY.generations
+    assert r["lengths"] == {"short": g, "long": longer.LONGER * g}
+    for m in r["methods"].values():
+        short, long = m["short"]["folders"], m["long"]["folders"]
+        assert f"ga.generations={longer.LONGER * g}" in long[0] and short[0] not in long
+        for a, b in zip(short, long, strict=True):
+            ra, rb = (run_folder.read_metrics(f) for f in (a, b))
+            assert len(ra["generation"]) == g + 1 and len(rb["generation"]) == longer.LONGER * g + 1
+            for column in set(ra) - {"seconds"}:
+                np.testing.assert_array_equal(ra[column], rb[column][:g + 1], err_msg=column)
+        assert m["long_vs_short"] == paired(m["long"]["fitness_per_run"],
+                                            m["short"]["fitness_per_run"])
+    fc, basis = (r["methods"][k]["long"]["fitness_per_run"] for k in ("FC", "ANT basis"))
+    assert r["between"]["long"]["ANT basis vs FC"] == paired(basis, fc)
+    with pytest.raises(ValueError, match=f"holds a run of {longer.LONGER * g} generations"):
+        run_or_resume(None, s._overrides(longer._by_method(s)["FC"]["long"], 0),
+                      Path(r["methods"]["FC"]["long"]["folders"][0]), g)
+    page = report.render({"longer": r})
+    assert "## Beyond the paper — longer evolution" in page
+    assert "Claims of the paper per result" not in page  # nothing of it is tallied
+    rows = [line for line in page.splitlines() if " beats " in line and line.startswith("| ")]
+    assert len(rows) == len(longer.METHODS) + len(longer.BETWEEN)
+
+
+def test_longer_marks_the_verdicts_that_change():
+    from antjax.experiments.beyond.longer import _changes
+    from antjax.experiments.verdicts import INCONCLUSIVE, REPRODUCED
+
+    up, flat = paired([0.6, 0.7, 0.65], [0.5, 0.58, 0.56]), paired([0.6, 0.5, 0.7],
+                                                                   [0.55, 0.6, 0.62])
+    assert _changes(flat, flat) == "no" and _changes(up, up) == "no"
+    assert _changes(flat, up) == f"**yes**: {INCONCLUSIVE} → {REPRODUCED}"
+    assert _changes(up, None) == f"**yes**: {REPRODUCED} → n/a"
 
 
 def test_fig10_is_tested_as_the_interaction():

@@ -38,7 +38,11 @@ def run_or_resume(config: str | None, overrides: list[str], folder: Path,
                     != run_folder.config_hash(wanted)):
                 raise ValueError(f"{folder} holds a run with another config than this "
                                  "experiment asks for; use another --out")
-            if run_folder.last_generation(folder) < generations:
+            have = run_folder.last_generation(folder)
+            if have > generations:  # its champion is not the one this experiment asks for
+                raise ValueError(f"{folder} holds a run of {have} generations, more than the "
+                                 f"{generations} this experiment asks for; use another --out")
+            if have < generations:
                 runs.resume(folder, generations, progress=progress)
         else:
             runs.start(wanted, folder, generations, progress=progress)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import jax
 
-from antjax.experiments.beyond import readings
+from antjax.experiments.beyond import brigade_world, longer, readings
 from antjax.experiments.common import write_json
 from antjax.experiments.paper import (
     beacon,
@@ -35,6 +35,8 @@ EXPERIMENTS = {e.name: e for e in (
     cues.EXPERIMENT,  # cues
     snapshots.EXPERIMENT,  # fig6
     readings.EXPERIMENT,  # beyond the paper: our reading of it
+    longer.EXPERIMENT,  # beyond the paper: 5× the generations
+    brigade_world.EXPERIMENT,  # beyond the paper: Fig. 9 where brigades could pay
 )}
 
 

@@ -124,9 +124,13 @@ def _value(v) -> str:
 def condition_name(run: RunConfig, base: RunConfig) -> str:
     """Folder name of a condition: its config values that differ from ``base`` (the seed and
     what does not change a run's results, ``folder.NOT_IDENTITY``, excluded), e.g.
-    ``world.n_robots=8`` or ``evaluation.robot_counts=1+16``; ``base`` when none differ."""
+    ``world.n_robots=8`` or ``evaluation.robot_counts=1+16``; ``base`` when none differ.
+    A run's length is named although it is not part of its identity (a run resumed to more
+    generations is the same run): a longer condition's champion is not the one a shorter
+    experiment reads, so the two never share a folder."""
     a, b = _flat(run.to_dict()), _flat(base.to_dict())
-    skip = {"seed"} | {f"{section}.{k}" for section, keys in NOT_IDENTITY.items() for k in keys}
+    skip = ({"seed"} | {f"{section}.{k}" for section, keys in NOT_IDENTITY.items()
+                        for k in keys}) - {"ga.generations"}
     diff = [f"{k}={_value(v)}" for k, v in sorted(a.items()) if k not in skip and b.get(k) != v]
     return "__".join(diff) or "base"
 
@@ -160,8 +164,10 @@ class Study:
         self.seeds = seeds or self.scale.seeds
         # Folder names are relative to the scale's base config, not to the study's overrides,
         # so a study with e.g. world.behaviours=primitives never collides with the default one.
-        self.names_base = load_run(config, list(self.scale.overrides))
-        self.overrides = (*self.scale.overrides, *overrides)
+        # The scale's length first: a condition (or --set) may ask for other generations.
+        self.overrides = (f"ga.generations={self.scale.generations}", *self.scale.overrides,
+                          *overrides)
+        self.names_base = load_run(config, list(self.overrides[:1 + len(self.scale.overrides)]))
         self.base = self.config([])
         self._champions: dict[tuple[Path, int], champions.Champion] = {}
         self.bits = recorded_bits()
@@ -181,6 +187,11 @@ class Study:
 
     def _overrides(self, overrides: list[str], seed: int) -> list[str]:
         return [*self.overrides, *overrides, f"seed={seed}"]
+
+    def generations(self, overrides: list[str]) -> int:
+        """How many generations a condition's runs evolve: the scale's, unless the condition
+        (or the study's overrides) set ``ga.generations``."""
+        return self.config(overrides).ga.generations
 
     def folder(self, overrides: list[str], seed: int) -> Path:
         """Run folder of one seed of a condition."""
@@ -213,7 +224,7 @@ class Study:
             for seed in range(self.seeds):
                 folder = self.folder(overrides, seed)
                 jobs.setdefault(folder, (self.config_path, self._overrides(overrides, seed),
-                                         folder, self.scale.generations))
+                                         folder, self.generations(overrides)))
         cluster.evolve_on(self.client, list(jobs.values()), self.progress)
 
     def status(self, conditions: list[list[str]]) -> dict[str, dict[str, int]]:
@@ -226,8 +237,8 @@ class Study:
             name = folders[0].parent.name
             if name in out:
                 continue
-            done = sum(run_folder.is_run(f)
-                       and run_folder.last_generation(f) >= self.scale.generations
+            generations = self.generations(overrides)
+            done = sum(run_folder.is_run(f) and run_folder.last_generation(f) >= generations
                        and champions.exported_generation(f) is not None for f in folders)
             started = sum(run_folder.is_run(f) for f in folders) - done
             out[name] = {"finished": done, "started": started, "seeds": self.seeds}
@@ -249,7 +260,7 @@ class Study:
         if self.progress is not None:
             print(f"== {folder}", file=self.progress, flush=True)
         run_or_resume(self.config_path, self._overrides(overrides, seed), folder,
-                      self.scale.generations, progress=self.progress, wait=wait)
+                      self.generations(overrides), progress=self.progress, wait=wait)
 
     @staticmethod
     def curves(folders: list[Path], column: str = "best_ever_fitness") -> np.ndarray:

@@ -1,10 +1,17 @@
 """Fig. 9, bucket brigades: the fraction of runs whose champion is a bucket-brigade solution
 (SPEC §1.7, on relays: docs/decisions.md) per robot count and controller, and what the
-hand-offs were worth."""
+hand-offs were worth.
+
+``experiment`` makes the same experiment in another world (config overrides) and with other
+team sizes: ``antjax.experiments.beyond.brigade_world`` asks whether brigades emerge where
+they could pay.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -37,21 +44,31 @@ CONTROLLERS = {  # whose champions are searched for bucket brigades: label → o
 }
 
 
-def _by_controller() -> dict[tuple[str, int], list[str]]:
-    """The conditions: (controller label, robots) → overrides."""
-    return {(label, n): [*settings.robots(n), *extra] for label, extra in CONTROLLERS.items()
-            for n in settings.ROBOTS}
+Teams = Callable[[], tuple[int, ...]]  # the robot counts, read when the experiment runs
 
 
-def conditions(study: Study) -> list[list[str]]:
+def paper_teams() -> tuple[int, ...]:
+    """Fig. 9's robot counts (``settings.ROBOTS``)."""
+    return settings.ROBOTS
+
+
+def _by_controller(world: tuple[str, ...] = (),
+                   teams: Teams = paper_teams) -> dict[tuple[str, int], list[str]]:
+    """The conditions: (controller label, robots) → overrides (``world``'s first)."""
+    return {(label, n): [*world, *settings.robots(n), *extra]
+            for label, extra in CONTROLLERS.items() for n in teams()}
+
+
+def conditions(study: Study, world: tuple[str, ...] = (),
+               teams: Teams = paper_teams) -> list[list[str]]:
     """Every condition the experiment evolves: each controller at each robot count."""
-    return list(_by_controller().values())
+    return list(_by_controller(world, teams).values())
 
 
 RELAY_RULE = "net deliveries and a random team (issue 26)"  # a result made with this rule
 
 
-def run(study: Study) -> dict:
+def run(study: Study, world: tuple[str, ...] = (), teams: Teams = paper_teams) -> dict:
     """The probability that a run's champion is a bucket-brigade solution per robot count,
     for each of ``CONTROLLERS``: on relays against net deliveries and a random team in the
     same world (``summaries.relay_brigades``, docs/decisions.md) and, for reference, the gross
@@ -60,9 +77,10 @@ def run(study: Study) -> dict:
     rule as the null reference (none may qualify); and the ablation: every champion re-scored
     in a world where no robot can pick up units another robot dropped outside the dump
     (``world.handoffs = false``), whose fitness loss (paired by seed) is what the hand-offs
-    were worth."""
+    were worth. ``world``: overrides of every condition's world; ``teams``: the robot
+    counts."""
     out, rules = {}, brigade_rules(study)
-    for (label, n), overrides in _by_controller().items():
+    for (label, n), overrides in _by_controller(world, teams).items():
         folders = study.runs(overrides)
         evals = held_out(study, folders)
         c = summary(study, folders, evals, all_baselines(study, overrides))
@@ -86,14 +104,15 @@ def run(study: Study) -> dict:
             "baselines": c["baselines"],
             "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
             "handoffs_worth": paired_lists(c["per_run"]["fitness"], ablated)}
-    return {"robots": list(settings.ROBOTS), "controllers": out, "thresholds": rules,
-            "relay_rule": RELAY_RULE}
+    return {"robots": list(teams()), "controllers": out, "thresholds": rules,
+            "relay_rule": RELAY_RULE, "world": list(world)}
 
 
-def add_designer_scores(result: dict, study: Study) -> None:
+def add_designer_scores(result: dict, study: Study, world: tuple[str, ...] = (),
+                        teams: Teams = paper_teams) -> None:
     """The designer's scores into a result made before the designer existed."""
     by_label: dict[str, dict[str, list[str]]] = {}
-    for (label, n), overrides in _by_controller().items():
+    for (label, n), overrides in _by_controller(world, teams).items():
         by_label.setdefault(label, {})[str(n)] = overrides
     for label, overrides in by_label.items():
         add_designer(study, result["controllers"][label], overrides)
@@ -129,8 +148,10 @@ def figure(r: dict) -> figures.Figure:
         prob.bar(xs, m, width, yerr=err, capsize=3, label=label)
         figures.errorbars(relays, robots, [c["relayed"] for c in per_n.values()], label=label)
         figures.errorbars(handoffs, robots, [c["handoffs"] for c in per_n.values()], label=label)
+    title = "Fig. 9: bucket brigades" if not r.get("world") else "bucket brigades, " + ", ".join(
+        r["world"])
     prob.set(xticks=np.arange(len(robots)), xticklabels=robots, ylim=(0, 1), xlabel="robots",
-             ylabel="P(bucket-brigade champion), 95 % Wilson", title="Fig. 9: bucket brigades")
+             ylabel="P(bucket-brigade champion), 95 % Wilson", title=title)
     prob.legend(fontsize=8)
     relays.axhline(r["thresholds"]["relay_units"], color="#d64541", linewidth=0.8,
                    label="brigade threshold (and a share of deliveries)")
@@ -166,7 +187,9 @@ def section(r: dict) -> list[str]:
     """The brigade rules, the table per controller and count (the rules, relays, hand-offs,
     the random baseline's, the ablation), the null controllers, and the paper's claims."""
     new = r.get("relay_rule") == RELAY_RULE
-    out = [_rule_text(r["thresholds"], new), "",
+    world = ([f"Every condition in the world `{' '.join(r['world'])}` (the paper's world "
+              "otherwise).", ""] if r.get("world") else [])
+    out = [*world, _rule_text(r["thresholds"], new), "",
            "| controller | robots | P(brigade), relays [95 % Wilson] | P(brigade), gross relay "
            "share | P(brigade), any hand-off | relayed / episode | relays per net delivery | "
            "relay share (gross) | hand-offs (any) / episode | random: hand-offs, relayed | "
@@ -262,5 +285,14 @@ def _worth(c: dict) -> tuple[str, str, float]:
     return order_verdict(c["handoffs_worth"])
 
 
-EXPERIMENT = Experiment(name="fig9", title="Fig. 9 — bucket brigades", conditions=conditions,
-                        run=run, section=section, figure=figure, designer=add_designer_scores)
+def experiment(name: str, title: str, world: tuple[str, ...] = (), teams: Teams = paper_teams,
+               of_the_paper: bool = True) -> Experiment:
+    """This experiment in ``world`` (overrides of every condition) with robot counts
+    ``teams``, as command ``name`` under ``title``."""
+    where = {"world": tuple(world), "teams": teams}
+    return Experiment(name=name, title=title, conditions=partial(conditions, **where),
+                      run=partial(run, **where), section=section, figure=figure,
+                      designer=partial(add_designer_scores, **where), of_the_paper=of_the_paper)
+
+
+EXPERIMENT = experiment("fig9", "Fig. 9 — bucket brigades")
