@@ -213,7 +213,7 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     real = champions.evaluate_champion
 
     def no_evaluation(*a, **k):
-        if k.get("handoffs") is False:  # Fig. 9's ablation world: new evaluations
+        if False in (k.get("handoffs"), k.get("relays")):  # Fig. 9's ablations: new ones
             return real(*a, **k)
         raise AssertionError("evaluated again instead of using the cache")
 
@@ -234,6 +234,10 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     assert c["net_relay_share"]["mean"] == pytest.approx(np.mean(share))
     assert set(c["baselines"]) == {"designer", "greedy", "random"}
     assert c["folders"] == [str(f) for f in s.runs(["world.n_robots=2"])]  # evolution time
+    no_relays = [s.evaluate(Path(f), relays=False) for f in c["folders"]]  # cached by then
+    assert all(e["world"]["relays"] is False for e in no_relays)
+    assert c["relays_worth"] == paired(c["per_run"]["fitness"],
+                                       [e["fitness"]["mean"] for e in no_relays])
 
 
 def test_fig9_in_another_world_evolves_there_and_is_never_tallied(study, monkeypatch):
@@ -685,22 +689,26 @@ def test_cue_claims_read_the_control_the_other_way():
 def test_fig9_claims_compare_brigade_counts_by_fisher():
     """Fig. 9's page from a hand-made result (5 seeds): "more robots, more brigades" and the
     controller comparisons count brigade champions and call a difference reproduced only
-    when Fisher's exact p < 0.05; the efficiency claim reads the ablation's paired loss."""
-    def cell(k, worth):
+    when Fisher's exact p < 0.05; the efficiency claim reads the relay ablation's paired loss
+    (a result made before it: the hand-off ablation's)."""
+    def cell(k, worth, relays=None):
         one = mean_ci([0.01, 0.02])
         return {"brigade_runs": k, "runs": 5, "ci95": list(wilson(k, 5)),
                 "handoff_brigade_runs": 5, "handoff_ci95": list(wilson(5, 5)),
                 "relayed": one, "relay_share": one, "handoffs": one,
                 "baselines": {"random": {"handoffs": {"mean": 3.0}, "relayed": {"mean": 0.0},
                                          "bucket_brigade": [False] * 5}},
-                "handoffs_worth": paired(worth, [0.5] * 5)}
+                "handoffs_worth": paired(worth, [0.5] * 5)} | (
+                    {"relays_worth": paired(relays, [0.5] * 5)} if relays else {})
 
     # fitness with hand-offs vs 0.5 without them: hand-offs help, or hurt
     helps, hurts = [0.7, 0.8, 0.75, 0.72, 0.78], [0.4, 0.5, 0.45, 0.42, 0.48]
+    flat = [0.52, 0.47, 0.55, 0.46, 0.51]  # without relays about as good: they were not worth it
     r = {"thresholds": {"relay_units": 3, "relay_share": 0.1, "brigade_ratio": 0.1,
                         "handoffs": 1},
          "controllers": {"ANT basis": {"1": cell(0, helps), "2": cell(1, helps),
                                        "4": cell(1, helps), "16": cell(3, helps)},
+                         "ANT relays": {"2": cell(1, helps), "16": cell(3, helps, flat)},
                          "ANT primitives": {"1": cell(0, helps), "2": cell(0, helps),
                                             "4": cell(2, helps), "16": cell(5, hurts)},
                          "FC": {n: cell(0, helps) for n in ("1", "2", "4", "16")}}}
@@ -717,9 +725,13 @@ def test_fig9_claims_compare_brigade_counts_by_fisher():
         claims["fixed networks fail to use brigades"]  # Fisher p = 0.0063
     worth = "a bucket brigade makes the team more efficient ({}, 16 robots)"
     assert "**reproduced**" in claims[worth.format("ANT basis")]  # 3/5 brigades; they help
+    # hand-offs help, relays do not: the claim reads the relays
+    assert "**inconclusive**" in claims[worth.format("ANT relays")]
+    assert f"without relays: {tables.pair(paired(flat, [0.5] * 5))}" in claims[worth.format(
+        "ANT relays")]
     assert "**inconclusive**" in claims[worth.format("ANT primitives")]  # hurt, p = 0.053
     assert "(the opposite direction)" in claims[worth.format("ANT primitives")]
-    assert "**inconclusive** | n/a | no brigade champion: the ablation's loss" in \
+    assert "**inconclusive** | n/a | no brigade champion: an ablation's loss" in \
         claims[worth.format("FC")]  # they help, but no brigade
     assert "Null controllers that pass the relay rule: none." in brigades.section(r)
 

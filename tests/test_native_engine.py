@@ -20,7 +20,8 @@ from antjax.evolve.scoring import Scoring
 from antjax.world.state import WorldParams
 
 # controller, world and evaluation settings; 5 cases × 16 individuals × 16 scenarios = 1280
-# episodes, busy enough (16 robots, capacity 3, partitions, cues) for every code path
+# episodes, busy enough (16 robots, capacity 3, partitions, cues, a beacon range, no relays)
+# for every code path
 CASES = {
     "ant-basis": ["world.n_robots=4"],
     "ant-primitives": ["world.behaviours=\"primitives\"", "world.n_robots=16",
@@ -28,7 +29,7 @@ CASES = {
     "fc": ["controller=\"fc\"", "world.n_robots=8", "world.partitions=16",
            "world.beacon_range=8.0"],
     "pc": ["controller=\"pc\"", "world.n_robots=2", "world.beacon_on=false"],
-    "cues": ["cues.evolve=true", "world.n_robots=8"],
+    "cues": ["cues.evolve=true", "world.n_robots=8", "world.relays=false"],
 }
 SHORT = ["world.timesteps=40", "world.n_resources=40"]
 RUN_BOUND = {"ant-primitives"}  # its JAX episodes run 10 s at XLA level 0, 1.2 s optimised

@@ -925,6 +925,21 @@ def test_ablation_blocks_foreign_pickups_outside_the_dump(world_impl, handoffs_o
     assert int(new["handoffs"]) == handoffs and int(new["relay_load"][0]) == handoffs
 
 
+@pytest.mark.parametrize("relays_on, taken_from, relay_load", [
+    (True, (4, 9), 1),  # the front-left first: robot 1's relay offer
+    (False, (5, 9), 0),  # the offer is left; robot 1's other drop (no offer) is taken
+])
+def test_relay_ablation_blocks_only_pickups_from_offers(world_impl, relays_on, taken_from,
+                                                        relay_load):
+    # Robot 0, N at (4, 10), forward to (4, 9): both front cells hold a unit robot 1 dropped,
+    # only the front-left (4, 9) as a relay offer. Capacity 1. Either way a hand-off.
+    st = state([(4, 10), PARKED], [N, N], {(4, 9): 1, (5, 9): 1},
+               **drops({(4, 9): 1, (5, 9): 1}, [(4, 9)]))
+    new = act(world_impl, world(relays=relays_on), st, [[FORWARD], []])
+    assert int(new["carried"][0]) == 1 and res(new, *taken_from) == 0
+    assert int(new["handoffs"]) == 1 and int(new["relay_load"][0]) == relay_load
+
+
 def test_ablation_allows_pickups_inside_the_dump(world_impl):
     # N at (8, 11) → (8, 10): front-left (8, 10), inside, dropped on by robot 1: taken
     # (a removal) even with hand-offs off.

@@ -28,10 +28,12 @@ from antjax.world.state import WorldParams, state_dict
 from antjax.world.step import step
 
 STEPS = 40
-# partitions, beacon_on, beacon_range: each partition count with the beacon on everywhere, and
-# with it off or seen only within 6 cells
-LAYOUTS = [(1, True, 0.0), (1, False, 0.0), (4, True, 0.0), (4, True, 6.0), (16, True, 0.0),
-           (16, True, 6.0), (16, False, 0.0)]
+# partitions, beacon_on, beacon_range, relays: each partition count with the beacon on
+# everywhere, and with it off or seen only within 6 cells; with the beacon off and one
+# partition, pickups from relay offers forbidden (issue 26's ablation)
+LAYOUTS = [(1, True, 0.0, True), (1, False, 0.0, False), (4, True, 0.0, True),
+           (4, True, 6.0, True), (16, True, 0.0, True), (16, True, 6.0, True),
+           (16, False, 0.0, True)]
 SEEDS = 3
 BUSY_SEEDS = 2  # of the SEEDS per layout start from busy_starts
 # Per-behaviour trigger probabilities: busy enough for pickups, dumps and hand-offs.
@@ -70,8 +72,8 @@ def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
                        n_resources=60)
     k, primitives = base.n_behaviours, behaviours == "primitives"
     episodes = [(WorldConfig(**{**base.__dict__, "partitions": p, "beacon_on": b,
-                                "beacon_range": r}), seed)
-                for (p, b, r), seed in itertools.product(LAYOUTS, range(SEEDS))]
+                                "beacon_range": r, "relays": relays}), seed)
+                for (p, b, r, relays), seed in itertools.product(LAYOUTS, range(SEEDS))]
     inputs = [_episode_inputs(rng, n_robots, k, primitives) for _ in episodes]
     stacked = [WorldParams.from_config(c) for c, _ in episodes]
     params = jax.tree_util.tree_map(lambda *a: jnp.stack(a), *stacked)

@@ -67,6 +67,9 @@ class WorldConfig:
     handoffs: bool = _spec(True, doc="false: a robot cannot pick up units another robot dropped "
                                      "outside the dumping area (the bucket-brigade ablation of "
                                      "issue 13)")
+    relays: bool = _spec(True, doc="false: a robot cannot pick up units from a relay offer "
+                                   "another robot left (docs/decisions.md); other hand-offs "
+                                   "stay (the relay ablation of issue 26)")
 
     def __post_init__(self) -> None:
         _check_fields("world", self)

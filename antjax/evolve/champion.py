@@ -207,7 +207,8 @@ def summarise(table: dict, run: RunConfig) -> dict:
                    and table["handoffs"].mean() >= ev.brigade_handoffs)
     return {"scenarios": len(table["fitness"]),
             "world": {"n_robots": run.world.n_robots, "beacon_on": run.world.beacon_on,
-                      "timesteps": run.world.timesteps, "handoffs": run.world.handoffs},
+                      "timesteps": run.world.timesteps, "handoffs": run.world.handoffs,
+                      "relays": run.world.relays},
             "fitness": mean_ci(table["fitness"]),
             "solved_fraction": float((table["fitness"] > ev.solution_threshold).mean()),
             **{k: mean_ci(table[k]) for k in SUMMARY_METRICS},

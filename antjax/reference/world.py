@@ -139,6 +139,7 @@ def world_from_config(cfg: WorldConfig) -> dict:
                                                              cfg.dump_size)
                                     for x in range(cfg.width)] for y in range(cfg.height)]),
         "handoffs_on": bool(cfg.handoffs),
+        "relays_on": bool(cfg.relays),
         "beacon": (int(cfg.beacon_vertex[0]), int(cfg.beacon_vertex[1])),
         "beacon_on": bool(cfg.beacon_on),
         "beacon_reach2": int(cfg.beacon_reach2),
@@ -434,10 +435,12 @@ def dropped_by_another(world: dict, state: dict, robot: int, x: int, y: int) -> 
 def pick_up_from(world: dict, state: dict, robot: int, cell) -> None:
     """Take units from one cell until the scoop is full; count removals and hand-offs, and
     track where the load came from and how much of it came through relay offers. With
-    hand-offs off (the ablation of issue 13) another robot's drop outside the dump is left."""
+    hand-offs off (the ablation of issue 13) another robot's drop outside the dump is left;
+    with relays off (issue 26's) only another robot's relay offer is."""
     x, y = cell
     handed = dropped_by_another(world, state, robot, x, y)
-    if handed and not world["handoffs_on"]:
+    if handed and not (world["handoffs_on"]
+                       and (world["relays_on"] or not state["offered"][y, x])):
         return
     free = max(0, world["capacity"] - int(state["carried"][robot]))
     taken = min(free, int(state["resources"][y, x]))

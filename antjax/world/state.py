@@ -71,6 +71,7 @@ class WorldParams:
     beacon: jax.Array = None  # int32[2] grid vertex (x, y)
     beacon_on: jax.Array = None  # bool[]
     handoffs_on: jax.Array = None  # bool[]: robots may pick up units others dropped outside
+    relays_on: jax.Array = None  # bool[]: ... and units from others' relay offers
     fov_half: jax.Array = None  # float32[] half field of view, degrees
     center_half: jax.Array = None  # float32[] |bearing| read as Center, degrees
     beacon_reach2: jax.Array = None  # int32[] largest d² (cells²) the beacon is seen at; −1: any
@@ -109,6 +110,7 @@ class WorldParams:
             beacon=jnp.asarray(cfg.beacon_vertex, jnp.int32),
             beacon_on=jnp.asarray(cfg.beacon_on),
             handoffs_on=jnp.asarray(cfg.handoffs),
+            relays_on=jnp.asarray(cfg.relays),
             fov_half=jnp.asarray(cfg.fov / 2, jnp.float32),
             center_half=jnp.asarray(cfg.center_halfwidth, jnp.float32),
             beacon_reach2=jnp.asarray(cfg.beacon_reach2, jnp.int32),

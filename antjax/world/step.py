@@ -193,17 +193,20 @@ def _pickup(params: WorldParams, e: _Event, i, load, old):
 
     ``load``: the robot's (carried, load_from, relay_load); ``old``: the two cells' packed
     values. With hand-offs off (``params.handoffs_on``) a cell outside the dump that another
-    robot dropped on last is skipped. Returns (new values, load, counter increments)."""
+    robot dropped on last is skipped; with relays off (``params.relays_on``) only such a cell
+    that holds a relay offer. Returns (new values, load, counter increments)."""
     carried, load_from, relay_load = load
     room = jnp.where(e.active, params.capacity - carried, 0)
     new, handoffs, removed = [], 0, 0
     for o, in_dump, d in zip(old, e.in_dump, e.dist, strict=True):
         last = (o & MAX_ROBOTS) - 1
         handed = (~in_dump) & (last >= 0) & (last != i)
-        take = jnp.minimum(jnp.where(handed & ~params.handoffs_on, 0, o >> UNIT_SHIFT), room)
+        offered = (o & OFFERED) != 0
+        left = handed & ~(params.handoffs_on & (params.relays_on | ~offered))
+        take = jnp.minimum(jnp.where(left, 0, o >> UNIT_SHIFT), room)
         new.append(o - (take << UNIT_SHIFT))
         handoffs = handoffs + jnp.where(handed, take, 0)
-        relay_load = relay_load + jnp.where(handed & ((o & OFFERED) != 0), take, 0)
+        relay_load = relay_load + jnp.where(handed & offered, take, 0)
         removed = removed + jnp.where(in_dump, take, 0)
         load_from = jnp.where(take > 0, jnp.where(carried == 0, d, jnp.minimum(load_from, d)),
                               load_from)

@@ -49,8 +49,10 @@ SONAR_BIT, COLOUR_BIT = INPUT.S.start, INPUT.C.start
 # columns of the geometry table geo[h, :]: forward, right, row ahead (4 cells), front row
 # (2 cells), sonar cells (2 · range) — each an (dx, dy) pair from the block's north-west cell.
 G_FORWARD, G_RIGHT, G_AHEAD, G_FRONT, G_SONAR = 0, 2, 4, 12, 16
-# columns of the world constants wc[:] (W_HANDOFFS: 1 when hand-offs are allowed)
-W_WIDTH, W_HEIGHT, W_ROBOTS, W_CAPACITY, W_SONAR, W_X0, W_Y0, W_X1, W_Y1, W_HANDOFFS = range(10)
+# columns of the world constants wc[:] (W_HANDOFFS: 1 when hand-offs are allowed, W_RELAYS:
+# 1 when pickups from relay offers are)
+(W_WIDTH, W_HEIGHT, W_ROBOTS, W_CAPACITY, W_SONAR, W_X0, W_Y0, W_X1, W_Y1, W_HANDOFFS,
+ W_RELAYS) = range(11)
 FAR = 1 << 30  # farther from the dump than any cell (an empty robot's load_from)
 U = np.uintp  # an index known non-negative: numba adds no wrap-around code for unsigned ones
 
@@ -130,7 +132,7 @@ def act(ws, wc, geo, dist, bits, order, rows, n_rows, set_last):
     non-negative and given as ``U`` (no wrap-around code); the counters are summed locally
     and added to the buffer once."""
     w, h, n, cap = wc[W_WIDTH], wc[W_HEIGHT], wc[W_ROBOTS], wc[W_CAPACITY]
-    handoffs_on = wc[W_HANDOFFS] != 0
+    handoffs_on, relays_on = wc[W_HANDOFFS] != 0, wc[W_RELAYS] != 0
     occ, rx, ry, rh, rc, rm, rf, rr, cnt, _ = layout(w * h, n)
     handoffs, delivered, removed, attempted, blocked, relayed = 0, 0, 0, 0, 0, 0
     set_mask = 0  # set_last as a 4-bit mask
@@ -201,7 +203,8 @@ def act(ws, wc, geo, dist, bits, order, rows, n_rows, set_last):
                     d = dist[k]
                     last = (ws[k] & MAX_ROBOTS) - 1
                     handed = (d > 0) & (last >= 0) & (last != i)
-                    if handed & (not handoffs_on):
+                    offered = (ws[k] & OFFERED) != 0
+                    if handed & (not (handoffs_on & (relays_on | (not offered)))):
                         continue
                     take = min(units, room)
                     ws[k] -= take << UNIT_SHIFT
@@ -209,7 +212,7 @@ def act(ws, wc, geo, dist, bits, order, rows, n_rows, set_last):
                     load += take
                     removed += take * (d == 0)
                     handoffs += take * handed
-                    relay_load += take * (handed & ((ws[k] & OFFERED) != 0))
+                    relay_load += take * (handed & offered)
         ws[U(rx + i)], ws[U(ry + i)], ws[U(rh + i)], ws[U(rc + i)] = x, y, hd, load
         ws[U(rf + i)], ws[U(rr + i)] = load_from, relay_load
         on, off = 0, 0  # its memory bits, branch-free: the bits are unpredictable

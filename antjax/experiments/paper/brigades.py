@@ -74,10 +74,12 @@ def run(study: Study, world: tuple[str, ...] = (), teams: Teams = paper_teams) -
     same world (``summaries.relay_brigades``, docs/decisions.md) and, for reference, the gross
     relay share of each champion's evaluation (``bucket_brigade``) and SPEC §1.7's rule on
     hand-offs of any kind, which churn passes; the hand-designed controllers under the same
-    rule as the null reference (none may qualify); and the ablation: every champion re-scored
+    rule as the null reference (none may qualify); and two ablations, every champion re-scored
     in a world where no robot can pick up units another robot dropped outside the dump
-    (``world.handoffs = false``), whose fitness loss (paired by seed) is what the hand-offs
-    were worth. ``world``: overrides of every condition's world; ``teams``: the robot
+    (``world.handoffs = false``: what hand-offs of any kind, churn included, were worth) and
+    in one where only pickups from another robot's relay offers are forbidden
+    (``world.relays = false``: what the relays were worth), each the fitness lost, paired by
+    seed. ``world``: overrides of every condition's world; ``teams``: the robot
     counts."""
     out, rules = {}, brigade_rules(study)
     for (label, n), overrides in _by_controller(world, teams).items():
@@ -93,6 +95,7 @@ def run(study: Study, world: tuple[str, ...] = (), teams: Teams = paper_teams) -
         k, k_gross, runs = sum(relays["brigade"]), c["bucket_brigade_runs"], len(folders)
         k_any = int(sum(e["handoff_brigade"] for e in evals))
         ablated = [e["fitness"]["mean"] for e in held_out(study, folders, handoffs=False)]
+        no_relays = [e["fitness"]["mean"] for e in held_out(study, folders, relays=False)]
         out.setdefault(label, {})[str(n)] = {
             "folders": c["folders"], "brigade_runs": k, "runs": runs, "probability": k / runs,
             "ci95": list(wilson(k, runs)), "brigade_per_run": relays["brigade"],
@@ -103,7 +106,9 @@ def run(study: Study, world: tuple[str, ...] = (), teams: Teams = paper_teams) -
             **{m: c[m] for m in c["per_run"]}, "per_run": c["per_run"],
             "baselines": c["baselines"],
             "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
-            "handoffs_worth": paired_lists(c["per_run"]["fitness"], ablated)}
+            "handoffs_worth": paired_lists(c["per_run"]["fitness"], ablated),
+            "no_relays_fitness": mean_ci(no_relays), "no_relays_per_run": no_relays,
+            "relays_worth": paired_lists(c["per_run"]["fitness"], no_relays)}
     return {"robots": list(teams()), "controllers": out, "thresholds": rules,
             "relay_rule": RELAY_RULE, "world": list(world)}
 
@@ -193,8 +198,8 @@ def section(r: dict) -> list[str]:
            "| controller | robots | P(brigade), relays [95 % Wilson] | P(brigade), gross relay "
            "share | P(brigade), any hand-off | relayed / episode | relays per net delivery | "
            "relay share (gross) | hand-offs (any) / episode | random: hand-offs, relayed | "
-           "fitness lost without hand-offs (paired) |",
-           "|---|---:|---|---|---|---|---|---|---|---|---|"]
+           "fitness lost without hand-offs (paired) | fitness lost without relays (paired) |",
+           "|---|---:|---|---|---|---|---|---|---|---|---|---|"]
     for label, per_n in r["controllers"].items():
         for n, c in per_n.items():
             rnd = c["baselines"]["random"]
@@ -206,7 +211,8 @@ def section(r: dict) -> list[str]:
                        f" | {wilson_cell(c['handoff_brigade_runs'], c['runs'], c['handoff_ci95'])}"
                        f" | {ci(c['relayed'], 2)} | {net} | {ci(c['relay_share'])} | "
                        f"{ci(c['handoffs'], 1)} | {num(rnd['handoffs']['mean'], 1)}, "
-                       f"{num(rnd['relayed']['mean'], 2)} | {pair(c['handoffs_worth'])} |")
+                       f"{num(rnd['relayed']['mean'], 2)} | {pair(c['handoffs_worth'])} | "
+                       f"{_relays_worth(c)} |")
     nulls = [(n, name) for per_n in r["controllers"].values() for n, c in per_n.items()
              for name, passed in _null_passes(c, new).items() if any(passed)]
     out += ["", "Null controllers that pass the relay rule: "
@@ -270,19 +276,25 @@ def _claims(r: dict) -> list[tuple]:
         rows.append((f"a bucket brigade makes the team more efficient ({label}, {n} robots)",
                      "beneficial", f"brigade champions {c['brigade_runs']}/{c['runs']}; relays "
                      f"{num(100 * c['relay_share']['mean'], 1)} % of deliveries; fitness − "
-                     f"fitness without hand-offs: {pair(c['handoffs_worth'])}",
-                     _worth(c)))
+                     f"fitness without relays: {_relays_worth(c)}; without hand-offs of any "
+                     f"kind: {pair(c['handoffs_worth'])}", _worth(c)))
     return rows
 
 
+def _relays_worth(c: dict) -> str:
+    """The paired fitness lost without relays, as text (results made before the relay
+    ablation have none)."""
+    return pair(c["relays_worth"]) if "relays_worth" in c else "n/a (made before it)"
+
+
 def _worth(c: dict) -> tuple[str, str, float]:
-    """The ablation read as a brigade's worth only where the champions are brigades: without
-    one, the fitness lost when no robot may pick up another's drop is what hand-offs of any
-    kind (churn included) were worth to these controllers, not what relays were."""
+    """A brigade's worth, read only where the champions are brigades: the fitness lost when
+    only pickups from relay offers are forbidden (results made before that ablation: when
+    every pickup of another robot's drop is, which churn also pays for)."""
     if c["brigade_runs"] == 0:
-        return INCONCLUSIVE, ("no brigade champion: the ablation's loss is what picking up "
-                              "other robots' drops of any kind is worth, not relays"), math.nan
-    return order_verdict(c["handoffs_worth"])
+        return INCONCLUSIVE, ("no brigade champion: an ablation's loss is not what relays "
+                              "are worth"), math.nan
+    return order_verdict(c.get("relays_worth", c["handoffs_worth"]))
 
 
 def experiment(name: str, title: str, world: tuple[str, ...] = (), teams: Teams = paper_teams,
