@@ -35,6 +35,7 @@ def params_from_world(world: dict, n_robots: int, n_resources: int = 0,
         beacon_on=jnp.asarray(world["beacon_on"]),
         handoffs_on=jnp.asarray(world["handoffs_on"]),
         relays_on=jnp.asarray(world["relays_on"]),
+        relay_ring=jnp.asarray(world["relay_ring"], jnp.int32),
         fov_half=jnp.asarray(world["fov"] / 2, jnp.float32),
         center_half=jnp.asarray(world["center_halfwidth"], jnp.float32),
         beacon_reach2=jnp.asarray(world["beacon_reach2"], jnp.int32))

@@ -213,8 +213,8 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     real = champions.evaluate_champion
 
     def no_evaluation(*a, **k):
-        if False in (k.get("handoffs"), k.get("relays")):  # Fig. 9's ablations: new ones
-            return real(*a, **k)
+        if False in (k.get("handoffs"), k.get("relays")) or k.get("relay_ring") == 1:
+            return real(*a, **k)  # Fig. 9's ablations and ring 1: new evaluations
         raise AssertionError("evaluated again instead of using the cache")
 
     monkeypatch.setattr(champions, "evaluate_champion", no_evaluation)
@@ -238,6 +238,12 @@ def test_experiments_share_runs_and_cached_evaluations(study, monkeypatch):
     assert all(e["world"]["relays"] is False for e in no_relays)
     assert c["relays_worth"] == paired(c["per_run"]["fitness"],
                                        [e["fitness"]["mean"] for e in no_relays])
+    # ring 1 counted: bookkeeping only (the same episodes, fitness), never fewer relays
+    ring = [s.evaluate(Path(f), relay_ring=1) for f in c["folders"]]
+    assert [e["fitness"]["mean"] for e in ring] == c["per_run"]["fitness"]
+    assert all(a >= b for a, b in zip(c["ring1_relayed_per_run"], c["per_run"]["relayed"],
+                                      strict=True))
+    assert sum(line.startswith("| FC | ") for line in brigades._ring_table(r)) == 2
 
 
 def test_fig9_in_another_world_evolves_there_and_is_never_tallied(study, monkeypatch):

@@ -20,10 +20,10 @@ from antjax.evolve.scoring import Scoring
 from antjax.world.state import WorldParams
 
 # controller, world and evaluation settings; 5 cases × 16 individuals × 16 scenarios = 1280
-# episodes, busy enough (16 robots, capacity 3, partitions, cues, a beacon range, no relays)
-# for every code path
+# episodes, busy enough (16 robots, capacity 3, partitions, cues, a beacon range, no relays,
+# offers next to the dump) for every code path
 CASES = {
-    "ant-basis": ["world.n_robots=4"],
+    "ant-basis": ["world.n_robots=4", "world.relay_ring=1"],
     "ant-primitives": ["world.behaviours=\"primitives\"", "world.n_robots=16",
                        "world.capacity=3"],
     "fc": ["controller=\"fc\"", "world.n_robots=8", "world.partitions=16",

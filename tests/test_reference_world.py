@@ -793,21 +793,24 @@ def test_two_robot_relay(world_impl, unit_x, offered, relayed):
     assert relay(st, 1) == (0, -1, 0)
 
 
-@pytest.mark.parametrize("x, load_from, offered", [
-    (5, 5, False),  # drop on (6, 9), d = 1: one cell outside the dump is never an offer
-    (4, 4, True),  # (5, 9), d = 2, load_from − d = 2: both bounds met exactly
-    (4, 3, False),  # (5, 9), d = 2, load_from − d = 1
-    (3, -1, False),  # (4, 9), d = 3, a load of unknown origin
-    (6, 7, False),  # (7, 9), inside the dump: a delivery, not an offer
+@pytest.mark.parametrize("x, load_from, ring, offered", [
+    (5, 5, 2, False),  # drop on (6, 9), d = 1: one cell outside the dump is no offer by default
+    (5, 5, 1, True),  # ... but is with the ring next to the dump counted (relay_ring = 1)
+    (5, 2, 1, False),  # (6, 9), d = 1, ring 1, load_from − d = 1
+    (4, 4, 2, True),  # (5, 9), d = 2, load_from − d = 2: both bounds met exactly
+    (4, 4, 3, False),  # (5, 9), d = 2 inside a third ring
+    (4, 3, 2, False),  # (5, 9), d = 2, load_from − d = 1
+    (3, -1, 2, False),  # (4, 9), d = 3, a load of unknown origin
+    (6, 7, 1, False),  # (7, 9), inside the dump: a delivery, not an offer
 ])
-def test_offer_needs_two_cells_out_and_two_nearer(world_impl, x, load_from, offered):
+def test_offer_needs_the_ring_out_and_two_nearer(world_impl, x, load_from, ring, offered):
     # E at (x, 9) carrying 1 dumps onto its front-left (x + 1, 9). Both front cells start
     # flagged offered by robot 1: the drop rewrites the flag of its cell (and its dropper), the
     # untouched front-right (x + 1, 10) keeps its own.
     cells = [(x + 1, 9), (x + 1, 10)]
     st = state([(x, 9), PARKED], [E, N], **drops(dict.fromkeys(cells, 1), cells),
                carried=[1, 0], load_from=[load_from, -1])
-    new = act(world_impl, world(), st, [[DUMP], []])
+    new = act(world_impl, world(relay_ring=ring), st, [[DUMP], []])
     assert (bool(new["offered"][9, x + 1]), int(new["last_dropper"][9, x + 1])) == (offered, 0)
     assert (bool(new["offered"][10, x + 1]), int(new["last_dropper"][10, x + 1])) == (True, 1)
     assert relay(new, 0) == (0, -1, 0)

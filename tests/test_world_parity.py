@@ -28,12 +28,13 @@ from antjax.world.state import WorldParams, state_dict
 from antjax.world.step import step
 
 STEPS = 40
-# partitions, beacon_on, beacon_range, relays: each partition count with the beacon on
-# everywhere, and with it off or seen only within 6 cells; with the beacon off and one
-# partition, pickups from relay offers forbidden (issue 26's ablation)
-LAYOUTS = [(1, True, 0.0, True), (1, False, 0.0, False), (4, True, 0.0, True),
-           (4, True, 6.0, True), (16, True, 0.0, True), (16, True, 6.0, True),
-           (16, False, 0.0, True)]
+# partitions, beacon_on, beacon_range, relays, relay_ring: each partition count with the beacon
+# on everywhere, and with it off or seen only within 6 cells; with the beacon off and one
+# partition, pickups from relay offers forbidden (issue 26's ablation); once offers counted
+# from the ring next to the dump
+LAYOUTS = [(1, True, 0.0, True, 2), (1, False, 0.0, False, 2), (4, True, 0.0, True, 2),
+           (4, True, 6.0, True, 2), (16, True, 0.0, True, 2), (16, True, 6.0, True, 1),
+           (16, False, 0.0, True, 2)]
 SEEDS = 3
 BUSY_SEEDS = 2  # of the SEEDS per layout start from busy_starts
 # Per-behaviour trigger probabilities: busy enough for pickups, dumps and hand-offs.
@@ -72,8 +73,9 @@ def test_jax_matches_reference_every_step(n_robots, capacity, behaviours):
                        n_resources=60)
     k, primitives = base.n_behaviours, behaviours == "primitives"
     episodes = [(WorldConfig(**{**base.__dict__, "partitions": p, "beacon_on": b,
-                                "beacon_range": r, "relays": relays}), seed)
-                for (p, b, r, relays), seed in itertools.product(LAYOUTS, range(SEEDS))]
+                                "beacon_range": r, "relays": relays, "relay_ring": ring}),
+                 seed)
+                for (p, b, r, relays, ring), seed in itertools.product(LAYOUTS, range(SEEDS))]
     inputs = [_episode_inputs(rng, n_robots, k, primitives) for _ in episodes]
     stacked = [WorldParams.from_config(c) for c, _ in episodes]
     params = jax.tree_util.tree_map(lambda *a: jnp.stack(a), *stacked)

@@ -70,6 +70,9 @@ class WorldConfig:
     relays: bool = _spec(True, doc="false: a robot cannot pick up units from a relay offer "
                                    "another robot left (docs/decisions.md); other hand-offs "
                                    "stay (the relay ablation of issue 26)")
+    relay_ring: int = _spec(2, lo=1, hi=64, doc="cells: the nearest ring around the dumping "
+                                                "area a relay offer may lie in (1 counts the "
+                                                "hand-overs next to it too)")
 
     def __post_init__(self) -> None:
         _check_fields("world", self)

@@ -136,11 +136,12 @@ def _host(arrays, dtype=np.int32) -> tuple:
 
 
 def world_constants(params: WorldParams):
-    """int32[11]: the ``kernels.world.W_*`` columns (jit-compatible)."""
+    """int32[12]: the ``kernels.world.W_*`` columns (jit-compatible)."""
     return jnp.concatenate([jnp.asarray([params.width, params.height, params.n_robots,
                                          params.capacity, params.sonar_range], jnp.int32),
                             params.dump_box.astype(jnp.int32),
-                            jnp.asarray([params.handoffs_on, params.relays_on], jnp.int32)])
+                            jnp.asarray([params.handoffs_on, params.relays_on], jnp.int32),
+                            jnp.asarray(params.relay_ring, jnp.int32)[None]])
 
 
 class HostRun(NamedTuple):

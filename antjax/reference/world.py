@@ -32,7 +32,7 @@ from antjax.config import N_INPUTS, WorldConfig
 FLOOR, BLUE, RED, ORANGE = 0, 1, 2, 3  # floor colour codes, SPEC §1.1
 NO_DROPPER = -1
 NO_LOAD = -1  # load_from of a robot that carries nothing (or a load of unknown origin)
-RELAY_MIN = 2  # a relay offer lies ≥ 2 cells outside the dump and ≥ 2 cells nearer its origin
+RELAY_MIN = 2  # a relay offer lies ≥ 2 cells nearer the dump than its origin
 N_MEMORY = 4
 LD_LEVELS = 10
 ANGLE_TOLERANCE = 1e-4  # degrees, in favour of "inside" for |φ| ≤ limit comparisons
@@ -140,6 +140,7 @@ def world_from_config(cfg: WorldConfig) -> dict:
                                     for x in range(cfg.width)] for y in range(cfg.height)]),
         "handoffs_on": bool(cfg.handoffs),
         "relays_on": bool(cfg.relays),
+        "relay_ring": int(cfg.relay_ring),
         "beacon": (int(cfg.beacon_vertex[0]), int(cfg.beacon_vertex[1])),
         "beacon_on": bool(cfg.beacon_on),
         "beacon_reach2": int(cfg.beacon_reach2),
@@ -479,10 +480,10 @@ def motion(world: dict, state: dict, robot: int, behaviour: int) -> None:
 
 def is_relay_offer(world: dict, state: dict, robot: int, x: int, y: int) -> bool:
     """Whether ``robot`` dropping its load on (x, y) offers it for a relay: the cell lies at
-    least 2 cells outside the dumping area and at least 2 cells nearer to it than the nearest
-    cell the load was picked up from."""
+    least ``relay_ring`` cells (2 unless configured) outside the dumping area and at least 2
+    cells nearer to it than the nearest cell the load was picked up from."""
     distance = int(world["dump_distance"][y, x])
-    return (not world["in_dump"][y, x] and distance >= RELAY_MIN
+    return (not world["in_dump"][y, x] and distance >= world["relay_ring"]
             and int(state["load_from"][robot]) - distance >= RELAY_MIN)
 
 

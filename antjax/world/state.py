@@ -72,6 +72,7 @@ class WorldParams:
     beacon_on: jax.Array = None  # bool[]
     handoffs_on: jax.Array = None  # bool[]: robots may pick up units others dropped outside
     relays_on: jax.Array = None  # bool[]: ... and units from others' relay offers
+    relay_ring: jax.Array = None  # int32[] cells: the nearest ring a relay offer may lie in
     fov_half: jax.Array = None  # float32[] half field of view, degrees
     center_half: jax.Array = None  # float32[] |bearing| read as Center, degrees
     beacon_reach2: jax.Array = None  # int32[] largest d² (cells²) the beacon is seen at; −1: any
@@ -111,6 +112,7 @@ class WorldParams:
             beacon_on=jnp.asarray(cfg.beacon_on),
             handoffs_on=jnp.asarray(cfg.handoffs),
             relays_on=jnp.asarray(cfg.relays),
+            relay_ring=jnp.asarray(cfg.relay_ring, jnp.int32),
             fov_half=jnp.asarray(cfg.fov / 2, jnp.float32),
             center_half=jnp.asarray(cfg.center_halfwidth, jnp.float32),
             beacon_reach2=jnp.asarray(cfg.beacon_reach2, jnp.int32),

@@ -43,7 +43,7 @@ from antjax.world.state import (
     WorldState,
 )
 
-RELAY_MIN = 2  # cells: an offer lies this far outside the dump and this much nearer its origin
+RELAY_MIN = 2  # cells: an offer lies this much nearer the dump than its load's origin
 CPU_ROBOT_UNROLL, ACCELERATOR_ROBOT_UNROLL = 1, 4
 
 
@@ -168,7 +168,8 @@ def _dump(params: WorldParams, e: _Event, i, load, old):
     """Drop the load (if ``e.active``) on the front row, alternating from the left.
 
     ``load``: the robot's (carried, load_from, relay_load); ``old``: the two cells' packed
-    values. A drop outside the dump is marked offered when it is a relay offer. Returns (new
+    values. A drop outside the dump is marked offered when it is a relay offer (at least
+    ``params.relay_ring`` cells out, ``RELAY_MIN`` nearer than the load's origin). Returns (new
     values, load, counter increments); the relayed units delivered are those of
     ``relay_load`` beyond the units that landed outside (conservative)."""
     carried, load_from, relay_load = load
@@ -176,7 +177,7 @@ def _dump(params: WorldParams, e: _Event, i, load, old):
     new, delivered, outside = [], 0, 0
     for amount, o, in_dump, d in zip(((amount_all + 1) // 2, amount_all // 2), old, e.in_dump,
                                      e.dist, strict=True):
-        offer = (~in_dump) & (d >= RELAY_MIN) & (load_from - d >= RELAY_MIN)
+        offer = (~in_dump) & (d >= params.relay_ring) & (load_from - d >= RELAY_MIN)
         drop = jnp.where(amount > 0, jnp.where(offer, OFFERED, 0) | (i + 1), o & DROP_MASK)
         new.append((((o >> UNIT_SHIFT) + amount) << UNIT_SHIFT) | drop)
         delivered = delivered + jnp.where(in_dump, amount, 0)

@@ -50,9 +50,9 @@ SONAR_BIT, COLOUR_BIT = INPUT.S.start, INPUT.C.start
 # (2 cells), sonar cells (2 · range) — each an (dx, dy) pair from the block's north-west cell.
 G_FORWARD, G_RIGHT, G_AHEAD, G_FRONT, G_SONAR = 0, 2, 4, 12, 16
 # columns of the world constants wc[:] (W_HANDOFFS: 1 when hand-offs are allowed, W_RELAYS:
-# 1 when pickups from relay offers are)
+# 1 when pickups from relay offers are, W_RING: the nearest ring a relay offer may lie in)
 (W_WIDTH, W_HEIGHT, W_ROBOTS, W_CAPACITY, W_SONAR, W_X0, W_Y0, W_X1, W_Y1, W_HANDOFFS,
- W_RELAYS) = range(11)
+ W_RELAYS, W_RING) = range(12)
 FAR = 1 << 30  # farther from the dump than any cell (an empty robot's load_from)
 U = np.uintp  # an index known non-negative: numba adds no wrap-around code for unsigned ones
 
@@ -132,7 +132,7 @@ def act(ws, wc, geo, dist, bits, order, rows, n_rows, set_last):
     non-negative and given as ``U`` (no wrap-around code); the counters are summed locally
     and added to the buffer once."""
     w, h, n, cap = wc[W_WIDTH], wc[W_HEIGHT], wc[W_ROBOTS], wc[W_CAPACITY]
-    handoffs_on, relays_on = wc[W_HANDOFFS] != 0, wc[W_RELAYS] != 0
+    handoffs_on, relays_on, ring = wc[W_HANDOFFS] != 0, wc[W_RELAYS] != 0, wc[W_RING]
     occ, rx, ry, rh, rc, rm, rf, rr, cnt, _ = layout(w * h, n)
     handoffs, delivered, removed, attempted, blocked, relayed = 0, 0, 0, 0, 0, 0
     set_mask = 0  # set_last as a 4-bit mask
@@ -157,7 +157,7 @@ def act(ws, wc, geo, dist, bits, order, rows, n_rows, set_last):
                         cy = y + geo[U(hd), G_FRONT + 2 * c + 1]
                         k = U(cy * w + cx)
                         d = dist[k]
-                        offer = (d >= RELAY_MIN) & (load_from - d >= RELAY_MIN)
+                        offer = (d >= ring) & (load_from - d >= RELAY_MIN)
                         ws[k] = (((ws[k] >> UNIT_SHIFT) + amount) << UNIT_SHIFT) | (
                             OFFERED * offer) | (i + 1)
                         out = amount * (d > 0)

@@ -79,7 +79,9 @@ def run(study: Study, world: tuple[str, ...] = (), teams: Teams = paper_teams) -
     (``world.handoffs = false``: what hand-offs of any kind, churn included, were worth) and
     in one where only pickups from another robot's relay offers are forbidden
     (``world.relays = false``: what the relays were worth), each the fitness lost, paired by
-    seed. ``world``: overrides of every condition's world; ``teams``: the robot
+    seed; and the relays counted with the ring next to the dump as well (``world.relay_ring =
+    1``; bookkeeping only, the episodes are the same), with the relay rule against a random
+    team counted the same way. ``world``: overrides of every condition's world; ``teams``: the robot
     counts."""
     out, rules = {}, brigade_rules(study)
     for (label, n), overrides in _by_controller(world, teams).items():
@@ -96,6 +98,11 @@ def run(study: Study, world: tuple[str, ...] = (), teams: Teams = paper_teams) -
         k_any = int(sum(e["handoff_brigade"] for e in evals))
         ablated = [e["fitness"]["mean"] for e in held_out(study, folders, handoffs=False)]
         no_relays = [e["fitness"]["mean"] for e in held_out(study, folders, relays=False)]
+        ring = [e["relayed"]["mean"] for e in held_out(study, folders, relay_ring=1)]
+        null_ring = [study.baseline("random", overrides, seed, relay_ring=1)["relayed"]["mean"]
+                     for seed in range(study.seeds)]
+        ring_k = sum(relay_brigades(ring, c["per_run"]["fitness"], null_ring, units,
+                                    rules)["brigade"])
         out.setdefault(label, {})[str(n)] = {
             "folders": c["folders"], "brigade_runs": k, "runs": runs, "probability": k / runs,
             "ci95": list(wilson(k, runs)), "brigade_per_run": relays["brigade"],
@@ -108,7 +115,9 @@ def run(study: Study, world: tuple[str, ...] = (), teams: Teams = paper_teams) -
             "no_handoffs_fitness": mean_ci(ablated), "no_handoffs_per_run": ablated,
             "handoffs_worth": paired_lists(c["per_run"]["fitness"], ablated),
             "no_relays_fitness": mean_ci(no_relays), "no_relays_per_run": no_relays,
-            "relays_worth": paired_lists(c["per_run"]["fitness"], no_relays)}
+            "relays_worth": paired_lists(c["per_run"]["fitness"], no_relays),
+            "ring1_relayed": mean_ci(ring), "ring1_relayed_per_run": ring,
+            "ring1_brigade_runs": ring_k, "ring1_ci95": list(wilson(ring_k, runs))}
     return {"robots": list(teams()), "controllers": out, "thresholds": rules,
             "relay_rule": RELAY_RULE, "world": list(world)}
 
@@ -217,7 +226,26 @@ def section(r: dict) -> list[str]:
              for name, passed in _null_passes(c, new).items() if any(passed)]
     out += ["", "Null controllers that pass the relay rule: "
             + (", ".join(f"{name} with {n} robots" for n, name in nulls) or "none") + "."]
-    return out + [""] + claims(_claims(r))
+    return out + _ring_table(r) + [""] + claims(_claims(r))
+
+
+def _ring_table(r: dict) -> list[str]:
+    """The relays next to the dump as their own ring: each condition's relays counted with
+    ring 1 as well (``world.relay_ring = 1``), how many of them lie in it, and the relay rule
+    on that count (none for results made before it)."""
+    cells = [(label, n, c) for label, per_n in r["controllers"].items()
+             for n, c in per_n.items() if "ring1_relayed" in c]
+    if not cells:
+        return []
+    out = ["", "Relays handed over in the ring next to the dump (one cell out: the offer rule "
+           "above starts at two) counted too, the same episodes:", "",
+           "| controller | robots | relayed / episode, ring 1 counted | of them in ring 1 | "
+           "P(brigade), ring 1 counted [95 % Wilson] |", "|---|---:|---|---|---|"]
+    for label, n, c in cells:
+        extra = c["ring1_relayed"]["mean"] - c["relayed"]["mean"]
+        out.append(f"| {label} | {n} | {ci(c['ring1_relayed'], 2)} | {num(extra, 2)} | "
+                   f"{wilson_cell(c['ring1_brigade_runs'], c['runs'], c['ring1_ci95'])} |")
+    return out
 
 
 def _null_passes(c: dict, new: bool) -> dict[str, list[bool]]:
