@@ -200,7 +200,8 @@ def test_baseline_command_prints_the_evaluate_json(capsys):
                      "--set", "world.timesteps=20"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["baseline"] == "random" and out["scenarios"] == 5
-    assert out["world"] == {"n_robots": 2, "beacon_on": True, "timesteps": 20, "handoffs": True}
+    assert out["world"] == {"n_robots": 2, "beacon_on": True, "timesteps": 20, "handoffs": True,
+                            "relays": True, "relay_ring": 2}
     assert set(out) >= {"fitness", "handoffs", "brigade_ratio", "removed", "bucket_brigade"}
     assert cli.main(["baseline", "smart"]) == 2
     assert capsys.readouterr().err.startswith("antjax: error: antjax baseline: argument name")

@@ -231,7 +231,8 @@ def test_cli_evaluate_render_plot(straight, tmp_path, capsys):
                      "--beacon", "off", "--timesteps", "30"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["scenarios"] == 5 and result["world"] == {
-        "n_robots": 2, "beacon_on": False, "timesteps": 30, "handoffs": True}
+        "n_robots": 2, "beacon_on": False, "timesteps": 30, "handoffs": True, "relays": True,
+        "relay_ring": 2}
     # Independently: replay each held-out scenario with ``rollout`` in the changed world, and
     # the t-interval from its textbook formula (t_{0.975, 4} = 2.776 from the tables).
     run = runs.read_config(folder)

@@ -208,7 +208,7 @@ def summarise(table: dict, run: RunConfig) -> dict:
     return {"scenarios": len(table["fitness"]),
             "world": {"n_robots": run.world.n_robots, "beacon_on": run.world.beacon_on,
                       "timesteps": run.world.timesteps, "handoffs": run.world.handoffs,
-                      "relays": run.world.relays},
+                      "relays": run.world.relays, "relay_ring": run.world.relay_ring},
             "fitness": mean_ci(table["fitness"]),
             "solved_fraction": float((table["fitness"] > ev.solution_threshold).mean()),
             **{k: mean_ci(table[k]) for k in SUMMARY_METRICS},
