@@ -919,9 +919,11 @@ def test_longer_runs_extend_the_same_lineages_in_their_own_folders(study, monkey
     from antjax.experiments.beyond import longer
 
     s, _ = study
-    # three "methods" the tiny study compiles once: basis is Fig. 5's runs, FC another folder
-    cheap = {"ANT basis": [], "ANT primitives": [], "FC": ["ga.checkpoint_every=2"]}
-    monkeypatch.setattr(longer, "PAPER_METHODS", cheap)  # the tiny study's FC: fast to compile
+    # three "methods" that are Fig. 5's 2-robot runs (the tiny study's FC), twice as long: the
+    # machinery is the same for any, and two long runs are all there is to evolve
+    cheap = dict.fromkeys(longer.METHODS, [])
+    monkeypatch.setattr(longer, "PAPER_METHODS", cheap)
+    monkeypatch.setattr(longer, "LONGER", 2)
     r = _run_checking_conditions("longer", s, monkeypatch)
     g = TINY.generations
     assert r["lengths"] == {"short": g, "long": longer.LONGER * g}
