@@ -165,9 +165,9 @@ class Study:
         # Folder names are relative to the scale's base config, not to the study's overrides,
         # so a study with e.g. world.behaviours=primitives never collides with the default one.
         # The scale's length first: a condition (or --set) may ask for other generations.
-        self.overrides = (f"ga.generations={self.scale.generations}", *self.scale.overrides,
-                          *overrides)
-        self.names_base = load_run(config, list(self.overrides[:1 + len(self.scale.overrides)]))
+        scale = (f"ga.generations={self.scale.generations}", *self.scale.overrides)
+        self.names_base = load_run(config, list(scale))
+        self.overrides = (*scale, *overrides)
         self.base = self.config([])
         self._champions: dict[tuple[Path, int], champions.Champion] = {}
         self.bits = recorded_bits()

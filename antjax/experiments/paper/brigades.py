@@ -81,8 +81,8 @@ def run(study: Study, world: tuple[str, ...] = (), teams: Teams = paper_teams) -
     (``world.relays = false``: what the relays were worth), each the fitness lost, paired by
     seed; and the relays counted with the ring next to the dump as well (``world.relay_ring =
     1``; bookkeeping only, the episodes are the same), with the relay rule against a random
-    team counted the same way. ``world``: overrides of every condition's world; ``teams``: the robot
-    counts."""
+    team counted the same way. ``world``: overrides of every condition's world; ``teams``:
+    the robot counts."""
     out, rules = {}, brigade_rules(study)
     for (label, n), overrides in _by_controller(world, teams).items():
         folders = study.runs(overrides)
