@@ -538,8 +538,10 @@ def test_report_renders_the_experiments_json(study, tmp_path):
         assert tables.ci(c["fitness"]) in text and tables.pair(c["vs_greedy"]) in text
     assert f"optimum at {fig5['optimal_robots']} robots" in text
     missing = set(registry.EXPERIMENTS) - set(results)
-    for name in missing:
+    for name in missing:  # a custom scale: no --scale to name
         assert f"`python scripts/experiment.py {name}`" in text
+    cpu20 = report.render({"fig5": fig5 | {"scale": "cpu20"}})  # a named scale: its flag
+    assert all(f"`python scripts/experiment.py {name} --scale cpu20`" in cpu20 for name in missing)
     episodes = TINY.generations + 1
     assert f"P 4 × ({TINY.generations} + 1) generations × S 2 = {4 * episodes * 2:,}" in text
     # the script copies the JSON and figures, and writes the page from the copies

@@ -92,12 +92,14 @@ def render(results: dict[str, dict]) -> str:
     if results:
         out += _budget(results) + [""]
     summary, sections, seen, p_values = [], [], {}, []
+    scale = next(iter(results.values()))["scale"] if results else "cpu"
+    flag = f" --scale {scale}" if scale in SCALES and scale != "cpu" else ""  # cpu: the default
     for name, experiment in EXPERIMENTS.items():
         title = experiment.title
         sections += [f"## {title}", ""]
         if name not in results:
-            sections += [f"Not run at this scale yet: `python scripts/experiment.py {name}`.",
-                         ""]
+            sections += [f"Not run at this scale yet: `python scripts/experiment.py {name}"
+                         f"{flag}`.", ""]
             continue
         spent = results[name].get("evolution")
         if spent and spent["runs"]:
