@@ -31,9 +31,14 @@ BETWEEN = (("ANT basis", "FC"), ("ANT primitives", "FC"), ("ANT primitives", "AN
 SHORT, LONG = "short", "long"
 
 
+def _lengths(study: Study) -> dict[str, int]:
+    """Generations of the short runs (the study's) and the long ones."""
+    return {SHORT: study.scale.generations, LONG: LONGER * study.scale.generations}
+
+
 def _by_method(study: Study) -> dict[str, dict[str, list[str]]]:
     """The conditions: method → {short, long} → overrides (the long one sets its length)."""
-    long = f"ga.generations={LONGER * study.scale.generations}"
+    long = f"ga.generations={_lengths(study)[LONG]}"
     out = {}
     for name in METHODS:
         short = [*PAPER_METHODS[name], *settings.robots(settings.TEAM)]
@@ -56,7 +61,7 @@ def run(study: Study) -> dict:
     between = {k: {f"{a} vs {b}": paired_runs(methods[a][k], methods[b][k]) for a, b in BETWEEN}
                for k in (SHORT, LONG)}
     return {"methods": methods, "between": between,
-            "lengths": {SHORT: study.scale.generations, LONG: LONGER * study.scale.generations}}
+            "lengths": _lengths(study)}
 
 
 def add_designer_scores(result: dict, study: Study) -> None:
