@@ -56,7 +56,7 @@ sys.stdout.write(make_golden.run_case({case!r}, "jax", Path({folder!r})))
 def test_jax_run_at_xla_default_optimisation_is_golden(case, tmp_path):
     """The same bits when XLA optimises as it does for users (the suite itself does not)."""
     env = default_compile_env()
-    assert FAST_COMPILE not in env["XLA_FLAGS"]
+    assert not set(FAST_COMPILE) & set(env["XLA_FLAGS"].split())
     code = CHILD.format(scripts=str(make_golden.GOLDEN.parents[1] / "scripts"), case=case,
                         folder=str(tmp_path / "run"))
     child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
