@@ -62,8 +62,9 @@ def test_host_light_table_equals_light_of(cfg):
 
 @pytest.mark.parametrize("controller", ["ant", "fc"])
 def test_matmul_precision_does_not_change_episode_metrics(controller):
-    """On a CPU the precisions may all compute alike; on a GPU (scripts/device_check.sh)
-    bfloat16 and TF32 really change the matmuls, and the metrics must not move."""
+    """On a GPU (scripts/device_check.sh) bfloat16 and TF32 really change the matmuls, and
+    the metrics must not move. XLA's CPU backend computes all three in float32, so on a CPU one
+    reduced precision stands for both (each is one more compile of the whole rollout)."""
     run = load_run(None, [f"controller={controller}", "ga.population=4",
                           "evaluation.scenarios=3", "world.timesteps=60",
                           'evaluation.engine="jax"'])
@@ -71,11 +72,12 @@ def test_matmul_precision_does_not_change_episode_metrics(controller):
     pop = jax.jit(jax.vmap(alg.controller.init))(jax.random.split(jax.random.key(2), 4))
     keys = jax.random.split(jax.random.key(3), 3)
     out = {}
-    for precision in ("bfloat16", "tensorfloat32", "float32"):
+    reduced = ["bfloat16"] if jax.default_backend() == "cpu" else ["bfloat16", "tensorfloat32"]
+    for precision in (*reduced, "float32"):
         with jax.default_matmul_precision(precision):
             out[precision] = jax.jit(lambda g: evaluate(alg.controller, alg.params, g,
                                                         keys))(pop)  # the JAX engine
     assert float(jnp.max(out["float32"]["attempted"])) > 0
-    for precision in ("bfloat16", "tensorfloat32"):
+    for precision in reduced:
         for k in out["float32"]:
             np.testing.assert_array_equal(out[precision][k], out["float32"][k])

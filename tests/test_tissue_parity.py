@@ -9,6 +9,7 @@ import dataclasses
 import jax
 import numpy as np
 import pytest
+from xla_compile import OPTIMISED
 
 from antjax.config import N_INPUTS, TissueConfig
 from antjax.reference import tissue as ref
@@ -49,7 +50,7 @@ def grown() -> genome.Genome:
     """N_GENOMES pre-grown K = 20 genomes (random behaviour order), batched on a leading axis."""
     keys = jax.random.split(jax.random.key(20), N_GENOMES)
     init = jax.vmap(lambda k: init_genome(k, CFG, 20, random_order=True))
-    return jax.jit(init)(keys)
+    return jax.jit(init, compiler_options=OPTIMISED)(keys)  # run-bound: 9 s at XLA level 0
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +65,7 @@ def varied(grown) -> genome.Genome:
 
     partners = jax.tree_util.tree_map(lambda x: jax.numpy.roll(x, 1, axis=0), grown)
     keys = jax.random.split(jax.random.key(21), N_GENOMES)
-    return jax.jit(jax.vmap(child))(keys, grown, partners)
+    return jax.jit(jax.vmap(child), compiler_options=OPTIMISED)(keys, grown, partners)
 
 
 @pytest.fixture(scope="module")

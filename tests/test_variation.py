@@ -72,7 +72,8 @@ def check_invariants(g: Genome, cfg: TissueConfig = CFG, k: int = K) -> None:
     assert (np.sort(a["order"], axis=-1) == np.arange(k)).all()
 
 
-_init = jax.jit(jax.vmap(lambda key: init_genome(key, CFG, K)))
+# run-bound (each genome's initial growth): optimised, 7 s to run at XLA level 0
+_init = jax.jit(jax.vmap(lambda key: init_genome(key, CFG, K)), compiler_options=OPTIMISED)
 
 
 @pytest.fixture(scope="module")
