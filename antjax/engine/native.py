@@ -18,7 +18,9 @@ both engines read the same sensor bits by construction.
 
 from __future__ import annotations
 
+import fcntl
 import math
+from pathlib import Path
 from typing import NamedTuple
 
 import jax
@@ -179,11 +181,37 @@ def run_host(kind, packed, wc, lp_ld, colour, beacon, start, orders, behaviour_o
     elif given.dtype != np.uint32:
         given = pack_bits(given)
     (given,) = _host((given,), np.uint32)
-    driver.episodes(int(kind), words, header, given, wc,
-                    geometry_table(int(wc[kworld.W_SONAR])), colour,
-                    _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows,
-                    set_last, groups, table_bits, counts, out, memo)
+    args = (int(kind), words, header, given, wc, geometry_table(int(wc[kworld.W_SONAR])), colour,
+            _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows, set_last,
+            groups, table_bits, counts, out, memo)
+    _compile_once(args)
+    driver.episodes(*args)
     return HostRun(counts, out, memo)
+
+
+def compile_lock_path() -> Path:
+    """The lock file beside numba's cache of the kernels (``_compile_once``)."""
+    return Path(driver.episodes._cache._cache_path) / "antjax-kernels.lock"
+
+
+def _compile_once(args: tuple) -> None:
+    """Compile the kernels, or load them from numba's cache, before this process's first call
+    of them, holding an exclusive lock beside that cache meanwhile: processes started together
+    (pytest-xdist's workers, a Dask cluster's workers in a fresh environment) then compile them
+    once, and the others wait and load what the first wrote instead of each compiling (~20 s).
+    The call is the kernel call ``args`` on none of its scenarios: the same argument types, so
+    the same compiled kernel, and no episodes."""
+    if driver.episodes.signatures:  # compiled or loaded in this process already
+        return
+    (kind, words, header, given, wc, geo, colour, masks, beacon, start, orders, rows, n_rows,
+     set_last, _, table_bits, counts, out, memo) = args
+    path = compile_lock_path()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes (or the process dies)
+        driver.episodes(kind, words, header, given[:0], wc, geo, colour[:1], masks, beacon[:1],
+                        start[:0], orders[:0], rows[:1], n_rows, set_last[:1], 1, table_bits,
+                        counts[:1, :0], out[:1, :0], memo[:1])
 
 
 KINDS = control.KINDS | driver.GENE_LESS  # ``Policy.native_kind`` → the kernels' number
