@@ -41,16 +41,21 @@ ROWS = {  # label: overrides of the paper config
 
 
 class KernelClock:
-    """Seconds spent in ``kernels.driver.episodes`` (wrapped for the benchmark's lifetime)."""
+    """Seconds spent in ``kernels.driver.episodes``: put in its place for the benchmark's
+    lifetime, it times each call and passes every attribute (the kernel's signatures, its
+    cache, which ``native`` reads) through to it."""
 
     def __init__(self):
         self.seconds, self._episodes = 0.0, driver.episodes
-        driver.episodes = self._timed
+        driver.episodes = self
 
-    def _timed(self, *args):
+    def __call__(self, *args):
         t0 = time.perf_counter()
         self._episodes(*args)
         self.seconds += time.perf_counter() - t0
+
+    def __getattr__(self, name):
+        return getattr(self._episodes, name)
 
 
 def memo(algorithm, population, scenarios) -> dict:

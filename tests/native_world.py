@@ -11,9 +11,12 @@ import jax
 import numpy as np
 from jax_world import LP_NAMES, jax_state, params_from_world, ref_state
 
+from antjax.config import WorldConfig
 from antjax.engine import native
+from antjax.engine.kernels import driver
 from antjax.world.sensors import INPUT, N_COLOURS, N_VIEW
-from antjax.world.state import WorldState
+from antjax.world.sim import reset
+from antjax.world.state import WorldParams, WorldState
 
 
 def _batched(state: WorldState) -> WorldState:
@@ -46,3 +49,13 @@ class NativeWorld:
                                      np.asarray(robot_order)[None, None],
                                      np.asarray(behaviour_order))
         return ref_state(jax.tree_util.tree_map(lambda a: a[0], final))
+
+
+def probe_call() -> None:
+    """``native.run_host`` on one start state of a 2-step world (the start-up probe's call):
+    the cheapest real call of the kernels."""
+    params = WorldParams.from_config(WorldConfig(timesteps=2))
+    start = np.asarray(native.world_buffer(params, reset(params, jax.random.key(0))))[None]
+    native.run_host(driver.GIVEN, native.EMPTY, *native._world_arrays(params), start,
+                    np.zeros((1, 2, 4), np.int32), np.arange(12)[None],
+                    given=np.zeros((1, 2, 4), np.uint32))

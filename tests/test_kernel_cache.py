@@ -14,16 +14,12 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-import jax
 import numba
-import numpy as np
 import pytest
+from native_world import probe_call
 
-from antjax.config import WorldConfig
 from antjax.engine import kernels, native
 from antjax.engine.kernels import cache, control, designer, driver, world
-from antjax.world.sim import reset
-from antjax.world.state import WorldParams
 
 PACKAGE = Path(kernels.__file__).parent
 KERNEL_MODULES = (control, designer, driver, world)
@@ -108,31 +104,22 @@ class _Kernel:
         self.calls.append((args[9].shape[0], locked))  # start buffers [S, L]
 
 
-def _probe_call():
-    """``native.run_host`` on one start state of a 2-step world (the start-up probe's call)."""
-    params = WorldParams.from_config(WorldConfig(timesteps=2))
-    start = np.asarray(native.world_buffer(params, reset(params, jax.random.key(0))))[None]
-    native.run_host(driver.GIVEN, native.EMPTY, *native._world_arrays(params), start,
-                    np.zeros((1, 2, 4), np.int32), np.arange(12)[None],
-                    given=np.zeros((1, 2, 4), np.uint32))
-
-
 def test_the_first_call_compiles_on_no_scenarios_under_the_lock(tmp_path, monkeypatch):
     """A process's first kernel call is preceded by the same call on none of its scenarios
     while it holds the lock beside numba's cache (where other processes wait); once the
     kernels are compiled or loaded (a signature), calls go straight to them."""
     kernel = _Kernel(tmp_path / "cache")
     monkeypatch.setattr(driver, "episodes", kernel)
-    _probe_call()
+    probe_call()
     assert kernel.calls == [(0, True), (1, False)]
     kernel.signatures.append("compiled")
-    _probe_call()
+    probe_call()
     assert kernel.calls[2:] == [(1, False)]
 
 
 def test_the_empty_call_compiles_the_kernel_the_real_call_runs():
     """The call on no scenarios has the real call's argument types: one compiled kernel."""
-    _probe_call()
+    probe_call()
     assert len(driver.episodes.signatures) == 1
 
 
@@ -140,7 +127,7 @@ def test_the_empty_call_compiles_the_kernel_the_real_call_runs():
 def test_processes_started_together_compile_the_kernels_once(tmp_path):
     """Two processes on an empty numba cache: one compiles, the other loads what it wrote."""
     code = ("import json, sys; sys.path.insert(0, {tests!r}); import test_kernel_cache as t; "
-            "t._probe_call(); from antjax.engine.kernels import driver; "
+            "t.probe_call(); from antjax.engine.kernels import driver; "
             "s = driver.episodes.stats; "
             "print(json.dumps([sum(s.cache_misses.values()), sum(s.cache_hits.values())]))")
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}

@@ -256,3 +256,33 @@ def test_neat_improves_fitness(tmp_path):
     want = [(0.005555556155741215, 0.00017361112986691296),
             (0.3222222626209259, 0.04270833730697632)]
     assert got == [pytest.approx(w, abs=1e-7) for w in want], got
+
+
+def _genes(genome) -> tuple:
+    """A genome's connection and node genes, in order, with every attribute."""
+    conns = [(k, c.weight, c.enabled, c.innovation) for k, c in genome.connections.items()]
+    nodes = [(k, n.bias, n.response, n.activation, n.aggregation)
+             for k, n in genome.nodes.items()]
+    return conns, nodes
+
+
+def test_crossover_without_the_cycle_check_is_neat_pythons_crossover():
+    """``nj.DefaultGenome`` skips neat-python's per-gene cycle check in crossover: on grown
+    parents (hidden nodes, deleted and disabled genes) every child, and the random state after
+    it, equals neat-python's own crossover of the same parents with the same seed."""
+    config, parents = grown_genomes(12, 24, 6, seed=3)
+    gc = config.genome_config
+    hidden = 0
+    for i, (a, b) in enumerate(zip(parents, parents[1:] + parents[:1], strict=True)):
+        a.fitness, b.fitness = float(i % 3), float(i % 2)
+        children = []
+        for kind in (neat.DefaultGenome, nj.DefaultGenome):
+            random.seed(i)
+            child = kind(i)
+            child.configure_crossover(a, b, gc)
+            children.append((_genes(child), random.random()))
+        assert children[0] == children[1]
+        assert len(children[0][0][0]) > 20  # the parents' full initial connections, and more
+        hidden += any(k >= 12 for k, *_ in children[0][0][1])  # nodes 0..11 are the outputs
+    assert hidden > len(parents) // 2
+    assert type(neat.Population(config).population[1]) is nj.DefaultGenome

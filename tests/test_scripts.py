@@ -95,3 +95,16 @@ def test_experiment_script_evolves_all_named_experiments_before_summarising(tmp_
     assert calls == [("evolve", "fig9", experiments["fig9"].conditions(None)),
                      ("evolve", "fig5", experiments["fig5"].conditions(None)),
                      ("run", "fig9"), ("run", "fig5")]
+
+
+def test_the_native_benchmarks_kernel_clock_times_the_kernel_the_engine_runs(monkeypatch):
+    """scripts/benchmark_native.py's clock stands in for ``driver.episodes``: the engine's
+    calls (its first-call compile under the lock included) go through it and are timed."""
+    from native_world import probe_call
+
+    from antjax.engine.kernels import driver
+
+    monkeypatch.setattr(driver, "episodes", driver.episodes)  # restored after the test
+    clock = _script("benchmark_native").KernelClock()
+    probe_call()
+    assert driver.episodes is clock and clock.signatures and clock.seconds > 0

@@ -158,6 +158,34 @@ def config_text(n_behaviours: int, pop_size: int, overrides: dict | None = None)
     return "\n".join(lines)
 
 
+class _CrossoverConfig:
+    """A genome config read through, except ``feed_forward`` (``DefaultGenome``'s crossover)."""
+
+    feed_forward = False
+
+    def __init__(self, config):
+        self._config = config
+
+    def __getattr__(self, name):
+        return getattr(self._config, name)
+
+
+class DefaultGenome(neat.DefaultGenome):
+    """neat-python's genome, with its crossover's per-gene cycle check skipped (the name is
+    neat-python's: its config file's section is named after the genome class).
+
+    neat-python 2's ``configure_crossover`` asks, for every connection gene a child inherits,
+    whether it closes a cycle among the child's connections so far: a Python scan of them per
+    gene, O(E²) per child (with ~500 connections most of a NEAT generation's ``tell``: 434 k
+    calls, 15.9 s of 28.3 s over 9 generations of ``quick.toml``'s P = 100). It never fires: a
+    child inherits only keys of its fitter parent, whose connections are acyclic (neat-python
+    checks each added connection). The same crossover with the check off draws the same
+    random numbers and builds the same child (tests/test_neat.py)."""
+
+    def configure_crossover(self, genome1, genome2, config):
+        super().configure_crossover(genome1, genome2, _CrossoverConfig(config))
+
+
 def make_config(n_behaviours: int, pop_size: int = 150,
                 overrides: dict | None = None) -> neat.Config:
     """A ``neat.Config`` for our 41-input, K-output feed-forward step networks."""
@@ -166,7 +194,7 @@ def make_config(n_behaviours: int, pop_size: int = 150,
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
-        config = neat.Config(neat.DefaultGenome, neat.DefaultReproduction,
+        config = neat.Config(DefaultGenome, neat.DefaultReproduction,
                              neat.DefaultSpeciesSet, neat.DefaultStagnation, path)
     finally:
         os.unlink(path)
