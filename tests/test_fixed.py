@@ -35,10 +35,8 @@ P, M = 256, 4  # population and robots per individual of most tests (one compile
 
 
 @functools.cache
-@functools.cache
 def ops(c: FCController) -> SimpleNamespace:
-    """The controller's methods vmapped over a population and jitted (traced and compiled once
-    per controller: the controllers are hashable)."""
+    """The controller's methods vmapped over a population and jitted (compiled once)."""
     return SimpleNamespace(
         init=jax.jit(jax.vmap(c.init)), develop=jax.jit(jax.vmap(c.develop)),
         act=jax.jit(c.act_population), mutate=jax.jit(jax.vmap(c.mutate)),

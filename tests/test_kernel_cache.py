@@ -126,8 +126,8 @@ def test_the_empty_call_compiles_the_kernel_the_real_call_runs():
 @pytest.mark.slow  # two fresh compilations' worth of waiting (~40 s)
 def test_processes_started_together_compile_the_kernels_once(tmp_path):
     """Two processes on an empty numba cache: one compiles, the other loads what it wrote."""
-    code = ("import json, sys; sys.path.insert(0, {tests!r}); import test_kernel_cache as t; "
-            "t.probe_call(); from antjax.engine.kernels import driver; "
+    code = ("import json, sys; sys.path.insert(0, {tests!r}); import native_world; "
+            "native_world.probe_call(); from antjax.engine.kernels import driver; "
             "s = driver.episodes.stats; "
             "print(json.dumps([sum(s.cache_misses.values()), sum(s.cache_hits.values())]))")
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}

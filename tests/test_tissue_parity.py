@@ -65,7 +65,7 @@ def varied(grown) -> genome.Genome:
 
     partners = jax.tree_util.tree_map(lambda x: jax.numpy.roll(x, 1, axis=0), grown)
     keys = jax.random.split(jax.random.key(21), N_GENOMES)
-    return jax.jit(jax.vmap(child), compiler_options=OPTIMISED)(keys, grown, partners)
+    return jax.jit(jax.vmap(child))(keys, grown, partners)
 
 
 @pytest.fixture(scope="module")
