@@ -168,6 +168,17 @@ def run_host(kind, packed, wc, lp_ld, colour, beacon, start, orders, behaviour_o
     if not 0 <= table_bits <= MAX_TABLE_BITS:
         raise ValueError(f"table_bits = {table_bits} is not allowed: must be in "
                          f"0..{MAX_TABLE_BITS}")
+    if not driver.episodes.signatures:  # this process's first call: compile or load them once
+        _compile_once(lambda: _kernels(kind, packed, wc, lp_ld, colour, beacon, start[:0],
+                                       orders[:0], behaviour_orders[:1], final,
+                                       None if given is None else given[:0], table_bits))
+    return _kernels(kind, packed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders,
+                    final, given, table_bits)
+
+
+def _kernels(kind, packed, wc, lp_ld, colour, beacon, start, orders, behaviour_orders, final,
+             given, table_bits) -> HostRun:
+    """``run_host``'s call of the kernels (its arguments, checked)."""
     rows, n_rows, set_last = motion_rows(behaviour_orders)
     words, header, wc, start, beacon, orders = _host((*packed, wc, start, beacon, orders))
     (colour,) = _host((colour,), np.uint8)
@@ -181,11 +192,10 @@ def run_host(kind, packed, wc, lp_ld, colour, beacon, start, orders, behaviour_o
     elif given.dtype != np.uint32:
         given = pack_bits(given)
     (given,) = _host((given,), np.uint32)
-    args = (int(kind), words, header, given, wc, geometry_table(int(wc[kworld.W_SONAR])), colour,
-            _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows, set_last,
-            groups, table_bits, counts, out, memo)
-    _compile_once(args)
-    driver.episodes(*args)
+    driver.episodes(int(kind), words, header, given, wc,
+                    geometry_table(int(wc[kworld.W_SONAR])), colour,
+                    _mask_table(np.asarray(lp_ld)), beacon, start, orders, rows, n_rows,
+                    set_last, groups, table_bits, counts, out, memo)
     return HostRun(counts, out, memo)
 
 
@@ -194,24 +204,18 @@ def compile_lock_path() -> Path:
     return Path(driver.episodes._cache._cache_path) / "antjax-kernels.lock"
 
 
-def _compile_once(args: tuple) -> None:
+def _compile_once(empty_call) -> None:
     """Compile the kernels, or load them from numba's cache, before this process's first call
     of them, holding an exclusive lock beside that cache meanwhile: processes started together
     (pytest-xdist's workers, a Dask cluster's workers in a fresh environment) then compile them
     once, and the others wait and load what the first wrote instead of each compiling (~20 s).
-    The call is the kernel call ``args`` on none of its scenarios: the same argument types, so
-    the same compiled kernel, and no episodes."""
-    if driver.episodes.signatures:  # compiled or loaded in this process already
-        return
-    (kind, words, header, given, wc, geo, colour, masks, beacon, start, orders, rows, n_rows,
-     set_last, _, table_bits, counts, out, memo) = args
+    ``empty_call``: ``run_host``'s call on none of its scenarios and one individual (the same
+    argument types, so the same compiled kernel, and no episodes)."""
     path = compile_lock_path()
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "a") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes (or the process dies)
-        driver.episodes(kind, words, header, given[:0], wc, geo, colour[:1], masks, beacon[:1],
-                        start[:0], orders[:0], rows[:1], n_rows, set_last[:1], 1, table_bits,
-                        counts[:1, :0], out[:1, :0], memo[:1])
+        empty_call()
 
 
 KINDS = control.KINDS | driver.GENE_LESS  # ``Policy.native_kind`` → the kernels' number
