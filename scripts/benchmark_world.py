@@ -51,7 +51,9 @@ def bench_jax(cfg: WorldConfig, n_worlds: int, repeats: int, unroll: int | None 
             "robot_steps_per_s": robot_steps / min(times)}
 
 
-def bench_native(cfg: WorldConfig, n_worlds: int, repeats: int) -> dict:
+def random_episodes(cfg: WorldConfig, n_worlds: int) -> tuple:
+    """(params, start states [W], packed behaviour bits uint32[W, T, N], robot orders
+    int32[W, T, N]): the native row's episodes, random bits (p = ½) and orders, seed 0."""
     params = WorldParams.from_config(cfg)
     rng = np.random.default_rng(0)
     n, t = cfg.n_robots, cfg.timesteps
@@ -59,6 +61,12 @@ def bench_native(cfg: WorldConfig, n_worlds: int, repeats: int) -> dict:
     orders = np.argsort(rng.random((n_worlds, t, n)), axis=-1).astype(np.int32)
     start = jax.jit(jax.vmap(lambda k: reset(params, k)))(jax.random.split(jax.random.key(0),
                                                                            n_worlds))
+    return params, start, bits, orders
+
+
+def bench_native(cfg: WorldConfig, n_worlds: int, repeats: int) -> dict:
+    params, start, bits, orders = random_episodes(cfg, n_worlds)
+    n, t = cfg.n_robots, cfg.timesteps
     t0 = time.perf_counter()
     native.rollout_given(params, jax.tree_util.tree_map(lambda a: a[:1], start), bits[:1, :1],
                          orders[:1, :1])  # compile, or load the cache

@@ -108,3 +108,14 @@ def test_the_native_benchmarks_kernel_clock_times_the_kernel_the_engine_runs(mon
     clock = _script("benchmark_native").KernelClock()
     probe_call()
     assert driver.episodes is clock and clock.signatures and clock.seconds > 0
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc) on this machine")
+def test_the_c_twin_of_the_world_computes_the_native_engines_bits(capsys):
+    """scripts/world_twin.c, built with the constants of the Python modules, ends the C twin
+    benchmark's random episodes in the native engine's final worlds, every bit: the speed it
+    reports is the speed of the same world (a change to ``act`` that the twin lacks fails)."""
+    results = _script("benchmark_c_twin").main(["--worlds", "24", "--repeats", "1"])
+    capsys.readouterr()
+    assert results["same_bits"] is True
+    assert results["c"]["robot_steps_per_s"] > 0 and results["numba"]["robot_steps_per_s"] > 0
