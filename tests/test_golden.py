@@ -9,9 +9,10 @@ files with the script and says so in its commit.
 
 The JAX engine compiles each run's episode scan (~20 s a run on a 2-core CPU), so the default
 run scores every case on the native engine and one case (the hybrid ANT, the JAX path with the
-most branches) on JAX; ``-m slow`` adds the other JAX cases. The suite compiles with XLA's
-optimisation off (tests/xla_compile.py); that JAX case runs once more in a child process at
-XLA's default level, as users compile it.
+most branches) on JAX, in a child process at XLA's default optimisation, as users compile it
+(the suite itself compiles with it off, tests/xla_compile.py, and its other JAX tests compare
+those bits with the native engine's and the reference's); ``-m slow`` adds every JAX case in
+this process.
 """
 
 from __future__ import annotations
@@ -32,9 +33,8 @@ DEFAULT_JAX = ("ant-hybrid",)
 def _params():
     for case in make_golden.CASES:
         for engine in make_golden.ENGINES:
-            slow = engine == "jax" and case not in DEFAULT_JAX
             yield pytest.param(case, engine, id=f"{case}-{engine}",
-                               marks=[pytest.mark.slow] if slow else [])
+                               marks=[pytest.mark.slow] if engine == "jax" else [])
 
 
 @pytest.mark.parametrize(("case", "engine"), _params())
