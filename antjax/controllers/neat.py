@@ -276,9 +276,10 @@ def _layers(n_outputs: int, hidden: list[int], edges: list[tuple[int, int]]) -> 
     return layer
 
 
-def quantise(x: float) -> float:
-    """``x`` rounded to the nearest multiple of ``QUANTUM`` (ties to even)."""
-    return float(np.round(x / QUANTUM) * QUANTUM)
+def quantise(x) -> np.ndarray:
+    """float64 ``x`` (an array or a sequence of floats) rounded to the nearest multiples of
+    ``QUANTUM`` (ties to even), in one NumPy call for all of a genome's genes."""
+    return np.round(np.asarray(x, np.float64) / QUANTUM) * QUANTUM
 
 
 def _check_exact(key: int, packed: dict) -> None:
@@ -332,7 +333,6 @@ def _pack_one(genome, genome_config, max_nodes: int, max_conns: int) -> dict:
         "conn_mask": np.zeros(max_conns, bool),
     }
     for key, node in genome.nodes.items():
-        s = slot[key]
         if node.activation not in ACTIVATIONS:
             raise ValueError(f"NEAT genome {genome.key}, node {key}: activation "
                              f"{node.activation!r} is not supported ({', '.join(ACTIVATIONS)})")
@@ -343,19 +343,22 @@ def _pack_one(genome, genome_config, max_nodes: int, max_conns: int) -> dict:
             raise ValueError(f"NEAT genome {genome.key}, node {key}: response "
                              f"{node.response} is not supported (only 1.0: keep "
                              "response_init_stdev and response_mutate_rate at 0)")
-        out["node_mask"][s] = True
-        out["node_bias"][s] = quantise(node.bias)
-    edges = []
-    for c, ((a, b), cg) in enumerate(sorted(genome.connections.items())):
+    nodes = [slot[key] for key in genome.nodes]
+    out["node_mask"][nodes] = True
+    out["node_bias"][nodes] = quantise([node.bias for node in genome.nodes.values()])
+    conns = sorted(genome.connections.items())
+    src, dst = [], []
+    for (a, b), _ in conns:
         if b not in slot:
             raise ValueError(f"NEAT genome {genome.key}: connection into missing node {b}")
-        out["conn_src"][c] = src_index(a)
-        out["conn_dst"][c] = slot[b]
-        out["conn_weight"][c] = quantise(cg.weight)
-        out["conn_enabled"][c] = bool(cg.enabled)
-        out["conn_mask"][c] = True
-        if cg.enabled and a >= 0:
-            edges.append((a, b))
+        src.append(src_index(a))
+        dst.append(slot[b])
+    n = len(conns)  # whole columns at once: per-gene NumPy scalar writes were the cost
+    out["conn_src"][:n], out["conn_dst"][:n] = src, dst
+    out["conn_weight"][:n] = quantise([cg.weight for _, cg in conns])
+    out["conn_enabled"][:n] = [bool(cg.enabled) for _, cg in conns]
+    out["conn_mask"][:n] = True
+    edges = [(a, b) for (a, b), cg in conns if cg.enabled and a >= 0]
     _check_exact(genome.key, out)
     layer = _layers(n_out, hidden, edges)
     for key, v in layer.items():
