@@ -12,6 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from antjax.draws import threefry2x32, threefry_key
 from antjax.world.metrics import episode_metrics
 from antjax.world.scenarios import episode_keys
 from antjax.world.sensors import observe
@@ -70,58 +71,21 @@ def reset(params: WorldParams, key) -> WorldState:
         removed=zero, attempted=zero, blocked=zero, relayed=zero)
 
 
-_THREEFRY_ROTATIONS = ((13, 15, 26, 6), (17, 29, 16, 24))
-
-
-def _threefry2x32(k1, k2, x1, x2):
-    """The Threefry-2x32 hash (20 rounds) of counters (x1, x2) under key (k1, k2), uint32.
-
-    The same function as JAX's ``threefry2x32`` primitive, written out elementwise so that it
-    fuses into a few kernels (JAX's CPU lowering is a rolled loop of small kernels).
-    """
-    rotl = lambda x, d: (x << np.uint32(d)) | (x >> np.uint32(32 - d))  # noqa: E731
-    ks = (k1, k2, k1 ^ k2 ^ np.uint32(0x1BD11BDA))
-    x1, x2 = x1 + ks[0], x2 + ks[1]
-    for i in range(5):
-        for r in _THREEFRY_ROTATIONS[i % 2]:
-            x1 = x1 + x2
-            x2 = rotl(x2, r) ^ x1
-        x1, x2 = x1 + ks[(i + 1) % 3], x2 + ks[(i + 2) % 3] + np.uint32(i + 1)
-    return x1, x2
-
-
-def _threefry_key(key):
-    """(uint32[2] key data, function wrapping uint32[..., 2] data as keys of the same kind)
-    when ``jax.random.split`` of ``key`` is the partitionable Threefry split, else None."""
-    key = jnp.asarray(key)
-    if not jax.config.jax_threefry_partitionable:
-        return None
-    if jax.dtypes.issubdtype(key.dtype, jax.dtypes.prng_key):
-        impl = jax.random.key_impl(key)
-        if str(impl) != "threefry2x32" or key.shape:
-            return None
-        return jax.random.key_data(key), lambda d: jax.random.wrap_key_data(d, impl=impl)
-    if key.dtype == jnp.uint32 and key.shape == (2,) and \
-            str(jax.config.jax_default_prng_impl) == "threefry2x32":
-        return key, lambda d: d
-    return None
-
-
 def step_keys(key, timesteps: int):
     """Per-timestep (policy key, robot-order key), each a key array [T], from a run key.
 
     Equal to ``jax.vmap(jax.random.split)(jax.random.split(key, T))``, computed with one
     fused Threefry hash per split for the default PRNG.
     """
-    fast = _threefry_key(key)
+    fast = threefry_key(key)
     if fast is None:
         parts = jax.vmap(jax.random.split)(jax.random.split(key, timesteps))
         return parts[:, 0], parts[:, 1]
     data, wrap = fast
     t = jnp.arange(timesteps, dtype=jnp.uint32)
     zero = jnp.zeros_like(t)
-    a1, a2 = _threefry2x32(data[0], data[1], zero, t)  # split(key, T)
-    halves = [_threefry2x32(a1, a2, zero, zero + np.uint32(j)) for j in range(2)]  # split(k)
+    a1, a2 = threefry2x32(data[0], data[1], zero, t)  # split(key, T)
+    halves = [threefry2x32(a1, a2, zero, zero + np.uint32(j)) for j in range(2)]  # split(k)
     return tuple(wrap(jnp.stack(h, axis=-1)) for h in halves)
 
 
