@@ -131,6 +131,10 @@ def targets(g: dict | None, w: dict | None, s: dict | None,
         total = lambda row: f"{row['seconds']['total_s']:.3f} s"  # noqa: E731
         rows.append(("issue 23: paper generation, native, evolved population", "≤ 0.15 s",
                      total(n["paper"]), n))
+        sec = n["paper"]["seconds"]
+        rows.append(("issue 23: the same generation outside the kernels (ask + JAX side of "
+                     "score + tell)", "≤ 0.03 s",
+                     f"{sec['ask_s'] + sec['score_jax_s'] + sec['tell_s']:.3f} s", n))
         for label, wanted in (("robots=16", "≤ 0.6 s"), ("NEAT", "≤ 0.5 s"),
                               ("FC", "≤ 0.15 s")):
             if label in n["table"]:
