@@ -6,10 +6,10 @@ call keeps compile times short) and turns slices of it into integers (``randint_
 
 The block's bits are ``jax.random.bits``' own (``random_bits``), computed with the Threefry hash
 written out elementwise (``threefry2x32``) where the key is the partitionable Threefry's: XLA
-fuses it into one loop over the block, where JAX's CPU lowering of its primitive is a rolled
-loop of small kernels, each a pass over the whole block (a paper generation's breeding, ``ask``:
-0.034–0.037 s → 0.015–0.018 s on a 2-core AMD EPYC). Same bits on every backend
-(tests/test_draws.py, and every golden run).
+runs it as one fused kernel per half of the block, where JAX's CPU lowering of its primitive is
+a rolled loop of small kernels, each a pass over the whole block (a paper generation's
+breeding, ``ask``: 0.034–0.037 s → 0.015–0.018 s on a 2-core AMD EPYC). Same bits on every
+backend (tests/test_draws.py, and every golden run).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def threefry2x32(k1, k2, x1, x2):
     """The Threefry-2x32 hash (20 rounds) of counters (x1, x2) under key (k1, k2), uint32.
 
     The same function as JAX's ``threefry2x32`` primitive, written out elementwise so that it
-    fuses into a few kernels (JAX's CPU lowering is a rolled loop of small kernels).
+    fuses into one kernel (JAX's CPU lowering is a rolled loop of small kernels).
     """
     rotl = lambda x, d: (x << np.uint32(d)) | (x >> np.uint32(32 - d))  # noqa: E731
     ks = (k1, k2, k1 ^ k2 ^ np.uint32(0x1BD11BDA))
