@@ -64,18 +64,18 @@ def build(cc: str, folder: Path) -> tuple[Path, str]:
     return exe, version.splitlines()[0]
 
 
-def write_inputs(folder: Path, params, start, bits, orders) -> None:
-    """The twin's *.bin inputs (int32 / uint32, C order) for the episodes given."""
-    buffers = np.asarray(jax.vmap(lambda st: native.world_buffer(params, st))(start))
-    worlds, length = buffers.shape
-    n = orders.shape[2]
-    rows, n_rows, set_last = native.motion_rows(np.arange(params.n_behaviours)[None])
+def write_inputs(folder: Path, params, run: dict) -> None:
+    """The twin's *.bin inputs (int32 / uint32, C order) for ``native.given_run``'s episodes
+    ``run`` (the very arrays the numba kernel is given)."""
+    worlds, length = run["start"].shape
+    n_steps, n = run["orders"].shape[1:]
+    rows, n_rows, set_last = native.motion_rows(run["behaviour_orders"])
     geo = native.geometry_table(params.sonar_range)
     occ, rx, *_, cnt, _ = kworld.layout(params.height * params.width, n)
     set_mask = sum(int(on) << bit for bit, on in enumerate(set_last[0]))
-    meta = [worlds, length, orders.shape[1], n, geo.shape[1], n_rows, set_mask, occ, rx, cnt]
-    arrays = {"meta": meta, "wc": native.world_constants(params), "geo": geo, "rows": rows[0],
-              "start": buffers, "orders": orders, "given": bits}
+    meta = [worlds, length, n_steps, n, geo.shape[1], n_rows, set_mask, occ, rx, cnt]
+    arrays = {"meta": meta, "wc": run["wc"], "geo": geo, "rows": rows[0],
+              "start": run["start"], "orders": run["orders"], "given": run["given"]}
     for name, a in arrays.items():
         dtype = np.uint32 if name == "given" else np.int32
         np.ascontiguousarray(np.asarray(a), dtype).tofile(folder / f"{name}.bin")
@@ -103,9 +103,9 @@ def main(argv: list[str] | None = None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         exe, compiler = build(args.cc, folder)
-        write_inputs(folder, params, start, bits, orders)
+        run = native.given_run(params, start, bits, orders)
+        write_inputs(folder, params, run)
         reference = native.rollout_given(params, start, bits, orders)  # also compiles numba
-        kernel_args = native.given_run(params, start, bits, orders)
 
         def twin() -> float:
             out = subprocess.run([str(exe), tmp, "1"], capture_output=True, text=True,
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> dict:
 
         def numba_run() -> float:
             t0 = time.perf_counter()
-            native.run_host(*kernel_args)
+            native.run_host(**run)
             return time.perf_counter() - t0
 
         twin()  # warm-up: page cache, CPU frequency

@@ -348,24 +348,25 @@ def _world_arrays(params: WorldParams) -> tuple:
 
 
 def given_run(params: WorldParams, start: WorldState, bits, orders,
-              behaviour_order=None) -> tuple:
-    """``run_host``'s arguments for start states [S] run with explicit behaviour bits
-    bool[S, T, N, K] (or ``pack_bits`` of them) and robot orders int[S, T, N]
+              behaviour_order=None) -> dict:
+    """``run_host``'s arguments, by name, for start states [S] run with explicit behaviour
+    bits bool[S, T, N, K] (or ``pack_bits`` of them) and robot orders int[S, T, N]
     (``behaviour_order`` int[K], default 0..K−1), the final buffers kept: host arrays made
     once, so that a benchmark can time the kernels alone (``rollout_given`` runs them)."""
     order = (np.arange(params.n_behaviours) if behaviour_order is None
              else np.asarray(behaviour_order))
-    packed = bits if np.asarray(bits).dtype == np.uint32 else pack_bits(bits)
-    (buffers,) = _host((_world_buffers(params, start),))  # writable: no copy per call
-    return (driver.GIVEN, EMPTY, *_world_arrays(params), buffers, np.asarray(orders, np.int32),
-            order[None], True, packed)
+    wc, lp_ld, colour, beacon = _world_arrays(params)
+    (start_buffers,) = _host((_world_buffers(params, start),))  # writable: no copy per call
+    return {"kind": driver.GIVEN, "packed": EMPTY, "wc": wc, "lp_ld": lp_ld, "colour": colour,
+            "beacon": beacon, "start": start_buffers, "orders": np.asarray(orders, np.int32),
+            "behaviour_orders": order[None], "final": True, "given": bits}
 
 
 def rollout_given(params: WorldParams, start: WorldState, bits, orders,
                   behaviour_order=None) -> WorldState:
     """Final states [S] of ``given_run``'s episodes: the native world alone, for parity
     checks and benchmarks."""
-    final = run_host(*given_run(params, start, bits, orders, behaviour_order)).final
+    final = run_host(**given_run(params, start, bits, orders, behaviour_order)).final
     return state_from_buffers(params, final[0], np.asarray(start.t) + np.shape(orders)[1],
                               np.asarray(start.total_units))
 
