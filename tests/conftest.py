@@ -16,7 +16,11 @@ converts the dicts to and from the JAX simulator's pytrees) under a new name bel
 from __future__ import annotations
 
 import importlib
+import json
 import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from xla_compile import with_fast_compile
@@ -59,3 +63,38 @@ def _compilation_cache(tmp_path_factory):
     os.environ.update(JAX_COMPILATION_CACHE_DIR=str(cache),
                       JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
                       JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES="0")
+
+
+_KERNELS = pytest.StashKey[subprocess.Popen]()  # the kernels' compile (pytest_configure)
+
+
+def pytest_configure(config):
+    """With pytest-xdist's workers, compile the native kernels into numba's cache in a child of
+    this (controlling, otherwise idle) process while the workers start and collect. Today the
+    first worker to reach a native test would compile them (~25 s) while the other, reaching
+    one too, sits on the compile lock (``native._compile_once``) with its core idle; now a
+    worker that reaches one early waits for the child, whose compile takes that core. Any
+    failure shows in the native tests themselves, which compile when the cache is empty."""
+    if getattr(config.option, "numprocesses", None) and not os.environ.get("PYTEST_XDIST_WORKER"):
+        config.stash[_KERNELS] = subprocess.Popen(
+            [sys.executable, "-c", "import native_world; native_world.probe_call()"],
+            cwd=Path(__file__).parent, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def pytest_unconfigure(config):
+    """Stop the kernels' compile if the session ended first (numba writes its cache files
+    whole, and the lock goes with the process)."""
+    child = config.stash.get(_KERNELS, None)
+    if child is not None:
+        child.kill()
+        child.wait()
+
+
+def pytest_collection_modifyitems(items):
+    """The test files heaviest first by tests/file_seconds.json (``scripts/suite_seconds.py``),
+    each file's tests in their own order: with ``--dist loadfile --no-loadscope-reorder``
+    pytest-xdist hands out whole files in this order to whichever worker is free, so the
+    long files start early and the short ones fill in at the end. A file the table does not
+    name goes first."""
+    seconds = json.loads((Path(__file__).parent / "file_seconds.json").read_text())
+    items.sort(key=lambda item: -seconds.get(item.path.name, float("inf")))
