@@ -70,11 +70,12 @@ _KERNELS = pytest.StashKey[subprocess.Popen]()  # the kernels' compile (pytest_c
 
 def pytest_configure(config):
     """With pytest-xdist's workers, compile the native kernels into numba's cache in a child of
-    this (controlling, otherwise idle) process while the workers start and collect. Today the
-    first worker to reach a native test would compile them (~25 s) while the other, reaching
-    one too, sits on the compile lock (``native._compile_once``) with its core idle; now a
-    worker that reaches one early waits for the child, whose compile takes that core. Any
-    failure shows in the native tests themselves, which compile when the cache is empty."""
+    this (controlling, otherwise idle) process while the workers start and collect: without
+    it the first worker to reach a native test compiles them (~25 s) while the other, if it
+    reaches one too, waits on the compile lock (``native._compile_once``) with its core idle;
+    with it a worker that reaches one early waits for the child, whose compile then has that
+    core. Any failure shows in the native tests themselves, which compile when the cache is
+    empty."""
     if getattr(config.option, "numprocesses", None) and not os.environ.get("PYTEST_XDIST_WORKER"):
         config.stash[_KERNELS] = subprocess.Popen(
             [sys.executable, "-c", "import native_world; native_world.probe_call()"],
@@ -91,10 +92,23 @@ def pytest_unconfigure(config):
 
 
 def pytest_collection_modifyitems(items):
-    """The test files heaviest first by tests/file_seconds.json (``scripts/suite_seconds.py``),
-    each file's tests in their own order: with ``--dist loadfile --no-loadscope-reorder``
-    pytest-xdist hands out whole files in this order to whichever worker is free, so the
-    long files start early and the short ones fill in at the end. A file the table does not
-    name goes first."""
+    """The order pytest-xdist hands out whole test files (``--dist loadfile
+    --no-loadscope-reorder``) to whichever worker is free: ``WHILE_THE_KERNELS_COMPILE`` first,
+    then the rest heaviest first by tests/file_seconds.json (``scripts/suite_seconds.py``), so
+    the long files start early and the short ones fill in at the end; a file the table does
+    not name goes before the rest. Each file keeps its own order of tests."""
     seconds = json.loads((Path(__file__).parent / "file_seconds.json").read_text())
-    items.sort(key=lambda item: -seconds.get(item.path.name, float("inf")))
+
+    def rank(item):
+        name = item.path.name
+        if name in WHILE_THE_KERNELS_COMPILE:
+            return (0, WHILE_THE_KERNELS_COMPILE.index(name))
+        return (1, -seconds.get(name, float("inf")))
+
+    items.sort(key=rank)
+
+
+# Test files that never call the native kernels, ~25–45 s each: the first two per worker keep
+# both busy while ``pytest_configure``'s child compiles the kernels (a native test would wait).
+WHILE_THE_KERNELS_COMPILE = ("test_variation.py", "test_world_parity.py", "test_world.py",
+                             "test_tissue_parity.py")

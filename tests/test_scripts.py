@@ -119,3 +119,19 @@ def test_the_c_twin_of_the_world_computes_the_native_engines_bits(capsys):
     capsys.readouterr()
     assert results["same_bits"] is True
     assert results["c"]["robot_steps_per_s"] > 0 and results["numba"]["robot_steps_per_s"] > 0
+
+
+def test_suite_seconds_sums_each_test_files_cases(tmp_path):
+    """A hand-made junit report: a file's seconds are the sum of its cases (a test class's
+    included), heaviest file first; the committed table names only test files that exist."""
+    report = tmp_path / "suite.xml"
+    report.write_text(
+        '<testsuites><testsuite name="pytest">'
+        '<testcase classname="tests.test_a" name="one" time="1.25"/>'
+        '<testcase classname="tests.test_b.TestB" name="two" time="3.0"/>'
+        '<testcase classname="tests.test_a" name="three" time="0.5"/>'
+        '</testsuite></testsuites>')
+    table = _script("suite_seconds").file_seconds(report)
+    assert list(table.items()) == [("test_b.py", 3.0), ("test_a.py", 1.8)]
+    committed = json.loads((ROOT / "tests" / "file_seconds.json").read_text())
+    assert set(committed) <= {p.name for p in (ROOT / "tests").glob("test_*.py")}
