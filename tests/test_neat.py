@@ -3,6 +3,7 @@ engine equals the JAX evaluator, runs log, resume, determinism."""
 
 from __future__ import annotations
 
+import gc
 import json
 import random
 
@@ -241,6 +242,21 @@ def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
     document = CheckpointStore(tmp_path / "b" / run_folder.CHECKPOINTS).restore_latest(
         Document)[1]
     assert document["best_fitness"] == run.best_fitness
+
+
+@pytest.mark.parametrize("on_before", [True, False])
+def test_neat_python_breeds_with_the_collector_off_and_the_callers_setting_comes_back(
+        tmp_path, monkeypatch, on_before):
+    seen, reproduce = [], neat.DefaultReproduction.reproduce
+    monkeypatch.setattr(neat.DefaultReproduction, "reproduce",
+                        lambda *a: seen.append(gc.isenabled()) or reproduce(*a))
+    (gc.enable if on_before else gc.disable)()
+    try:
+        neat_runs.neat_evolve(TINY, tmp_path, generations=2, seed=0, pop_size=8, n_scenarios=1)
+        assert gc.isenabled() is on_before
+    finally:
+        gc.enable()
+    assert seen == [False, False, False]  # generations 0, 1, 2 bred
 
 
 def test_neat_improves_fitness(tmp_path):

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import gc
 import math
 import random
 from dataclasses import dataclass
@@ -72,6 +73,23 @@ def _neat_random(holder: dict):
     finally:
         holder["state"] = random.getstate()
         random.setstate(outer)
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector off inside the block (as it was after it).
+    neat-python's reproduction and speciation allocate ~10⁵ small objects per generation,
+    so the collector runs many times in them, its full passes walking every live object of
+    the process (JAX's included) to free nothing (the new genomes are all referenced): the
+    slow generations of a NEAT run. What the block leaves unreachable
+    is collected by the collector's next pass after it."""
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()
 
 
 @dataclass
@@ -191,7 +209,7 @@ class NEAT(Algorithm):
         record["max_nodes"], record["max_conns"] = state.capacity
 
         config = pop.config
-        with _neat_random(state.rng):
+        with _neat_random(state.rng), _collector_paused():
             pop.population = pop.reproduction.reproduce(config, pop.species, config.pop_size,
                                                         pop.generation)
             if not pop.species.species:
