@@ -302,3 +302,38 @@ def test_crossover_without_the_cycle_check_is_neat_pythons_crossover():
         hidden += any(k >= 12 for k, *_ in children[0][0][1])  # nodes 0..11 are the outputs
     assert hidden > len(parents) // 2
     assert type(neat.Population(config).population[1]) is nj.DefaultGenome
+
+
+@pytest.mark.parametrize("overrides", [
+    {},  # the defaults: weights move at 0.8, are replaced at 0.1; enabled flips at 0.01
+    {"weight_mutate_rate": 0.3, "weight_replace_rate": 0.6, "weight_max_value": 0.4,
+     "weight_min_value": -0.2, "enabled_mutate_rate": 0.4,
+     "DefaultGenome.enabled_rate_to_true_add": 0.3,
+     "DefaultGenome.enabled_rate_to_false_add": 0.1},  # replacements, clamps, rate adds
+    {"weight_mutate_rate": 0.0, "weight_replace_rate": 0.0, "enabled_mutate_rate": 0.0}])
+def test_connection_genes_copy_cross_and_mutate_as_neat_pythons_do(overrides):
+    """``nj.ConnectionGene`` against neat-python's ``DefaultConnectionGene`` on the same
+    grown genes (enabled and disabled) from the same random state: every copy, child and
+    mutated gene is the same, and so is the random state after each."""
+    config, genomes = grown_genomes(12, 6, 4, seed=5, overrides=overrides)
+    gc = config.genome_config
+    genes = [g for genome in genomes for g in genome.connections.values()]
+    assert {g.enabled for g in genes} == {True, False}
+
+    def as_neat(gene):
+        twin = neat.genes.DefaultConnectionGene(gene.key, innovation=gene.innovation)
+        twin.weight, twin.enabled = gene.weight, gene.enabled
+        return twin
+
+    for i, (a, other) in enumerate(zip(genes, genes[::-1], strict=True)):
+        b = a.copy()  # a homologous partner (a's key and innovation) with other's values
+        b.weight, b.enabled = other.weight, other.enabled
+        results = []
+        for x, y in ((as_neat(a), as_neat(b)), (a.copy(), b.copy())):
+            random.seed(i)
+            child, copied = x.crossover(y), x.copy()
+            x.mutate(gc)
+            results.append(([(g.key, g.innovation, g.weight, g.enabled)
+                             for g in (child, copied, x)], random.random()))
+        assert results[0] == results[1]
+    assert type(genes[0].copy()) is type(genes[0].crossover(genes[0])) is nj.ConnectionGene

@@ -66,6 +66,7 @@ population; tell: neat-python's reproduction) in the same loop as the GA, not th
 from __future__ import annotations
 
 import os
+import random
 import tempfile
 from dataclasses import dataclass
 from typing import Any
@@ -170,9 +171,51 @@ class _CrossoverConfig:
         return getattr(self._config, name)
 
 
+class ConnectionGene(neat.genes.DefaultConnectionGene):
+    """neat-python's connection gene with ``copy``, ``crossover`` and ``mutate`` written out
+    for its two attributes, ``weight`` then ``enabled``. neat-python's own loop over attribute
+    objects, looking each rate up by name, for each of a genome's ~500 connection genes, was
+    most of a NEAT generation's ``tell``. These make the same draws of the global ``random``
+    in the same order with the same arithmetic, so they give the same genes and leave the same
+    random state (tests/test_neat.py); a weight's rare replacement is neat-python's own
+    ``init_value``."""
+
+    def _like(self) -> ConnectionGene:
+        """A new gene with this one's key and innovation (its attributes still unset)."""
+        new = object.__new__(ConnectionGene)
+        new.key, new.innovation = self.key, self.innovation
+        return new
+
+    def copy(self) -> ConnectionGene:
+        new = self._like()
+        new.weight, new.enabled = self.weight, self.enabled
+        return new
+
+    def crossover(self, gene2) -> ConnectionGene:
+        new = self._like()
+        new.weight = self.weight if random.random() > 0.5 else gene2.weight
+        new.enabled = self.enabled if random.random() > 0.5 else gene2.enabled
+        if (not self.enabled or not gene2.enabled) and random.random() < 0.75:
+            new.enabled = False  # the NEAT paper's 75 % rule, as neat-python draws it
+        return new
+
+    def mutate(self, config) -> None:
+        rate, r = config.weight_mutate_rate, random.random()
+        if r < rate:
+            moved = self.weight + random.gauss(0.0, config.weight_mutate_power)
+            self.weight = max(min(moved, config.weight_max_value), config.weight_min_value)
+        elif r < config.weight_replace_rate + rate:
+            self.weight = self._gene_attributes[0].init_value(config)
+        rate = config.enabled_mutate_rate + (config.enabled_rate_to_false_add if self.enabled
+                                             else config.enabled_rate_to_true_add)
+        if rate > 0 and random.random() < rate:
+            self.enabled = random.random() < 0.5
+
+
 class DefaultGenome(neat.DefaultGenome):
-    """neat-python's genome, with its crossover's per-gene cycle check skipped (the name is
-    neat-python's: its config file's section is named after the genome class).
+    """neat-python's genome, with its crossover's per-gene cycle check skipped and its
+    connections made of :class:`ConnectionGene` (the name is neat-python's: its config file's
+    section is named after the genome class).
 
     neat-python 2's ``configure_crossover`` asks, for every connection gene a child inherits,
     whether it closes a cycle among the child's connections so far: a Python scan of them per
@@ -181,6 +224,12 @@ class DefaultGenome(neat.DefaultGenome):
     child inherits only keys of its fitter parent, whose connections are acyclic (neat-python
     checks each added connection). The same crossover with the check off draws the same
     random numbers and builds the same child (tests/test_neat.py)."""
+
+    @classmethod
+    def parse_config(cls, param_dict):
+        param_dict["node_gene_type"] = neat.genes.DefaultNodeGene
+        param_dict["connection_gene_type"] = ConnectionGene
+        return neat.genome.DefaultGenomeConfig(param_dict, cls.__name__)
 
     def configure_crossover(self, genome1, genome2, config):
         super().configure_crossover(genome1, genome2, _CrossoverConfig(config))
