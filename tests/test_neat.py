@@ -247,6 +247,8 @@ def test_neat_evolve_logs_resumes_and_is_deterministic(tmp_path):
 @pytest.mark.parametrize("on_before", [True, False])
 def test_neat_python_breeds_with_the_collector_off_and_the_callers_setting_comes_back(
         tmp_path, monkeypatch, on_before):
+    """neat-python's reproduction runs with Python's collector off in every generation's
+    ``tell``, and the collector is as the caller had it afterwards, on or off."""
     seen, reproduce = [], neat.DefaultReproduction.reproduce
     monkeypatch.setattr(neat.DefaultReproduction, "reproduce",
                         lambda *a: seen.append(gc.isenabled()) or reproduce(*a))
@@ -314,9 +316,8 @@ def test_crossover_without_the_cycle_check_is_neat_pythons_crossover():
 def test_connection_genes_copy_cross_and_mutate_as_neat_pythons_do(overrides):
     """``nj.ConnectionGene`` against neat-python's ``DefaultConnectionGene`` on the same
     grown genes (enabled and disabled) from the same random state: every copy, child and
-    mutated gene is the same, and so is the random state after each."""
+    mutated gene is the same, and so is the random state after them."""
     config, genomes = grown_genomes(12, 6, 4, seed=5, overrides=overrides)
-    gc = config.genome_config
     genes = [g for genome in genomes for g in genome.connections.values()]
     assert {g.enabled for g in genes} == {True, False}
 
@@ -332,7 +333,7 @@ def test_connection_genes_copy_cross_and_mutate_as_neat_pythons_do(overrides):
         for x, y in ((as_neat(a), as_neat(b)), (a.copy(), b.copy())):
             random.seed(i)
             child, copied = x.crossover(y), x.copy()
-            x.mutate(gc)
+            x.mutate(config.genome_config)
             results.append(([(g.key, g.innovation, g.weight, g.enabled)
                              for g in (child, copied, x)], random.random()))
         assert results[0] == results[1]
