@@ -26,7 +26,11 @@ def file_seconds(junit: Path) -> dict[str, float]:
     seconds = Counter()
     for case in ET.parse(junit).getroot().iter("testcase"):
         # classname: tests.test_x (or tests.test_x.TestY for a test class)
-        module = next(p for p in case.get("classname", "").split(".") if p.startswith("test_"))
+        classname = case.get("classname", "")
+        module = next((p for p in classname.split(".") if p.startswith("test_")), None)
+        if module is None:
+            raise ValueError(f"{junit}: testcase classname {classname!r} names no test_*.py "
+                             "module (a report of this project's tests/ is expected)")
         seconds[f"{module}.py"] += float(case.get("time", 0.0))
     return {name: round(s, 1) for name, s in seconds.most_common()}
 

@@ -123,7 +123,8 @@ def test_the_c_twin_of_the_world_computes_the_native_engines_bits(capsys):
 
 def test_suite_seconds_sums_each_test_files_cases(tmp_path):
     """A hand-made junit report: a file's seconds are the sum of its cases (a test class's
-    included), heaviest file first; the committed table names only test files that exist."""
+    included), heaviest file first; a report of other tests is refused by name; the committed
+    table names only test files that exist."""
     report = tmp_path / "suite.xml"
     report.write_text(
         '<testsuites><testsuite name="pytest">'
@@ -133,5 +134,9 @@ def test_suite_seconds_sums_each_test_files_cases(tmp_path):
         '</testsuite></testsuites>')
     table = _script("suite_seconds").file_seconds(report)
     assert list(table.items()) == [("test_b.py", 3.0), ("test_a.py", 1.8)]
+    report.write_text('<testsuites><testcase classname="other.suite" name="x" time="1"/>'
+                      '</testsuites>')
+    with pytest.raises(ValueError, match="classname 'other.suite' names no test_"):
+        _script("suite_seconds").file_seconds(report)
     committed = json.loads((ROOT / "tests" / "file_seconds.json").read_text())
     assert set(committed) <= {p.name for p in (ROOT / "tests").glob("test_*.py")}
