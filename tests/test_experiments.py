@@ -144,7 +144,7 @@ def _run_checking_conditions(name: str, s: Study, monkeypatch) -> dict:
 
 def test_every_experiment_declares_distinct_loadable_conditions(study):
     s, _ = study
-    expected = {"fig5": 2, "fig7": 6, "fig8": 2 + 3 + 2, "fig9": 3 * 2, "fig10": 4,  # tiny:
+    expected = {"fig5": 2, "fig7": 6, "fig8": 2 + 3 + 2 + 2, "fig9": 3 * 2, "fig10": 4,  # tiny:
                 "table3": 3, "fig6": 1, "cues": 8, "readings": 5, "longer": 6,  # 1, 2 robots
                 "brigade_world": 3}
     assert set(registry.EXPERIMENTS) == set(expected)
@@ -320,6 +320,12 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     assert claim["mean_difference"] == pytest.approx(np.mean(np.subtract(two, one)))
     assert set(r["trained_primitives"]) == {"1", "2"}
     assert s.config(["world.n_robots=2", *settings.PRIMITIVES]).world.behaviours == "primitives"
+    # FC trained with 1 and 2: in the tiny study FC is the base controller, so its folders
+    # are the basis specialists' and ANT basis − FC is 0 (a plain test of the plumbing)
+    assert r["trained_fc"] == {m: r["trained"][m] for m in ("1", "2")}
+    assert [d["mean_difference"] for d in r["ant_vs_fc_scalability"].values()] == [0, 0]
+    assert any(line.startswith("**fixed networks (FC), basis behaviours**")
+               for line in scalability.section(r))
     assert (s.out / "fig8.png").exists()
 
 
@@ -344,7 +350,11 @@ def test_scalability_is_the_worst_count_over_greedy_and_picks_the_hybrid():
 def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
     """Fig. 8's page from a hand-made result (3 seeds, 1 and 16 robots): the scalability
     column, "primitives beat basis", and "a hybrid shows the best scalability" reproduced only
-    when it is above every specialist with every paired interval excluding 0."""
+    when it is above every specialist with every paired interval excluding 0; "fixed networks
+    show limited scalability" per trained count, and the page's untested line for it only
+    while the result has no FC runs."""
+    from antjax.experiments import report
+
     def row(one, sixteen):
         return {"1": mean_ci(one) | {"per_run": one}, "16": mean_ci(sixteen) | {"per_run": sixteen}}
 
@@ -353,8 +363,15 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
              "16": row([0.10, 0.12, 0.08], [0.90, 0.92, 0.88]),
              "hybrid mean 1+16": row([0.40, 0.44, 0.42], [0.88, 0.90, 0.86])}
     prims = {"1": row([0.35, 0.36, 0.33], [0.7, 0.7, 0.7]), "16": row([0.2] * 3, [0.5] * 3)}
+    # FC trained 1: 0.30 / 0.2, 0.40 / 0.8 … → 0.5, 0.55, 0.5 (ANT basis 0.75, 0.775, 0.725:
+    # ANT − FC 0.25, 0.225, 0.225); trained 16: 0.16 / 0.2 → 0.8 (ANT 0.5, 0.6, 0.4)
+    fc = {"1": row([0.30] * 3, [0.40, 0.44, 0.40]), "16": row([0.16] * 3, [0.90, 0.92, 0.88])}
     scores = {k: scalability.scalability_scores(v, greedy) for k, v in basis.items()}
     hybrid = "hybrid mean 1+16"
+    fields = scalability.scalability_fields({"basis": basis, "primitives": prims, "fc": fc},
+                                            greedy)
+    assert fields["scalability"]["fc"]["1"]["per_run"] == pytest.approx([0.5, 0.55, 0.5])
+    assert fields["ant_vs_fc_scalability"]["1"]["mean_difference"] == pytest.approx(0.7 / 3)
     r = {"robots": [1, 16], "trained": basis, "trained_primitives": prims, "greedy": greedy,
          "baselines": {kind: {"greedy": greedy, "random": {"1": mean_ci([0.01] * 3),
                                                            "16": mean_ci([0.06] * 3)}}
@@ -369,7 +386,13 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
                                         for k, v in prims.items()}},
          "hybrid_vs_specialists_scalability": {hybrid: {m: paired(scores[hybrid], scores[m])
                                                         for m in ("1", "16")}},
-         "hybrid_choice": scalability.hybrid_choice({hybrid: scores[hybrid]})}
+         "hybrid_choice": scalability.hybrid_choice({hybrid: scores[hybrid]}),
+         "scale": "cpu", "seeds": 3, "generations": 200, "held_out": 1000, "device": "cpu"}
+    untested = "\"fixed neural networks show limited scalability\" — needs FC champions"
+    assert untested in report.render({"fig8": r})  # a result made before its FC runs
+    r |= {"trained_fc": fc, "ant_vs_fc_scalability": fields["ant_vs_fc_scalability"]}
+    r["scalability"]["fc"] = fields["scalability"]["fc"]
+    assert untested not in report.render({"fig8": r})
     lines = scalability.section(r)
     claims = {line.split(" | ")[0][2:]: line for line in lines if "**" in line}
     # scalability: trained 1 → 0.75, 0.775, 0.725 (at 16 robots: 0.60 / 0.8 …), trained
@@ -389,6 +412,12 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
     assert "**reproduced**" in claims["few robots are understaffed (basis)"]
     assert "**reproduced**" in claims["a 1-robot controller gains little in a team of 16 "
                                       "(basis)"]
+    assert "**reproduced**" in claims["fixed networks show limited scalability (trained with 1 "
+                                      "robot)"]
+    assert "**contradicted**" in claims["fixed networks show limited scalability (trained with "
+                                        "16 robots)"]
+    assert any(line.startswith("| 16 | 0.160") and line.endswith("| 0.80 [0.80, 0.80] |")
+               for line in lines)  # FC's table
     assert f"chosen: **{hybrid}**" in "\n".join(lines)
     assert "| random (baseline) | 0.010 [0.010, 0.010] | 0.060 [0.060, 0.060] | — |" in lines
     tests = [verdicts.order_verdict(paired([1.0, 0.5, 0.9], [0.75, 0.75, 0.75])),

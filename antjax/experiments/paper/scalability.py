@@ -1,6 +1,9 @@
 """Fig. 8, scalability and hybrid training: champions evolved with n robots (basis behaviours
-and primitives), and by hybrid training on 1 and n_max robots together, each evaluated with
-1..16 robots."""
+and primitives), by hybrid training on 1 and n_max robots together, and fixed-topology
+networks (FC) evolved with n robots, each evaluated with 1..16 robots.
+
+The FC runs are Fig. 9's (the same folders): §5.3's "fixed neural networks show limited
+scalability" is a claim on Fig. 8's measure, so it is tested here."""
 
 from __future__ import annotations
 
@@ -24,6 +27,13 @@ from antjax.world.scripted import BASELINES
 
 HYBRID = "hybrid"  # label prefix of the hybrid-training rows
 KINDS = (("basis", []), ("primitives", settings.PRIMITIVES))  # behaviour sets: overrides
+FIXED = ["controller=fc"]  # the fixed networks of §5.3's claim (basis behaviours, as Fig. 9's)
+FIXED_CLAIM = "fixed networks show limited scalability"  # its rows' first words
+TRAINED = {  # a result's trained kind → its title, the world of its baselines, its bars' colour
+    "basis": ("ANT, basis behaviours", "basis", "#3f6fd8"),
+    "primitives": ("ANT, behaviour primitives", "primitives", "#e8833a"),
+    "fc": ("fixed networks (FC), basis behaviours", "basis", "#4a9a5b"),
+}
 
 
 def _hybrids(study: Study) -> dict[str, list[str]]:
@@ -46,15 +56,17 @@ def _significant(x: float, digits: int = 3) -> float:
     return float(f"{x:.{digits}g}")
 
 
-def _trained(study: Study) -> tuple[dict, dict]:
-    """The trained conditions: label → overrides, basis behaviours (with the hybrids) and
-    behaviour primitives."""
+def _trained(study: Study) -> tuple[dict, dict, dict]:
+    """The trained conditions: label → overrides, ANT with basis behaviours (with the
+    hybrids), ANT with behaviour primitives, and FC."""
     return ({str(n): settings.robots(n) for n in settings.ROBOTS} | _hybrids(study),
-            {str(n): [*settings.robots(n), *settings.PRIMITIVES] for n in settings.ROBOTS})
+            {str(n): [*settings.robots(n), *settings.PRIMITIVES] for n in settings.ROBOTS},
+            {str(n): [*settings.robots(n), *FIXED] for n in settings.ROBOTS})
 
 
 def conditions(study: Study) -> list[list[str]]:
-    """Every condition the experiment evolves: both behaviour sets' trained conditions."""
+    """Every condition the experiment evolves: the trained conditions of ANT's two behaviour
+    sets and of FC."""
     return [o for rows in _trained(study) for o in rows.values()]
 
 
@@ -79,17 +91,16 @@ def _baseline_fitness(study: Study, extra: list[str]) -> dict:
 
 
 def run(study: Study) -> dict:
-    """Champions trained with n robots (basis behaviours and primitives) and by hybrid
-    training on 1 and n_max robots (three weightings, basis behaviours), each evaluated with
-    1..16 robots; the baselines at every count; each trained condition's scalability against
-    the designer (``scalability_fields``); paired tests of the paper's claims — teams trained
-    with more robots do worse alone, primitives beat basis behaviours, hybrids scale best — and
-    of each hybrid against the specialist at 1 and at n_max robots; the hybrid weighting
-    chosen."""
+    """Champions trained with n robots (ANT with basis behaviours and primitives, FC) and by
+    hybrid training on 1 and n_max robots (three weightings, basis behaviours), each evaluated
+    with 1..16 robots; the baselines at every count; each trained condition's scalability
+    against the designer (``scalability_fields``); paired tests of the paper's claims — teams
+    trained with more robots do worse alone, primitives beat basis behaviours, hybrids scale
+    best, fixed networks scale worse than ANT — and of each hybrid against the specialist at 1
+    and at n_max robots; the hybrid weighting chosen."""
     robots = settings.ROBOTS
-    trained_basis, trained_prims = _trained(study)
-    (basis, basis_runs), (prims, prims_runs) = (_rows(study, trained_basis),
-                                                _rows(study, trained_prims))
+    (basis, basis_runs), (prims, prims_runs), (fc, fc_runs) = (
+        _rows(study, trained) for trained in _trained(study))
     baselines = {kind: _baseline_fitness(study, extra) for kind, extra in KINDS}
     alone = {name: {n: paired_lists(rows[n]["1"]["per_run"], rows["1"]["1"]["per_run"])
                     for n in map(str, robots[1:])}
@@ -98,24 +109,37 @@ def run(study: Study) -> dict:
     hybrids = [label for label in basis if label.startswith(HYBRID)]
     hybrid_vs = {label: {m: paired_lists(basis[label][m]["per_run"], basis[m][m]["per_run"])
                          for m in (lo, hi)} for label in hybrids}
-    return {"robots": list(robots), "folders": basis_runs + prims_runs, "trained": basis,
-            "trained_primitives": prims, "greedy": baselines["basis"]["greedy"],
+    return {"robots": list(robots), "folders": basis_runs + prims_runs + fc_runs,
+            "trained": basis, "trained_primitives": prims, "trained_fc": fc,
+            "greedy": baselines["basis"]["greedy"],
             "baselines": baselines, "trained_n_alone_vs_trained_1": alone,
             "primitives_vs_basis": {m: paired_lists(prims[m][m]["per_run"], basis[m][m]["per_run"])
                                     for m in map(str, robots)},
             "hybrid_vs_specialist": hybrid_vs,
-            **scalability_fields(basis, prims, baselines["basis"]["designer"])}
+            **scalability_fields({"basis": basis, "primitives": prims, "fc": fc},
+                                 baselines["basis"]["designer"])}
 
 
-def scalability_fields(basis: dict, prims: dict, reference: dict) -> dict:
+def _trained_kinds(r: dict) -> dict[str, dict]:
+    """A result's trained rows by kind ("basis", "primitives", and "fc" where the result has
+    FC runs: results made before them have not)."""
+    kinds = {"basis": r["trained"], "primitives": r["trained_primitives"]}
+    return kinds | ({"fc": r["trained_fc"]} if "trained_fc" in r else {})
+
+
+def scalability_fields(trained: dict[str, dict], reference: dict) -> dict:
     """Scalability against ``reference`` (a baseline's fitness per count, the designer's;
-    scripted, so the same whatever the behaviour set): each trained condition's scores
-    (``scalability_scores``), each hybrid's paired difference from every specialist's, and
-    the hybrid weighting chosen."""
+    scripted, so the same whatever the behaviour set or controller) of ``trained`` (kind →
+    label → row, ``_trained_kinds``): each trained condition's scores
+    (``scalability_scores``), each hybrid's paired difference from every specialist's, the
+    hybrid weighting chosen, and (with FC) ANT basis − FC per trained count, paired by
+    seed."""
+    basis = trained["basis"]
     hybrids = [label for label in basis if label.startswith(HYBRID)]
     specialists = [label for label in basis if label not in hybrids]
     scores = {kind: {label: scalability_scores(row, reference) for label, row in rows.items()}
-              for kind, rows in (("basis", basis), ("primitives", prims))}
+              for kind, rows in trained.items()}
+    vs_fixed = {n: paired_lists(scores["basis"][n], v) for n, v in scores.get("fc", {}).items()}
     return {"scalability_reference": "designer",
             "scalability": {kind: {label: mean_ci(v) | {"per_run": v}
                                    for label, v in by_label.items()}
@@ -123,7 +147,8 @@ def scalability_fields(basis: dict, prims: dict, reference: dict) -> dict:
             "hybrid_vs_specialists_scalability": {
                 h: {m: paired_lists(scores["basis"][h], scores["basis"][m]) for m in specialists}
                 for h in hybrids},
-            "hybrid_choice": hybrid_choice({h: scores["basis"][h] for h in hybrids})}
+            "hybrid_choice": hybrid_choice({h: scores["basis"][h] for h in hybrids}),
+            **({"ant_vs_fc_scalability": vs_fixed} if "fc" in trained else {})}
 
 
 def scalability_scores(row: dict, reference: dict) -> list[float]:
@@ -151,25 +176,26 @@ def add_designer_scores(result: dict, study: Study) -> None:
         result["baselines"][kind][DESIGNER] = {
             str(m): baseline_summary(study, DESIGNER, [*settings.robots(m), *extra])["fitness"]
             for m in settings.ROBOTS}
-    result.update(scalability_fields(result["trained"], result["trained_primitives"],
+    result.update(scalability_fields(_trained_kinds(result),
                                      result["baselines"]["basis"][DESIGNER]))
 
 
 def figure(r: dict) -> figures.Figure:
-    """Each trained condition's held-out fitness at every evaluated count (basis behaviours,
-    primitives) with the baselines'; every trained condition's scalability."""
-    panels = [("basis behaviours", r["trained"], "basis"),
-              ("behaviour primitives", r["trained_primitives"], "primitives")]
-    fig, axes = figures.panels(3, 5.5)
-    for ax, (title, trained, kind) in zip(axes, panels, strict=False):
+    """Each trained condition's held-out fitness at every evaluated count (ANT with basis
+    behaviours and with primitives, FC: a panel each) with the baselines'; every trained
+    condition's scalability."""
+    kinds = _trained_kinds(r)
+    fig, axes = figures.panels(len(kinds) + 1, 5.5)
+    for ax, (kind, trained) in zip(axes, kinds.items(), strict=False):
+        title, world, _ = TRAINED[kind]
         for label, row in trained.items():
             hybrid = label.startswith(HYBRID)
             figures.errorbars(ax, r["robots"], [row[str(m)] for m in r["robots"]],
                               label=label if hybrid else f"trained with {label}",
                               linestyle="--" if hybrid else "-")
         for name in figures.BASELINE_STYLE:
-            if name in r["baselines"][kind]:
-                figures.reference(ax, r["robots"], [r["baselines"][kind][name][str(m)]
+            if name in r["baselines"][world]:
+                figures.reference(ax, r["robots"], [r["baselines"][world][name][str(m)]
                                                     for m in r["robots"]], name)
         figures.robot_axis(ax, r["robots"], xlabel="robots evaluated",
                            ylabel="champion fitness, held out (95 % CI)",
@@ -178,9 +204,9 @@ def figure(r: dict) -> figures.Figure:
     scores = [(label if label.startswith(HYBRID) else f"trained with {label}", kind, ci)
               for kind, by_label in r["scalability"].items() for label, ci in by_label.items()]
     m, err = figures.mean_err([ci for *_, ci in scores])
-    bars = axes[2]
+    bars = axes[-1]
     bars.barh(np.arange(len(scores)), m, xerr=err, capsize=3,
-              color=["#3f6fd8" if kind == "basis" else "#e8833a" for _, kind, _ in scores])
+              color=[TRAINED[kind][2] for _, kind, _ in scores])
     bars.set_yticks(np.arange(len(scores)), [f"{label} ({kind})" for label, kind, _ in scores],
                     fontsize=7)
     bars.invert_yaxis()
@@ -194,26 +220,27 @@ def figure(r: dict) -> figures.Figure:
 def section(r: dict) -> list[str]:
     """Every trained condition evaluated with every robot count, its scalability, and the
     paper's claims (trained with more robots, worse alone; primitives beat basis behaviours;
-    hybrids scale best), the hybrids against the specialists, the weighting chosen."""
+    hybrids scale best; fixed networks scale worse than ANT, where the result has FC runs),
+    the hybrids against the specialists, the weighting chosen."""
     robots = [str(m) for m in r["robots"]]
     lo, hi = robots[0], robots[-1]
     ref = r.get("scalability_reference", "greedy")
     out = [f"Scalability = the worst over {lo}–{hi} robots of a champion's held-out fitness ÷ "
            f"the {ref}'s at that count (per run, then mean and interval; the {ref} itself is "
            "1).", ""]
-    for title, key, kind in (("basis behaviours", "trained", "basis"),
-                             ("behaviour primitives", "trained_primitives", "primitives")):
+    for kind, trained in _trained_kinds(r).items():
+        title, world, _ = TRAINED[kind]
         out += [f"**{title}** (rows: trained with; columns: evaluated with)", "",
                 "| trained | " + " | ".join(count(m, "robot") for m in robots)
                 + " | scalability |",
                 "|---|" + "---|" * (len(robots) + 1)]
-        for label, row in r[key].items():
+        for label, row in trained.items():
             out.append(f"| {label} | " + " | ".join(ci(row[m]) for m in robots)
                        + f" | {ci(r['scalability'][kind][label], 2)} |")
-        out += [f"| {name} (baseline) | " + " | ".join(ci(r["baselines"][kind][name][m])
+        out += [f"| {name} (baseline) | " + " | ".join(ci(r["baselines"][world][name][m])
                                                    for m in robots)
                 + f" | {'1' if name == ref else '—'} |"
-                for name in BASELINE_NAMES if name in r["baselines"][kind]]
+                for name in BASELINE_NAMES if name in r["baselines"][world]]
         out.append("")
     rows = []
     for kind, by_n in r["trained_n_alone_vs_trained_1"].items():
@@ -224,6 +251,9 @@ def section(r: dict) -> list[str]:
               f"primitives − basis, trained and evaluated with {m}: {pair(d)}", order_verdict(d))
              for m, d in r["primitives_vs_basis"].items()]
     rows += _team_claims(r, robots)
+    rows += [(f"{FIXED_CLAIM} (trained with {count(n, 'robot')})", "below ANT's",
+              f"ANT basis − FC, scalability, both trained with {n}: {pair(d)}",
+              order_verdict(d)) for n, d in r.get("ant_vs_fc_scalability", {}).items()]
     scores = r["scalability"]["basis"]
     for label, by_m in r["hybrid_vs_specialists_scalability"].items():
         best = max(by_m, key=lambda m: scores[m]["mean"])
