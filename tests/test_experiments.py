@@ -324,6 +324,9 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     # are the basis specialists' and ANT basis − FC is 0 (a plain test of the plumbing)
     assert r["trained_fc"] == {m: r["trained"][m] for m in ("1", "2")}
     assert [d["mean_difference"] for d in r["ant_vs_fc_scalability"].values()] == [0, 0]
+    blocked = [[e["blocked_ratio"]["mean"] for e in summaries.held_out(
+        s, s.runs([f"world.n_robots={n}"]), n_robots=2)] for n in (1, 2)]
+    assert r["one_robot_blocked_vs_team"]["basis"] == paired(*blocked)
     assert any(line.startswith("**fixed networks (FC), basis behaviours**")
                for line in scalability.section(r))
     assert (s.out / "fig8.png").exists()
@@ -358,6 +361,11 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
     def row(one, sixteen):
         return {"1": mean_ci(one) | {"per_run": one}, "16": mean_ci(sixteen) | {"per_run": sixteen}}
 
+    # with 16 robots the 1-robot controller's moves are blocked 0.30, 0.32, 0.31 of the time,
+    # the 16-robot one's 0.20, 0.25, 0.22 (basis); primitives 0.2 both, ± 0.01
+    blocked = {"basis": paired([0.30, 0.32, 0.31], [0.20, 0.25, 0.22]),
+               "primitives": paired([0.21, 0.19, 0.20], [0.20, 0.20, 0.20])}
+
     greedy = {"1": mean_ci([0.2] * 3), "16": mean_ci([0.8] * 3)}
     basis = {"1": row([0.30, 0.32, 0.28], [0.60, 0.62, 0.58]),
              "16": row([0.10, 0.12, 0.08], [0.90, 0.92, 0.88]),
@@ -390,9 +398,12 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
          "scale": "cpu", "seeds": 3, "generations": 200, "held_out": 1000, "device": "cpu"}
     untested = "\"fixed neural networks show limited scalability\" — needs FC champions"
     assert untested in report.render({"fig8": r})  # a result made before its FC runs
-    r |= {"trained_fc": fc, "ant_vs_fc_scalability": fields["ant_vs_fc_scalability"]}
+    assert "to develop robot collision avoidance\" — needs" in report.render({"fig8": r})
+    r |= {"trained_fc": fc, "ant_vs_fc_scalability": fields["ant_vs_fc_scalability"],
+          "one_robot_blocked_vs_team": blocked}
     r["scalability"]["fc"] = fields["scalability"]["fc"]
     assert untested not in report.render({"fig8": r})
+    assert "to develop robot collision avoidance\" — needs" not in report.render({"fig8": r})
     lines = scalability.section(r)
     claims = {line.split(" | ")[0][2:]: line for line in lines if "**" in line}
     # scalability: trained 1 → 0.75, 0.775, 0.725 (at 16 robots: 0.60 / 0.8 …), trained
@@ -414,6 +425,9 @@ def test_fig8_claims_primitives_and_the_best_scaling_hybrid():
                                       "(basis)"]
     assert "**reproduced**" in claims["fixed networks show limited scalability (trained with 1 "
                                       "robot)"]
+    alone = "a controller trained alone lacks collision avoidance"
+    assert "**reproduced**" in claims[f"{alone} (basis)"]
+    assert "**inconclusive**" in claims[f"{alone} (primitives)"]
     assert "**contradicted**" in claims["fixed networks show limited scalability (trained with "
                                         "16 robots)"]
     assert any(line.startswith("| 16 | 0.160") and line.endswith("| 0.80 [0.80, 0.80] |")

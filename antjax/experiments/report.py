@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import re
 
-from antjax.experiments.paper.scalability import FIXED_CLAIM
+from antjax.experiments.paper.scalability import COLLISION_CLAIM, FIXED_CLAIM
 from antjax.experiments.registry import EXPERIMENTS
 from antjax.experiments.study import SCALES
 from antjax.experiments.tables import num
@@ -148,6 +148,9 @@ UNTESTED = (  # claims of the paper a page may have no row for: (its rows' first
     (FIXED_CLAIM, "- §5.3 / Fig. 9: \"fixed neural networks show limited scalability\" — "
      "needs FC champions trained at every robot count, each evaluated with 1–16 robots (Fig. "
      "8 of a result made with them: its FC runs are Fig. 9's)."),
+    (COLLISION_CLAIM, "- §5.2: the single-robot controller fails \"to develop robot "
+     "collision avoidance\" — needs the blocked ratios of Fig. 8's evaluations (Fig. 8 of a "
+     "result made with them)."),
     (None, "- §5.2: \"we analyze the fittest ANT solutions\" — the paper's curves are of its "
      "best runs; the page shows each condition's best run beside the mean but gives no "
      "verdict on it: the best of n runs rises with n by itself, so it says little of a "

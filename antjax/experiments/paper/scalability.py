@@ -29,6 +29,7 @@ HYBRID = "hybrid"  # label prefix of the hybrid-training rows
 KINDS = (("basis", []), ("primitives", settings.PRIMITIVES))  # behaviour sets: overrides
 FIXED = ["controller=fc"]  # the fixed networks of §5.3's claim (basis behaviours, as Fig. 9's)
 FIXED_CLAIM = "fixed networks show limited scalability"  # its rows' first words
+COLLISION_CLAIM = "a controller trained alone lacks collision avoidance"  # §5.2's, likewise
 TRAINED = {  # a result's trained kind → its title, the world of its baselines, its bars' colour
     "basis": ("ANT, basis behaviours", "basis", "#3f6fd8"),
     "primitives": ("ANT, behaviour primitives", "primitives", "#e8833a"),
@@ -71,15 +72,20 @@ def conditions(study: Study) -> list[list[str]]:
 
 
 def _rows(study: Study, trained: dict[str, list[str]]) -> tuple[dict, list[str]]:
-    """Each trained condition's champions evaluated with every robot count; and the run
+    """Each trained condition's champions evaluated with every robot count (label → count →
+    the fitness's mean and interval, ``per_run`` its values and ``blocked_per_run`` the
+    runs' blocked ratios, the share of attempted moves that were blocked); and the run
     folders they come from."""
     rows, runs = {}, []
     for label, overrides in trained.items():
         folders = study.runs(overrides)
         runs += [str(f) for f in folders]
-        per_m = {str(m): [e["fitness"]["mean"] for e in held_out(study, folders, n_robots=m)]
-                 for m in settings.ROBOTS}
-        rows[label] = {m: mean_ci(v) | {"per_run": v} for m, v in per_m.items()}
+        rows[label] = {}
+        for m in map(str, settings.ROBOTS):
+            evals = held_out(study, folders, n_robots=int(m))
+            fitness = [e["fitness"]["mean"] for e in evals]
+            rows[label][m] = mean_ci(fitness) | {
+                "per_run": fitness, "blocked_per_run": [e["blocked_ratio"]["mean"] for e in evals]}
     return rows, runs
 
 
@@ -96,8 +102,10 @@ def run(study: Study) -> dict:
     with 1..16 robots; the baselines at every count; each trained condition's scalability
     against the designer (``scalability_fields``); paired tests of the paper's claims — teams
     trained with more robots do worse alone, primitives beat basis behaviours, hybrids scale
-    best, fixed networks scale worse than ANT — and of each hybrid against the specialist at 1
-    and at n_max robots; the hybrid weighting chosen."""
+    best, fixed networks scale worse than ANT, a lone robot's controller lacks collision
+    avoidance (with n_max robots its moves are blocked more often than those of the controller
+    trained with them) — and of each hybrid against the specialist at 1 and at n_max robots;
+    the hybrid weighting chosen."""
     robots = settings.ROBOTS
     (basis, basis_runs), (prims, prims_runs), (fc, fc_runs) = (
         _rows(study, trained) for trained in _trained(study))
@@ -109,13 +117,15 @@ def run(study: Study) -> dict:
     hybrids = [label for label in basis if label.startswith(HYBRID)]
     hybrid_vs = {label: {m: paired_lists(basis[label][m]["per_run"], basis[m][m]["per_run"])
                          for m in (lo, hi)} for label in hybrids}
+    blocked = {name: paired_lists(rows[lo][hi]["blocked_per_run"], rows[hi][hi]["blocked_per_run"])
+               for name, rows in (("basis", basis), ("primitives", prims))}
     return {"robots": list(robots), "folders": basis_runs + prims_runs + fc_runs,
             "trained": basis, "trained_primitives": prims, "trained_fc": fc,
             "greedy": baselines["basis"]["greedy"],
             "baselines": baselines, "trained_n_alone_vs_trained_1": alone,
             "primitives_vs_basis": {m: paired_lists(prims[m][m]["per_run"], basis[m][m]["per_run"])
                                     for m in map(str, robots)},
-            "hybrid_vs_specialist": hybrid_vs,
+            "hybrid_vs_specialist": hybrid_vs, "one_robot_blocked_vs_team": blocked,
             **scalability_fields({"basis": basis, "primitives": prims, "fc": fc},
                                  baselines["basis"]["designer"])}
 
@@ -220,8 +230,9 @@ def figure(r: dict) -> figures.Figure:
 def section(r: dict) -> list[str]:
     """Every trained condition evaluated with every robot count, its scalability, and the
     paper's claims (trained with more robots, worse alone; primitives beat basis behaviours;
-    hybrids scale best; fixed networks scale worse than ANT, where the result has FC runs),
-    the hybrids against the specialists, the weighting chosen."""
+    hybrids scale best; a lone robot's controller lacks collision avoidance; fixed networks
+    scale worse than ANT; each where the result has its fields), the hybrids against the
+    specialists, the weighting chosen."""
     robots = [str(m) for m in r["robots"]]
     lo, hi = robots[0], robots[-1]
     ref = r.get("scalability_reference", "greedy")
@@ -251,6 +262,10 @@ def section(r: dict) -> list[str]:
               f"primitives − basis, trained and evaluated with {m}: {pair(d)}", order_verdict(d))
              for m, d in r["primitives_vs_basis"].items()]
     rows += _team_claims(r, robots)
+    for kind, d in r.get("one_robot_blocked_vs_team", {}).items():
+        rows.append((f"{COLLISION_CLAIM} ({kind})",
+                     "blocked more", f"blocked ratio with {hi} robots, (trained {lo}) − "
+                     f"(trained {hi}): {pair(d)}", order_verdict(d)))
     rows += [(f"{FIXED_CLAIM} (trained with {count(n, 'robot')})", "below ANT's",
               f"ANT basis − FC, scalability, both trained with {n}: {pair(d)}",
               order_verdict(d)) for n, d in r.get("ant_vs_fc_scalability", {}).items()]
