@@ -11,7 +11,8 @@
     python scripts/experiment.py all --out results           # every one of them
     python scripts/experiment.py fig5 fig9 --out results     # several, in this order
     python scripts/experiment.py fig5 --scale paper          # the paper's budget (a GPU job)
-    python scripts/experiment.py all --seeds 20 --status     # runs finished so far, per condition
+    python scripts/experiment.py all --seeds 20 --status     # runs finished so far, per condition,
+                                                             # and the generation time left
     python scripts/experiment.py fig8 --set world.behaviours=primitives   # as in the paper
     python scripts/experiment.py all --workers 2      # runs as Dask tasks, 2 local workers
     python scripts/experiment.py all --scheduler tcp://head:8786   # on an existing cluster
@@ -35,7 +36,7 @@ import sys
 from antjax.experiments import cluster
 from antjax.experiments.common import script_exit_code
 from antjax.experiments.registry import EXPERIMENTS, run_experiment
-from antjax.experiments.study import SCALES, Study
+from antjax.experiments.study import SCALES, Study, remaining
 
 
 def print_status(views: dict) -> None:
@@ -50,6 +51,14 @@ def print_status(views: dict) -> None:
         print(f"{s['finished']:3d} / {s['seeds']} finished, {s['started']} started  {folder}")
     done = sum(s["finished"] for s in status.values())
     print(f"{done} / {sum(s['seeds'] for s in status.values())} runs finished")
+    left = remaining(status)
+    if left["seconds"] is not None:
+        rates = ", ".join(f"{kind} {1e9 * r:.0f}" for kind, r in sorted(left["rates"].items()))
+        guessed = (f"; no finished run yet, so at their mean: {', '.join(left['unmeasured'])}"
+                   if left["unmeasured"] else "")
+        print(f"about {left['seconds'] / 3600:.1f} h of generation time left in one process "
+              f"(with N workers about 1/N of it), at the finished runs' ns per robot-step: "
+              f"{rates}{guessed}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,13 +20,10 @@ import shutil
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from antjax.evolve.folder import read_metrics
 from antjax.experiments.common import write_json
 from antjax.experiments.registry import EXPERIMENTS
 from antjax.experiments.report import render
-from antjax.experiments.study import SCALES
+from antjax.experiments.study import SCALES, generation_seconds
 
 
 def made_at(result: dict, scale: str, name: str) -> bool:
@@ -51,14 +48,11 @@ def _folders(tree) -> list[str]:
 
 
 def evolution_time(result: dict) -> dict:
-    """The runs behind ``result`` and their generation time: per run, the median of the
-    wall-clock seconds its generations logged (``seconds`` of metrics.jsonl) times their
-    number — the median, so that a run paused or stopped mid-generation counts its typical
-    generation, not the pause."""
+    """The runs behind ``result`` and their generation time (``study.generation_seconds``
+    summed over the runs)."""
     folders = sorted({f for f in _folders(result) if Path(f).is_dir()})
-    per_run = [read_metrics(f)["seconds"] for f in folders]
     return {"runs": len(folders),
-            "seconds": float(sum(np.median(s) * len(s) for s in per_run))}
+            "seconds": float(sum(generation_seconds(Path(f)) for f in folders))}
 
 
 def main(argv: list[str] | None = None) -> int:

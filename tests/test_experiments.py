@@ -1140,16 +1140,53 @@ def test_a_study_refuses_a_folder_of_code_with_other_bits(tmp_path, monkeypatch)
         Study(out, TINY, config=None, progress=None)
 
 
-def test_status_counts_finished_and_started_runs_without_evolving(study, tmp_path, monkeypatch):
+def test_status_counts_finished_and_started_runs_without_evolving(study, tmp_path, monkeypatch,
+                                                                  capsys):
     s, _ = study
     clone = _committed_copy(s.out, tmp_path / "clone")
     (clone / "runs" / "world.n_robots=2" / "seed-1" / "champion.npz").unlink()  # not finished
     monkeypatch.setattr(run_module, "start", None)  # evolving anything would fail
     again = Study(clone, TINY, config=None, progress=None)
     conditions = registry.EXPERIMENTS["fig5"].conditions(again)
-    assert again.status(conditions + conditions[:1]) == {  # each folder once
+    status = again.status(conditions + conditions[:1])
+    assert {name: {k: s[k] for k in ("finished", "started", "seeds")}
+            for name, s in status.items()} == {  # each folder once
         "world.n_robots=1": {"finished": 2, "started": 0, "seeds": 2},
         "world.n_robots=2": {"finished": 1, "started": 1, "seeds": 2}}
+    # P 4 × S 2 × T 12 × robots × (1 + 1) generations; seed 1 of 2 robots logged both of its
+    # generations (only its champion is missing), so no generations are left
+    assert [s["robot_steps"] for s in status.values()] == [4 * 2 * 12 * n * 2 for n in (1, 2)]
+    assert [s["left"] for s in status.values()] == [0, 0] and status["world.n_robots=1"][
+        "kind"] == "fc (ga)"
+    one = clone / "runs" / "world.n_robots=1"
+    assert status["world.n_robots=1"]["seconds"] == pytest.approx(sum(
+        np.median(sec) * len(sec) for sec in (run_folder.read_metrics(one / f"seed-{k}")[
+            "seconds"] for k in (0, 1))))
+    spec = importlib.util.spec_from_file_location(  # the command's --status prints it all
+        "experiment_script", Path(__file__).parents[1] / "scripts" / "experiment.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    script.print_status({"fig5": again})
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[:3] == ["  2 / 2 finished, 0 started  world.n_robots=1",
+                           "  1 / 2 finished, 1 started  world.n_robots=2", "3 / 4 runs finished"]
+    assert printed[3].startswith("about 0.0 h of generation time left in one process") and \
+        printed[3].endswith("ns per robot-step: fc (ga) " + str(round(1e9 * study_module.remaining(
+            status)["rates"]["fc (ga)"])))
+
+
+def test_remaining_time_is_each_kinds_rate_times_the_robot_steps_left():
+    """Hand-made: ant's finished runs took 10 s for 1e8 robot-steps (1e-7 s each), fc's 6 s
+    for 2e7 (3e-7); left: half an ant run of 1e8 (5 s), a whole fc run of 1e7 (3 s), and two
+    neat runs of 1e7 with no finished neat run, at the mean rate 2e-7 (4 s)."""
+    status = {"a": {"kind": "ant", "finished": 1, "robot_steps": 1e8, "seconds": 10.0,
+                    "left": 0.5},
+              "b": {"kind": "fc", "finished": 2, "robot_steps": 1e7, "seconds": 6.0, "left": 1},
+              "c": {"kind": "neat", "finished": 0, "robot_steps": 1e7, "seconds": 0, "left": 2}}
+    out = study_module.remaining(status)
+    assert out["rates"] == pytest.approx({"ant": 1e-7, "fc": 3e-7})
+    assert out["seconds"] == pytest.approx(5 + 3 + 4) and out["unmeasured"] == ["neat"]
+    assert study_module.remaining({"c": status["c"]})["seconds"] is None
 
 
 def test_a_scale_gives_each_experiment_its_seeds(tmp_path):

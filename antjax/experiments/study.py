@@ -33,6 +33,43 @@ from antjax.experiments.common import run_or_resume
 from antjax.stats import t95
 
 
+def robot_steps(config: RunConfig) -> int:
+    """Robot-steps one generation of a run of ``config`` simulates: P × S × T × its robots
+    (every count of hybrid training) — what a generation's time is proportional to on the
+    native engine (docs/performance.md)."""
+    robots = sum(config.evaluation.robot_counts) or config.world.n_robots
+    return config.ga.population * config.evaluation.scenarios * config.world.timesteps * robots
+
+
+def generation_seconds(folder: Path) -> float:
+    """A run's generation time: the median of the wall-clock seconds its generations logged
+    (``seconds`` of metrics.jsonl) times their number — the median, so that a run paused or
+    stopped mid-generation counts its typical generation, not the pause."""
+    seconds = run_folder.read_metrics(folder)["seconds"]
+    return float(np.median(seconds) * len(seconds)) if len(seconds) else 0.0
+
+
+def remaining(status: dict[str, dict]) -> dict:
+    """The generation time a study still needs, estimated from ``Study.status`` (folder →
+    its status): each kind's seconds per robot-step over its finished runs, times the
+    robot-steps its conditions have left; a kind with no finished run at the mean rate of
+    those that have (``unmeasured``). One process's seconds: with W workers the wall-clock
+    time is about 1/W of it. None without any finished run."""
+    spent: dict[str, list[float]] = {}
+    for s in status.values():
+        acc = spent.setdefault(s["kind"], [0.0, 0.0])
+        acc[0] += s["seconds"]
+        acc[1] += s["finished"] * s["robot_steps"]
+    rates = {kind: secs / steps for kind, (secs, steps) in spent.items() if steps > 0}
+    if not rates:
+        return {"seconds": None, "rates": {}, "unmeasured": sorted(spent)}
+    fallback = float(np.mean(list(rates.values())))
+    left = sum(s["left"] * s["robot_steps"] * rates.get(s["kind"], fallback)
+               for s in status.values())
+    return {"seconds": float(left), "rates": rates,
+            "unmeasured": sorted(k for k in spent if k not in rates)}
+
+
 @dataclass(frozen=True)
 class Scale:
     """How big a study is: seeds per condition, generations, config overrides on top of the
@@ -227,21 +264,33 @@ class Study:
                                          folder, self.generations(overrides)))
         cluster.evolve_on(self.client, list(jobs.values()), self.progress)
 
-    def status(self, conditions: list[list[str]]) -> dict[str, dict[str, int]]:
+    def status(self, conditions: list[list[str]]) -> dict[str, dict]:
         """How far the study's runs are, read from their folders (nothing is evolved or
         written): per condition folder (each once), its finished runs (all generations and an
-        exported champion), the runs started but not finished, and the seeds asked for."""
-        out: dict[str, dict[str, int]] = {}
+        exported champion), the runs started but not finished, the seeds asked for; and what
+        ``remaining`` estimates from: its controller and trainer (``kind``), the robot-steps
+        of one run (``robot_steps``), the runs' worth of generations still to evolve
+        (``left``) and the generation seconds of the finished runs (``seconds``)."""
+        out: dict[str, dict] = {}
         for overrides in conditions:
             folders = [self.folder(overrides, seed) for seed in range(self.seeds)]
             name = folders[0].parent.name
             if name in out:
                 continue
             generations = self.generations(overrides)
-            done = sum(run_folder.is_run(f) and run_folder.last_generation(f) >= generations
-                       and champions.exported_generation(f) is not None for f in folders)
-            started = sum(run_folder.is_run(f) for f in folders) - done
-            out[name] = {"finished": done, "started": started, "seeds": self.seeds}
+            finished = [run_folder.is_run(f) and run_folder.last_generation(f) >= generations
+                        and champions.exported_generation(f) is not None for f in folders]
+            logged = [run_folder.last_generation(f) + 1 if run_folder.is_run(f) else 0
+                      for f in folders]
+            config, started = self.config(overrides), sum(map(run_folder.is_run, folders))
+            out[name] = {
+                "finished": sum(finished), "started": started - sum(finished),
+                "seeds": self.seeds, "kind": f"{config.controller} ({config.trainer})",
+                "robot_steps": robot_steps(config) * (generations + 1),
+                "left": sum(0.0 if done else 1 - min(n, generations + 1) / (generations + 1)
+                            for done, n in zip(finished, logged, strict=True)),
+                "seconds": sum(generation_seconds(f) for f, done in zip(folders, finished,
+                                                                        strict=True) if done)}
         return out
 
     def _free_seeds_evolved(self, overrides: list[str]) -> list[int]:
