@@ -48,11 +48,12 @@ def _folders(tree) -> list[str]:
 
 
 def evolution_time(result: dict) -> dict:
-    """The runs behind ``result`` and their generation time (``study.generation_seconds``
-    summed over the runs)."""
+    """The runs behind ``result`` and their generation time: each run's
+    (``study.generation_seconds``, by folder, so the page can count a run that several
+    experiments share once) and their sum."""
     folders = sorted({f for f in _folders(result) if Path(f).is_dir()})
-    return {"runs": len(folders),
-            "seconds": float(sum(generation_seconds(Path(f)) for f in folders))}
+    per_run = {f: generation_seconds(Path(f)) for f in folders}
+    return {"runs": len(folders), "seconds": float(sum(per_run.values())), "per_run": per_run}
 
 
 def main(argv: list[str] | None = None) -> int:

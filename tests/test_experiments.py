@@ -600,6 +600,14 @@ def test_report_renders_the_experiments_json(study, tmp_path):
     runs = {f for c in fig5["conditions"].values() for f in c["folders"]}
     assert spent["runs"] == len(runs) == TINY.seeds * 2 and spent["seconds"] > 0
     assert f"Evolution: {len(runs)} runs" in out.read_text()
+    assert spent["per_run"] == {f: pytest.approx(study_module.generation_seconds(Path(f)))
+                                for f in sorted(runs)}
+    hours = tables.num(spent["seconds"] / 3600, 1)
+    assert f"In all, the page rests on {len(runs)} runs (a run several experiments share " \
+        f"counted once) and {hours} h" in out.read_text()
+    copied = json.loads((figures / "fig5_custom.json").read_text())
+    twice = report._budget({"fig5": copied, "fig10": copied})  # the same runs in two results
+    assert f"rests on {len(runs)} runs" in twice[-1]  # are counted once
     assert "![Fig. 5" in out.read_text() and tables.ci(fig5["conditions"]["1"]["fitness"]) in \
         out.read_text()
     # a result of an older definition of a named scale is left out and its copy removed

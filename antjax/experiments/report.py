@@ -54,6 +54,9 @@ def _tally(lines: list[str], seen: dict[str, str], title: str) -> tuple[list[str
 
 
 def _budget(results: dict) -> list[str]:
+    """The page's budget lines: the scale (seeds, generations, held-out scenarios, device),
+    what one run evaluates, and the runs behind the page with their generation time (each
+    run once, from the results' ``evolution.per_run``)."""
     any_r = next(iter(results.values()))
     b = any_r.get("budget", {})
     by_seeds: dict[int, list[str]] = {}
@@ -70,6 +73,12 @@ def _budget(results: dict) -> list[str]:
                      f"generations × S {b['scenarios']} = {per_run:,} episodes of "
                      f"{b['timesteps']} steps: {num(100 * per_run / PAPER_EPISODES_PER_RUN, 1)} "
                      f"% of a paper-size run ({PAPER_EPISODES_PER_RUN:,}).")
+    runs = {f: t for r in results.values() for f, t in r.get("evolution", {}).get(
+        "per_run", {}).items()}
+    if runs:
+        lines.append(f"In all, the page rests on {len(runs)} runs (a run several experiments "
+                     f"share counted once) and {num(sum(runs.values()) / 3600, 1)} h of their "
+                     "generation time (one process each).")
     return lines
 
 
