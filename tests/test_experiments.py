@@ -89,6 +89,11 @@ def test_paired_comparison_hand_worked():
     assert paired([1, -2, 3], [0, 0, 0])["p_sign_flip"] == 0.75
     with pytest.raises(ValueError, match="at least 2 pairs"):
         paired([1.0], [0.0])
+    # as the page prints it: 20 differences of one sign, t₁₉ huge and sign-flip p = 2 / 2²⁰
+    text = tables.pair(paired(np.arange(1.0, 21.0), np.zeros(20)))
+    assert text.endswith(", p < 0.001, sign-flip p < 0.001") and "0.000" not in text
+    assert [tables.p_value(p) for p in (0.0243, 0.0006, 0.0004, math.nan)] == [
+        "p = 0.024", "p = 0.001", "p < 0.001", "p = n/a"]
 
 
 def test_welch_hand_worked():
@@ -602,8 +607,11 @@ def test_report_renders_the_experiments_json(study, tmp_path):
     assert f"Evolution: {len(runs)} runs" in out.read_text()
     assert spent["per_run"] == {f: pytest.approx(study_module.generation_seconds(Path(f)))
                                 for f in sorted(runs)}
-    hours = tables.num(spent["seconds"] / 3600, 1)
-    assert f"In all, the page rests on {len(runs)} runs (a run several experiments share " \
+    every = {}  # the page's runs: those of every result copied (others ran in this process)
+    for copy in figures.glob("*_custom.json"):
+        every |= json.loads(copy.read_text())["evolution"]["per_run"]
+    hours = tables.num(sum(every.values()) / 3600, 1)
+    assert f"In all, the page rests on {len(every)} runs (a run several experiments share " \
         f"counted once) and {hours} h" in out.read_text()
     copied = json.loads((figures / "fig5_custom.json").read_text())
     twice = report._budget({"fig5": copied, "fig10": copied})  # the same runs in two results

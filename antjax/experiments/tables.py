@@ -30,8 +30,13 @@ def pair(d: dict | None) -> str:
     lo, hi = d["ci95"]
     sign = "+" if d["mean_difference"] >= 0 else ""
     return (f"{sign}{num(d['mean_difference'])} [{num(lo)}, {num(hi)}], "
-            f"t{_sub(d['df'])} = {num(d['t'], 2)}, p = {num(d['p_t'], 3)}, "
-            f"sign-flip p = {num(d['p_sign_flip'], 3)}")
+            f"t{_sub(d['df'])} = {num(d['t'], 2)}, {p_value(d['p_t'])}, "
+            f"sign-flip {p_value(d['p_sign_flip'])}")
+
+
+def p_value(p: float) -> str:
+    """``p = 0.024``, or ``p < 0.001`` below what three decimals show (never "p = 0.000")."""
+    return "p < 0.001" if p < 0.0005 else f"p = {num(p)}"
 
 
 def _sub(n: int) -> str:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from antjax.experiments.tables import num, vs
+from antjax.experiments.tables import num, p_value, vs
 from antjax.stats import fisher_exact, runs_to_separate, seeds_to_settle, t95, t_two_sided_p
 
 REPRODUCED, INCONCLUSIVE, CONTRADICTED = "reproduced", "inconclusive", "contradicted"
@@ -64,11 +64,11 @@ def proportion_verdict(k: tuple[int, int], j: tuple[int, int]) -> tuple[str, str
     p = fisher_exact(k[0], k[1], j[0], j[1])
     more = k[0] / k[1] > j[0] / j[1]
     if p < ALPHA:
-        return ((REPRODUCED, f"more often; Fisher's exact p = {num(p)}", p) if more else
-                (CONTRADICTED, f"less often; Fisher's exact p = {num(p)}", p))
+        return ((REPRODUCED, f"more often; Fisher's exact {p_value(p)}", p) if more else
+                (CONTRADICTED, f"less often; Fisher's exact {p_value(p)}", p))
     need = runs_to_separate(*k, *j)
-    return (INCONCLUSIVE, f"{'more' if more else 'not more'} often, Fisher's exact p = "
-            f"{num(p)}; " + (f"about {need} runs each would settle it at these proportions"
+    return (INCONCLUSIVE, f"{'more' if more else 'not more'} often, Fisher's exact "
+            f"{p_value(p)}; " + (f"about {need} runs each would settle it at these proportions"
                              if need else "no number of runs settles equal proportions"), p)
 
 
