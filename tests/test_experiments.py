@@ -292,15 +292,16 @@ def test_snapshots_mark_handoffs_of_the_best_champion(study, monkeypatch):
 def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
     s, _ = study
     hybrids = scalability._hybrids(s)
-    assert list(hybrids) == ["hybrid mean 1+2", "hybrid min 1+2", "hybrid greedy-normalised 1+2"]
+    assert list(hybrids) == ["hybrid mean 1+2", "hybrid min 1+2",
+                             "hybrid designer-normalised 1+2"]
     # one hybrid evolved (each is a run like any other; evolving all three adds only time)
-    normalised = "hybrid greedy-normalised 1+2"
+    normalised = "hybrid designer-normalised 1+2"
     monkeypatch.setattr(scalability, "_hybrids", lambda study: {normalised: hybrids[normalised]})
     r = _run_checking_conditions("fig8", s, monkeypatch)
     assert list(r["trained"]) == ["1", "2", normalised]
     assert set(r["hybrid_vs_specialist"]) == {normalised}
-    row, greedy_at = r["trained"][normalised], r["greedy"]
-    worst = [min(row[m]["per_run"][i] / max(greedy_at[m]["mean"], 1e-3) for m in ("1", "2"))
+    row, designer_at = r["trained"][normalised], r["baselines"]["basis"]["designer"]
+    worst = [min(row[m]["per_run"][i] / max(designer_at[m]["mean"], 1e-3) for m in ("1", "2"))
              for i in range(TINY.seeds)]
     assert r["scalability"]["basis"][normalised]["per_run"] == pytest.approx(worst)
     assert r["hybrid_choice"] == {"chosen": normalised,
@@ -315,10 +316,10 @@ def test_scalability_rows_hybrids_and_paired_claims(study, monkeypatch):
              for k in range(TINY.seeds)]))
     assert f"chosen: **{normalised}**" in "\n".join(scalability.section(r))
     weighted = s.config(hybrids[normalised])
-    greedy = [s.baseline("greedy", [f"world.n_robots={n}"], 0)["fitness"]["mean"]
-              for n in (1, 2)]
+    designer = [s.baseline("designer", [f"world.n_robots={n}"], 0)["fitness"]["mean"]
+                for n in (1, 2)]
     assert weighted.evaluation.robot_weights == pytest.approx(
-        [1 / max(g, 1e-3) for g in greedy], rel=5e-3)
+        [1 / max(g, 1e-3) for g in designer], rel=5e-3)
     assert s.config(hybrids["hybrid min 1+2"]).evaluation.robot_combine == "min"
     two, one = r["trained"]["2"]["1"]["per_run"], r["trained"]["1"]["1"]["per_run"]
     claim = r["trained_n_alone_vs_trained_1"]["basis"]["2"]

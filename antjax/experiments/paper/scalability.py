@@ -40,16 +40,17 @@ TRAINED = {  # a result's trained kind → its title, the world of its baselines
 def _hybrids(study: Study) -> dict[str, list[str]]:
     """The hybrid trainings on the fewest and most robots: the equal-weight mean over the two
     counts (the paper's), the minimum, and the mean of each count's fitness divided by the
-    greedy baseline's at that count (so the one-robot term weighs as much as it is hard)."""
+    designer's at that count (so the one-robot term weighs as much as it is hard; the
+    designer's means on seed 0's held-out scenarios, as the scalability's reference)."""
     lo, hi = min(settings.ROBOTS), max(settings.ROBOTS)
     both = [f"world.n_robots={hi}", f"evaluation.robot_counts=[{lo}, {hi}]"]
-    greedy = [study.baseline("greedy", settings.robots(n), 0)["fitness"]["mean"]
-              for n in (lo, hi)]
-    weights = ", ".join(f"{_significant(1 / max(g, 1e-3))}" for g in greedy)
+    designer = [study.baseline(DESIGNER, settings.robots(n), 0)["fitness"]["mean"]
+                for n in (lo, hi)]
+    weights = ", ".join(f"{_significant(1 / max(g, 1e-3))}" for g in designer)
     return {f"{HYBRID} mean {lo}+{hi}": both,
             f"{HYBRID} min {lo}+{hi}": [*both, 'evaluation.robot_combine="min"'],
-            f"{HYBRID} greedy-normalised {lo}+{hi}": [*both,
-                                                      f"evaluation.robot_weights=[{weights}]"]}
+            f"{HYBRID} designer-normalised {lo}+{hi}": [*both,
+                                                        f"evaluation.robot_weights=[{weights}]"]}
 
 
 def _significant(x: float, digits: int = 3) -> float:
