@@ -1161,7 +1161,10 @@ def test_status_counts_finished_and_started_runs_without_evolving(study, tmp_pat
                                                                   capsys):
     s, _ = study
     clone = _committed_copy(s.out, tmp_path / "clone")
-    (clone / "runs" / "world.n_robots=2" / "seed-1" / "champion.npz").unlink()  # not finished
+    cut = clone / "runs" / "world.n_robots=2" / "seed-1"
+    (cut / "champion.npz").unlink()  # not finished, and only its generation 0 of 0..1 logged
+    metrics = cut / "metrics.jsonl"
+    metrics.write_text(metrics.read_text().splitlines(keepends=True)[0])
     monkeypatch.setattr(run_module, "start", None)  # evolving anything would fail
     again = Study(clone, TINY, config=None, progress=None)
     conditions = registry.EXPERIMENTS["fig5"].conditions(again)
@@ -1170,10 +1173,10 @@ def test_status_counts_finished_and_started_runs_without_evolving(study, tmp_pat
             for name, s in status.items()} == {  # each folder once
         "world.n_robots=1": {"finished": 2, "started": 0, "seeds": 2},
         "world.n_robots=2": {"finished": 1, "started": 1, "seeds": 2}}
-    # P 4 × S 2 × T 12 × robots × (1 + 1) generations; seed 1 of 2 robots logged both of its
-    # generations (only its champion is missing), so no generations are left
+    # P 4 × S 2 × T 12 × robots × (1 + 1) generations; seed 1 of 2 robots has 1 of its 2
+    # generations left: half a run
     assert [s["robot_steps"] for s in status.values()] == [4 * 2 * 12 * n * 2 for n in (1, 2)]
-    assert [s["left"] for s in status.values()] == [0, 0] and status["world.n_robots=1"][
+    assert [s["left"] for s in status.values()] == [0, 0.5] and status["world.n_robots=1"][
         "kind"] == "fc (ga)"
     one = clone / "runs" / "world.n_robots=1"
     assert status["world.n_robots=1"]["seconds"] == pytest.approx(sum(
@@ -1187,7 +1190,11 @@ def test_status_counts_finished_and_started_runs_without_evolving(study, tmp_pat
     printed = capsys.readouterr().out.splitlines()
     assert printed[:3] == ["  2 / 2 finished, 0 started  world.n_robots=1",
                            "  1 / 2 finished, 1 started  world.n_robots=2", "3 / 4 runs finished"]
-    assert printed[3].startswith("about 0.0 h of generation time left in one process") and \
+    left = 0.5 * status["world.n_robots=2"]["robot_steps"] * study_module.remaining(status)[
+        "rates"]["fc (ga)"]
+    assert study_module.remaining(status)["seconds"] == pytest.approx(left) and left > 0
+    assert printed[3].startswith(f"about {left / 3600:.1f} h of generation time left in one "
+                                 "process") and \
         printed[3].endswith("ns per robot-step: fc (ga) " + str(round(1e9 * study_module.remaining(
             status)["rates"]["fc (ga)"])))
 
