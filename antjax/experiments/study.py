@@ -278,11 +278,12 @@ class Study:
             if name in out:
                 continue
             generations = self.generations(overrides)
-            finished = [run_folder.is_run(f) and run_folder.last_generation(f) >= generations
-                        and champions.exported_generation(f) is not None for f in folders]
-            logged = [run_folder.last_generation(f) + 1 if run_folder.is_run(f) else 0
-                      for f in folders]
-            config, started = self.config(overrides), sum(map(run_folder.is_run, folders))
+            runs = [run_folder.is_run(f) for f in folders]
+            logged = [run_folder.last_generation(f) + 1 if run else 0  # generations logged
+                      for f, run in zip(folders, runs, strict=True)]
+            finished = [n > generations and champions.exported_generation(f) is not None
+                        for f, n in zip(folders, logged, strict=True)]
+            config, started = self.config(overrides), sum(runs)
             out[name] = {
                 "finished": sum(finished), "started": started - sum(finished),
                 "seeds": self.seeds, "kind": f"{config.controller} ({config.trainer})",
