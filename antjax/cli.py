@@ -205,7 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
     ev.add_argument("--out", help="run folder (default runs/CONFIG-NAME)")
     ev.add_argument("--generations", type=int, help="the run's total number of generations")
-    ev.add_argument("--force", action="store_true", help="resume with a changed config")
+    ev.add_argument("--force", action="store_true",
+                    help="resume with a changed config, or by code other than the run's "
+                         "(its code.json)")
     ev.add_argument("--dry-run", action="store_true", help="print shapes, memory estimate, "
                     "chunking and engine as JSON; run nothing, write nothing")
     ev.add_argument("--no-render", action="store_true", help="skip the champion's GIF")

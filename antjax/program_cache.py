@@ -40,10 +40,9 @@ import jax
 import numpy as np
 from jax import export
 
-from antjax import compilation_cache
+from antjax import compilation_cache, provenance
 
 ENTRY_VERSION = 1
-PACKAGE = Path(__file__).resolve().parent
 _EXPORT_ERRORS = (ValueError, TypeError, NotImplementedError, ImportError)
 
 
@@ -64,9 +63,7 @@ def folder() -> Path | None:
 @functools.cache
 def code_digest() -> str:
     """SHA-256 of the antjax sources and the versions of the libraries that trace them."""
-    h = hashlib.sha256()
-    for path in sorted(PACKAGE.rglob("*.py")):
-        h.update(str(path.relative_to(PACKAGE)).encode() + b"\0" + path.read_bytes() + b"\0")
+    h = hashlib.sha256(provenance.source_digest().encode() + b"\0")
     for lib in ("jax", "jaxlib", "numpy"):
         h.update(f"{lib}={importlib.metadata.version(lib)}\0".encode())
     return h.hexdigest()

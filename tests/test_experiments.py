@@ -1128,20 +1128,6 @@ def test_a_committed_study_gives_the_same_results_without_evolving(study, tmp_pa
             == json.dumps(result, sort_keys=True).replace(str(s.out), str(clone)))
 
 
-def test_recorded_bits_name_the_golden_files(tmp_path):
-    golden = tmp_path / "golden"
-    golden.mkdir()
-    assert study_module.recorded_bits(golden) is None
-    (golden / "a.jsonl").write_text('{"best": 0.5}\n')
-    bits = study_module.recorded_bits(golden)
-    (golden / "a.jsonl").write_text('{"best": 0.25}\n')
-    assert study_module.recorded_bits(golden) not in (None, bits)
-    (golden / "a.jsonl").write_text('{"best": 0.5}\n')
-    (golden / "b.jsonl").write_text("")
-    assert study_module.recorded_bits(golden) != bits  # one more case: other bits
-    assert len(study_module.recorded_bits()) == 64  # the source tree's own golden files
-
-
 def test_a_study_refuses_a_folder_of_code_with_other_bits(tmp_path, monkeypatch):
     out, ours, theirs = tmp_path / "out", "a" * 64, "b" * 64
     study_module.check_bits(out, ours, write=False)

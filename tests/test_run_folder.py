@@ -18,9 +18,9 @@ import orbax.checkpoint as ocp
 import pytest
 from tiny import TINY
 
-from antjax import cli, startup
+from antjax import cli, provenance, startup
 from antjax.config import load_run, to_toml
-from antjax.evolve import champion, checkpoint, loop
+from antjax.evolve import champion, checkpoint, code_record, loop
 from antjax.evolve import folder as run_folder
 from antjax.evolve import run as runs
 from antjax.evolve.checkpoint import CheckpointStore
@@ -201,6 +201,62 @@ def test_a_forced_override_is_written_once_the_checkpoint_restored(done, tmp_pat
     folder = copy(done, tmp_path)
     runs.resume(folder, 3, ["ga.p_crossover=0.5"], force=True, progress=None)
     assert runs.read_config(folder).ga.p_crossover == 0.5
+
+
+# --- which code made the run (antjax.evolve.code_record) -----------------------------------
+
+def other_code(monkeypatch, **change) -> dict:
+    """This process seen as running other code: its provenance record with ``change``."""
+    other = provenance.record() | change
+    monkeypatch.setattr(provenance, "record", lambda: other)
+    return other
+
+
+def test_a_run_records_the_code_that_made_it(done):
+    assert code_record.segments(done) == [{"from_generation": 0, **provenance.record()}]
+
+
+def test_a_resume_by_other_code_is_refused_and_changes_nothing(done, tmp_path, monkeypatch,
+                                                               capsys):
+    folder = copy(done, tmp_path)
+    before = files(folder)
+    numba = provenance.record()["libraries"]["numba"]
+    other_code(monkeypatch, libraries=provenance.record()["libraries"] | {"numba": "0.1.0"})
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "4",
+                     "--no-render"]) == 2
+    one_error_line(capsys, "was evolved by other code", f"numba {numba} → 0.1.0",
+                   "code.json", "must not mix code versions", "--force")
+    assert files(folder) == before
+    assert not run_folder.lock_path(folder).exists()
+
+
+def test_a_forced_resume_by_other_code_records_from_which_generation(done, tmp_path,
+                                                                    monkeypatch):
+    folder = copy(done, tmp_path)
+    first = code_record.segments(folder)
+    other = other_code(monkeypatch, recorded_bits="b" * 64)
+    runs.resume(folder, 4, force=True, progress=None)
+    assert code_record.segments(folder) == [*first, {"from_generation": 4, **other}]
+    runs.resume(folder, 5, progress=None)  # the code of the last generations: not refused
+    assert code_record.segments(folder) == [*first, {"from_generation": 4, **other}]
+
+
+def test_a_folder_without_a_code_record_gets_one_at_its_resume(done, tmp_path):
+    folder = copy(done, tmp_path)
+    (folder / code_record.CODE_FILE).unlink()
+    runs.resume(folder, 3, progress=None)  # nothing left to make: nothing recorded
+    assert code_record.segments(folder) == []
+    runs.resume(folder, 4, progress=None)
+    assert code_record.segments(folder) == [{"from_generation": 4, **provenance.record()}]
+
+
+def test_a_torn_code_record_is_one_line_naming_it(done, tmp_path, capsys):
+    folder = copy(done, tmp_path)
+    (folder / code_record.CODE_FILE).write_text('{"segm')
+    before = files(folder)
+    assert cli.main(["evolve", "--resume", str(folder), "--generations", "4"]) == 2
+    one_error_line(capsys, "code.json is not a code record", "remove it")
+    assert files(folder) == before
 
 
 # --- item 5: interrupts --------------------------------------------------------------------

@@ -3,6 +3,7 @@
 A run folder holds::
 
     config.toml       the resolved config (every value, defaults included)
+    code.json         which code made which generations (:mod:`antjax.evolve.code_record`)
     metrics.jsonl     one JSON line per generation (0 = the initial population)
     checkpoints/      the algorithm's checkpoints (orbax steps: arrays for GA / ES, JSON for NEAT)
                       every ga.checkpoint_every generations, at the end, and on SIGINT / SIGTERM

@@ -22,7 +22,7 @@ import jax
 
 from antjax.config import RunConfig
 from antjax.engine import memory
-from antjax.evolve import processes
+from antjax.evolve import code_record, processes
 from antjax.evolve.checkpoint import check_directory
 from antjax.evolve.folder import (
     CHECKPOINTS,
@@ -98,6 +98,7 @@ def start(run: RunConfig, folder: str | Path, generations: int | None = None,
         r = None
         try:
             write_config(folder, run)
+            code_record.start(folder)
             r = _run_of(folder, run, algorithm)
             return r.start(run.ga.generations, progress, on_stop)
         except BaseException:
@@ -113,7 +114,7 @@ def _remove_new_run(folder: Path, created: bool) -> None:
     if created:
         shutil.rmtree(folder, ignore_errors=True)
         return
-    for name in (CONFIG_FILE, METRICS_FILE):
+    for name in (CONFIG_FILE, METRICS_FILE, code_record.CODE_FILE):
         (folder / name).unlink(missing_ok=True)
     shutil.rmtree(folder / CHECKPOINTS, ignore_errors=True)
 
@@ -147,10 +148,13 @@ def resume(folder: str | Path, generations: int | None = None, overrides: list[s
     """Continue a run from its newest readable checkpoint until it has ``generations``
     (default: its configured total); returns its final state. ``config.toml`` is rewritten
     (new total, forced overrides) only once the checkpoint has been restored; a total below
-    the generations already done is refused."""
+    the generations already done is refused. Code other than the one that made the run's
+    last generations is refused unless ``force`` (:mod:`antjax.evolve.code_record`, which
+    then records from which generation this code runs)."""
     saved = read_config(folder)
     run = _with_generations(read_config(folder, overrides, force), generations)
     algorithm = _checked_algorithm(run)
+    code_record.check_resume(folder, force)
     if run != _with_generations(saved, run.ga.generations):  # forced overrides
         _check_same_state(make_algorithm(saved), algorithm)
     writer = processes.is_writer()  # the other processes of a run only read the folder
@@ -165,4 +169,6 @@ def resume(folder: str | Path, generations: int | None = None, overrides: list[s
                              f"generations {folder} has done: give at least {done}")
         if run != saved and writer:
             write_config(folder, run)
+        if writer and run.ga.generations > done:
+            code_record.continue_from(folder, done + 1)
         return r.continue_from(state, run.ga.generations, progress, on_stop)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import hashlib
 import json
 import sys
 from dataclasses import dataclass
@@ -30,6 +29,7 @@ from antjax.evolve import folder as run_folder
 from antjax.evolve.baseline import evaluate_baseline
 from antjax.evolve.folder import NOT_IDENTITY, Busy
 from antjax.experiments.common import run_or_resume
+from antjax.provenance import recorded_bits
 from antjax.stats import t95
 
 
@@ -104,23 +104,8 @@ SCALES = {
 }
 
 
-# The golden metrics of the byte-identity test (tests/test_golden.py): every change that
-# alters an evolution run's bits must regenerate them, so their digest names the bits a
-# study's runs were made with.
-GOLDEN = Path(__file__).resolve().parents[2] / "tests" / "golden"
+# The study folder's record of the recorded bits (antjax.provenance) its runs were made with.
 BITS_FILE = "bits.json"
-
-
-def recorded_bits(golden: Path = GOLDEN) -> str | None:
-    """sha256 over the golden metrics files (``tests/golden/*.jsonl``, names and bytes) of the
-    source tree antjax runs from; None when it runs without that tree's tests."""
-    files = sorted(golden.glob("*.jsonl"))
-    if not files:
-        return None
-    h = hashlib.sha256()
-    for f in files:
-        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
-    return h.hexdigest()
 
 
 def check_bits(out: Path, bits: str | None, write: bool) -> None:
