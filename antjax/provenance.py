@@ -11,7 +11,8 @@ one run of two. Three things decide a run's bits besides its config:
   it is then named by the SHA-256 of its sources (every module, names and bytes), which any
   edit changes.
 * the libraries that compute the bits (``LIBRARIES``: JAX and XLA, NumPy, numba's kernels,
-  optax's ES, neat-python's breeding), by version;
+  optax's ES, neat-python's breeding), by version; a new dependency that computes any of a
+  run's bits belongs there;
 * Python (major.minor: neat-python draws with its ``random``).
 
 ``record()`` is this process's; ``differences`` says what two records disagree on.
