@@ -40,15 +40,22 @@ from antjax.experiments.study import SCALES, Study, remaining
 
 
 def print_status(views: dict) -> None:
-    """Finished runs per condition folder of the experiments (name: its study view); a
-    folder shared by experiments counts with the most seeds any of them asks for."""
-    status = {}
+    """Finished runs per condition folder of the experiments (name: its study view), then
+    per experiment with whether its summary (OUT/NAME.json) is written; a folder shared by
+    experiments counts with the most seeds any of them asks for."""
+    status, experiments = {}, []
     for name, view in views.items():
-        for folder, s in view.status(EXPERIMENTS[name].conditions(view)).items():
+        mine = view.status(EXPERIMENTS[name].conditions(view))
+        for folder, s in mine.items():
             if s["seeds"] >= status.get(folder, s)["seeds"]:
                 status[folder] = s
+        summary = view.out / f"{name}.json"
+        experiments.append(f"{name}: {sum(s['finished'] for s in mine.values())} / "
+                           f"{sum(s['seeds'] for s in mine.values())} runs finished; {summary} "
+                           + ("written" if summary.exists() else "not written yet"))
     for folder, s in status.items():
         print(f"{s['finished']:3d} / {s['seeds']} finished, {s['started']} started  {folder}")
+    print("\n".join(experiments))
     done = sum(s["finished"] for s in status.values())
     print(f"{done} / {sum(s['seeds'] for s in status.values())} runs finished")
     left = remaining(status)

@@ -1174,14 +1174,19 @@ def test_status_counts_finished_and_started_runs_without_evolving(study, tmp_pat
     spec.loader.exec_module(script)
     script.print_status({"fig5": again})
     printed = capsys.readouterr().out.splitlines()
-    assert printed[:3] == ["  2 / 2 finished, 0 started  world.n_robots=1",
-                           "  1 / 2 finished, 1 started  world.n_robots=2", "3 / 4 runs finished"]
+    assert printed[:4] == ["  2 / 2 finished, 0 started  world.n_robots=1",
+                           "  1 / 2 finished, 1 started  world.n_robots=2",
+                           f"fig5: 3 / 4 runs finished; {clone / 'fig5.json'} written",
+                           "3 / 4 runs finished"]
+    (clone / "fig5.json").unlink()
+    script.print_status({"fig5": again})
+    assert capsys.readouterr().out.splitlines()[2].endswith("fig5.json not written yet")
     left = 0.5 * status["world.n_robots=2"]["robot_steps"] * study_module.remaining(status)[
         "rates"]["fc (ga)"]
     assert study_module.remaining(status)["seconds"] == pytest.approx(left) and left > 0
-    assert printed[3].startswith(f"about {left / 3600:.1f} h of generation time left in one "
+    assert printed[4].startswith(f"about {left / 3600:.1f} h of generation time left in one "
                                  "process") and \
-        printed[3].endswith("ns per robot-step: fc (ga) " + str(round(1e9 * study_module.remaining(
+        printed[4].endswith("ns per robot-step: fc (ga) " + str(round(1e9 * study_module.remaining(
             status)["rates"]["fc (ga)"])))
 
 
