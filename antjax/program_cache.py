@@ -17,8 +17,10 @@ A stored program is used only for exactly the same computation. Its key is a SHA
   field; an object that cannot be described so is not cached;
 - the arguments: their tree structure, shapes, dtypes and weak types.
 
-Calls whose arguments span several devices (a sharded population) and functions that cannot
-be exported (the native engine's host callbacks) are jitted as usual. Nothing of this changes a
+Calls whose arguments span several devices (a sharded population) are jitted as usual, and so
+are functions that cannot be exported (the native engine's host callbacks), but their jitted
+call is kept in the process for the next callee with the same key: a study's worker then
+traces and compiles a condition's native ``score`` once, not once per run. Nothing of this changes a
 result (``tests/test_program_cache.py``: the same bits with and without it); it is on wherever
 the compilation cache is, in ``<compilation cache>/programs``, and off with it
 (``ANTJAX_COMPILATION_CACHE=off``). A function patched at run time (a test's monkeypatch) is
@@ -27,6 +29,7 @@ not part of the key: the test suite runs with the program cache off.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import functools
 import hashlib
@@ -211,6 +214,24 @@ def key(fn, args) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+# Programs that cannot be stored (the native engine's host callbacks), by key: the jitted call
+# of the first callee with that key, kept for equal callees in this process (the runs of a
+# study's worker share one config but for the seed), so that a later one skips its tracing and
+# XLA's compilation too (XLA's cache does not keep programs with host callbacks). The newest
+# UNSTORABLE_KEPT, least recently used dropped first.
+_unstorable: collections.OrderedDict[str, object] = collections.OrderedDict()
+UNSTORABLE_KEPT = 16
+
+
+def _kept_unstorable(k: str, fn):
+    """The jitted call kept for key ``k``, made from ``fn`` when there is none yet."""
+    jitted = _unstorable.pop(k, None) or jax.jit(fn)
+    _unstorable[k] = jitted
+    while len(_unstorable) > UNSTORABLE_KEPT:
+        _unstorable.popitem(last=False)
+    return jitted
+
+
 class Program:
     """``jax.jit(fn)``, with the traced program taken from and kept in :func:`folder`."""
 
@@ -224,9 +245,12 @@ class Program:
         if where is None or not _single_device(args):
             return jax.jit(self.fn)
         try:
-            path = where / f"{key(self.fn, args)}.bin"
+            k = key(self.fn, args)
         except Uncacheable:
             return jax.jit(self.fn)
+        if k in _unstorable:
+            return _kept_unstorable(k, self.fn)
+        path = where / f"{k}.bin"
         exported = _load(path)
         if exported is not None:
             self.loaded += 1
@@ -234,7 +258,7 @@ class Program:
             try:
                 exported = _store(self.fn, args, path)
             except (*_EXPORT_ERRORS, Uncacheable, OSError):
-                return jax.jit(self.fn)
+                return _kept_unstorable(k, self.fn)
         return jax.jit(exported.call)
 
     def jitted(self, *args):

@@ -9,6 +9,8 @@ and ``engines:end`` markers of docs/performance.md.
         --out docs/benchmarks/generation_neat.json
     python scripts/benchmark_world.py --out docs/benchmarks/world.json
     python scripts/benchmark_startup.py --out docs/benchmarks/startup.json
+    (cd CHECKOUT-OF-e519d46 && python /path/to/benchmark_startup.py \
+        --out docs/benchmarks/startup_before_keep.json)
     python scripts/benchmark_compile.py --repeats 3 --out docs/benchmarks/compile.json
     python scripts/benchmark_compile.py --repeats 3 --set evaluation.robot_unroll=4 \
         --label "robot loop unrolled 4" --out docs/benchmarks/compile_robot_unroll_4.json
@@ -24,8 +26,11 @@ and ``engines:end`` markers of docs/performance.md.
     python scripts/benchmark_c_twin.py --repeats 9 --out docs/benchmarks/c_twin.json
     python scripts/perf_report.py
 
-``generation_native_before.json`` is that last ``benchmark.py`` command run on the commit before
-this sitting's engine work (3748112), in the same session as
+``startup_before_keep.json`` is today's ``benchmark_startup.py`` run in a checkout of e519d46,
+the commit before the native ``score`` was kept in the process (``antjax.program_cache``),
+so that its probes import that code. ``generation_native_before.json`` is that last
+``benchmark.py`` command run on the commit before an earlier sitting's engine work (3748112),
+in the same session as
 ``generation_native_now.json``, so the two compare on one machine.
 ``compile_before.json`` is ``benchmark_compile.py --source`` of the commit before the compile
 work (an export of it); ``compile_robot_unroll_4.json`` and ``world_robot_unroll_4.json`` the
@@ -154,6 +159,14 @@ def targets(g: dict | None, w: dict | None, s: dict | None,
         rows += [("first use, fresh environment (numba compiles)", "≤ 20 s",
                   f"{s['fresh_compile_s']:.1f} s", s),
                  ("later processes (numba cache)", "≤ 3 s", f"{s['cached_load_s']:.2f} s", s)]
+        if "runs_in_one_process" in s:
+            r, kept = s["runs_in_one_process"], _load("startup_before_keep")
+            before = (f"; before the native score was kept in the process: "
+                      f"{kept['runs_in_one_process']['later_start_s']:.1f} s" if kept else "")
+            rows.append(("a later run started in the same process (a study's worker), paper "
+                         "config, native: to its scored generation 0", "–",
+                         f"{r['later_start_s']:.1f} s (the process's first run: "
+                         f"{r['start_s'][0]:.1f} s{before})", s))
     if c:
         rows += [("JAX engine: paper generation compiles in", "≤ 10 s",
                   _stat(c["cold_compile_s"]), c),

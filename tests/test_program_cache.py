@@ -24,8 +24,9 @@ SMALL = ['evaluation.engine="jax"', 'controller="fc"', "ga.population=6", "evalu
 
 @pytest.fixture
 def store(tmp_path, monkeypatch):
-    """An empty program folder for the test."""
+    """An empty program folder for the test (and none of the process's kept programs)."""
     monkeypatch.setattr(program_cache, "folder", lambda: tmp_path)
+    monkeypatch.setattr(program_cache, "_unstorable", type(program_cache._unstorable)())
     return tmp_path
 
 
@@ -110,13 +111,27 @@ def test_unreadable_and_foreign_entries_are_ignored(store):
     assert torn.loaded == 0
 
 
-def test_the_native_engine_falls_back_to_jit(store):
-    """Its host callback cannot be exported: the call is jitted and nothing stored for it."""
-    alg = make_algorithm(load_run(None, [*SMALL, 'evaluation.engine="native"']))
+def test_the_native_engine_falls_back_to_jit_kept_for_equal_runs(store, monkeypatch):
+    """Its host callback cannot be exported: the call is jitted and nothing stored for it, but
+    the jitted call is kept for the next equal callee in this process (another seed's run of
+    the same config), not for one that differs, and the oldest goes when too many are kept."""
+    native = [*SMALL, 'evaluation.engine="native"']
+    alg = make_algorithm(load_run(None, native))
     population, pending = jax.jit(alg.ask_init)(jax.random.key(4))
-    want = jax.jit(alg.score)(population, pending.scenarios)
-    assert_trees_equal(want, Program(alg.score)(population, pending.scenarios), "native")
+    args = (population, pending.scenarios)
+    want = jax.jit(alg.score)(*args)
+    first = Program(alg.score)
+    assert_trees_equal(want, first(*args), "native")
     assert not list(store.glob("*.bin"))
+    other_seed = Program(make_algorithm(load_run(None, [*native, "seed=7"])).score)
+    assert other_seed.jitted(*args) is first.jitted(*args)
+    assert_trees_equal(want, other_seed(*args), "native, kept")
+    longer = Program(make_algorithm(load_run(None, [*native, "world.timesteps=21"])).score)
+    assert longer.jitted(*args) is not first.jitted(*args)
+    monkeypatch.setattr(program_cache, "UNSTORABLE_KEPT", 1)  # the longer run's is newer
+    shorter = Program(make_algorithm(load_run(None, [*native, "world.timesteps=19"])).score)
+    assert shorter.jitted(*args) is not first.jitted(*args)
+    assert Program(alg.score).jitted(*args) is not first.jitted(*args)  # dropped: made anew
 
 
 def test_off_with_the_compilation_cache(monkeypatch):
