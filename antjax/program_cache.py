@@ -20,9 +20,9 @@ A stored program is used only for exactly the same computation. Its key is a SHA
 Calls whose arguments span several devices (a sharded population) are jitted as usual, and so
 are functions that cannot be exported (the native engine's host callbacks), but their jitted
 call is kept in the process for the next callee with the same key: a study's worker then
-traces and compiles a condition's native ``score`` once, not once per run. Nothing of this changes a
-result (``tests/test_program_cache.py``: the same bits with and without it); it is on wherever
-the compilation cache is, in ``<compilation cache>/programs``, and off with it
+traces and compiles a condition's native ``score`` once, not once per run. Nothing of this
+changes a result (``tests/test_program_cache.py``: the same bits with and without it); it is
+on wherever the compilation cache is, in ``<compilation cache>/programs``, and off with it
 (``ANTJAX_COMPILATION_CACHE=off``). A function patched at run time (a test's monkeypatch) is
 not part of the key: the test suite runs with the program cache off.
 """
