@@ -33,7 +33,6 @@ import collections
 import dataclasses
 import functools
 import hashlib
-import importlib.metadata
 import json
 import os
 import sys
@@ -67,8 +66,8 @@ def folder() -> Path | None:
 def code_digest() -> str:
     """SHA-256 of the antjax sources and the versions of the libraries that trace them."""
     h = hashlib.sha256(provenance.source_digest().encode() + b"\0")
-    for lib in ("jax", "jaxlib", "numpy"):
-        h.update(f"{lib}={importlib.metadata.version(lib)}\0".encode())
+    for lib, version in provenance.library_versions(("jax", "jaxlib", "numpy")).items():
+        h.update(f"{lib}={version}\0".encode())
     return h.hexdigest()
 
 

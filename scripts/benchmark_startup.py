@@ -48,6 +48,7 @@ print(json.dumps({"imports_and_jax_s": t1 - t0, "first_native_call_s": t2 - t1})
 """
 
 
+RUNS_CONFIG = "configs/paper.toml"
 RUNS = r"""
 import json, sys, tempfile, time
 from pathlib import Path
@@ -56,7 +57,7 @@ from antjax.evolve import run as runs
 seconds = []
 with tempfile.TemporaryDirectory() as tmp:
     for seed in range(int(sys.argv[1])):
-        run = load_run("configs/paper.toml", [f"seed={seed}", 'evaluation.engine="native"'])
+        run = load_run(sys.argv[2], [f"seed={seed}", 'evaluation.engine="native"'])
         t0 = time.perf_counter()
         runs.start(run, Path(tmp) / f"seed-{seed}", 0, progress=None)
         seconds.append(time.perf_counter() - t0)
@@ -81,12 +82,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as xdg:
         fresh = probe(cache)
         later = [probe(cache) for _ in range(args.repeats)]
-        in_one = probe(cache, RUNS, str(args.runs), env={"XDG_CACHE_HOME": xdg,
-                                                         "ANTJAX_COMPILATION_CACHE": "on"})
+        in_one = probe(cache, RUNS, str(args.runs), RUNS_CONFIG,
+                       env={"XDG_CACHE_HOME": xdg, "ANTJAX_COMPILATION_CACHE": "on"})
     emit({"benchmark": "startup", "machine": machine(), "fresh": fresh, "cached": later,
           "fresh_compile_s": fresh["first_native_call_s"],
           "cached_load_s": min(r["first_native_call_s"] for r in later),
-          "runs_in_one_process": {"config": "configs/paper.toml", **in_one,
+          "runs_in_one_process": {"config": RUNS_CONFIG, **in_one,
                                   "later_start_s": min(in_one["start_s"][1:])}}, args.out)
 
 

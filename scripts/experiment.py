@@ -35,7 +35,7 @@ import sys
 
 from antjax.experiments import cluster
 from antjax.experiments.common import script_exit_code
-from antjax.experiments.registry import EXPERIMENTS, run_experiment
+from antjax.experiments.registry import EXPERIMENTS, run_experiment, summary_path
 from antjax.experiments.study import SCALES, Study, remaining
 
 
@@ -49,7 +49,7 @@ def print_status(views: dict) -> None:
         for folder, s in mine.items():
             if s["seeds"] >= status.get(folder, s)["seeds"]:
                 status[folder] = s
-        summary = view.out / f"{name}.json"
+        summary = summary_path(view.out, name)
         experiments.append(f"{name}: {sum(s['finished'] for s in mine.values())} / "
                            f"{sum(s['seeds'] for s in mine.values())} runs finished; {summary} "
                            + ("written" if summary.exists() else "not written yet"))
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
                 view.evolve(EXPERIMENTS[name].conditions(view))
             for name in names:
                 run_experiment(name, study)
-                print(f"{name}: wrote {study.out / name}.json", flush=True)
+                print(f"{name}: wrote {summary_path(study.out, name)}", flush=True)
 
     return script_exit_code(job)
 

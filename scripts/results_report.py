@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 from antjax.experiments.common import write_json
-from antjax.experiments.registry import EXPERIMENTS
+from antjax.experiments.registry import EXPERIMENTS, summary_path
 from antjax.experiments.report import render
 from antjax.experiments.study import SCALES, generation_seconds
 
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     figures.mkdir(parents=True, exist_ok=True)
     results = {}
     for name in EXPERIMENTS:
-        path = src / f"{name}.json"
+        path = summary_path(src, name)
         copied = figures / f"{name}_{args.scale}.json"
         png = figures / f"{name}_{args.scale}.png"
         fresh = json.loads(path.read_text()) if path.exists() else None

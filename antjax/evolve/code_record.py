@@ -45,20 +45,19 @@ def start(folder: str | Path) -> None:
     _write(Path(folder), [{"from_generation": 0, **provenance.record()}])
 
 
-def check_resume(folder: str | Path, force: bool) -> list[str]:
-    """What makes this process's code other than the code that made the folder's last
-    generations (``provenance.differences``); a ``ValueError`` naming it unless ``force``.
-    Nothing is written."""
+def check_resume(folder: str | Path, force: bool) -> None:
+    """Refuse (``ValueError``, naming what differs: ``provenance.differences``) to resume the
+    folder's run by code other than the one that made its last generations, unless
+    ``force``. Nothing is written."""
     found = segments(folder)
     if not found:
-        return []
+        return
     diffs = provenance.differences(found[-1], provenance.record())
     if diffs and not force:
         raise ValueError(f"the run in {folder} was evolved by other code ({'; '.join(diffs)}; "
                          f"{Path(folder) / CODE_FILE}): a run must not mix code versions. "
                          "Start a new run, or resume with --force to continue it anyway "
                          f"({CODE_FILE} then records from which generation this code ran)")
-    return diffs
 
 
 def continue_from(folder: str | Path, generation: int) -> None:

@@ -9,6 +9,8 @@ experiment is a module in ``antjax.experiments.paper`` (or ``.beyond``) with its
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import jax
 
 from antjax.experiments.beyond import brigade_world, longer, readings
@@ -40,6 +42,11 @@ EXPERIMENTS = {e.name: e for e in (
 )}
 
 
+def summary_path(out: Path, name: str) -> Path:
+    """Where experiment ``name``'s summary of the study in ``out`` is written: OUT/NAME.json."""
+    return Path(out) / f"{name}.json"
+
+
 def run_experiment(name: str, study: Study) -> dict:
     """Run one experiment; writes OUT/NAME.json and OUT/NAME.png (Fig. 6 writes its own)."""
     if name not in EXPERIMENTS:
@@ -54,7 +61,7 @@ def run_experiment(name: str, study: Study) -> dict:
                                                  "scenarios": base.evaluation.scenarios,
                                                  "timesteps": base.world.timesteps},
                                       "device": jax.devices()[0].platform}
-    write_json(study.out / f"{name}.json", result)
+    write_json(summary_path(study.out, name), result)
     if experiment.figure is not None:
         experiment.figure(result).savefig(study.out / f"{name}.png", dpi=110)
     return result
